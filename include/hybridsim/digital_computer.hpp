@@ -1,0 +1,56 @@
+#pragma once
+// The digital computer of the hybrid loop, once per frame: ADC conversion of the latched
+// channels, optional digital rate updating, function generation by table lookup, DAC
+// quantization. It knows nothing of time: the emulator calls it at the schedule's events.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "hybridsim/converters.hpp"
+#include "hybridsim/loop_spec.hpp"
+#include "hybridsim/table.hpp"
+
+namespace hybridsim {
+
+/// Per-frame digital processing and its counters.
+class DigitalComputer {
+ public:
+  explicit DigitalComputer(const LoopSpec& spec);
+  DigitalComputer(const DigitalComputer&) = delete;
+  DigitalComputer& operator=(const DigitalComputer&) = delete;
+
+  /// Latches and converts channel k: `raw` is the channel's variable, `feed` what the ADC
+  /// is fed (raw, or raw + h v' with analog/filtered updating).
+  void sample(std::size_t k, double raw, double feed);
+  /// Forms frame n's function outputs from its samples. Throws RunError naming the frame,
+  /// function and input when a table input is NaN (a divergent loop), so that a NaN
+  /// never reaches a DAC.
+  void compute(std::int64_t n);
+  /// The DAC words computed in frame n (all zero for n < 0: the DAC holds 0 at start).
+  const double* outputs(std::int64_t n) const;
+
+  std::size_t channels() const { return raw_.size(); }
+  std::size_t functions() const { return cursors_.size(); }
+  double raw(std::size_t k) const { return raw_[k]; }      ///< the channel's variable
+  double adc(std::size_t k) const { return word_[k]; }     ///< the converted word
+  double updated(std::size_t k) const { return upd_[k]; }  ///< the table's input
+  double function_value(std::size_t j) const { return fn_[j]; }  ///< before DAC quantization
+
+  std::uint64_t adc_saturations() const { return adc_.quantizer().saturations(); }
+  std::uint64_t dac_saturations() const;
+  const TableCursor& cursor(std::size_t j) const { return cursors_[j]; }
+  std::uint64_t table_out_of_range() const;
+
+ private:
+  const LoopSpec& spec_;
+  Adc adc_;
+  std::vector<Quantizer> dac_q_;
+  std::vector<TableCursor> cursors_;
+  std::vector<double> raw_, word_, upd_, prev_word_, fn_, in_;
+  std::vector<double> out_[2];
+  std::vector<double> zeros_;
+  bool digital_update_;
+  double digital_gain_ = 0;  // h / T of the backward difference
+};
+
+}  // namespace hybridsim

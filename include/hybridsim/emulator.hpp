@@ -1,0 +1,91 @@
+#pragma once
+// The hybrid-loop emulator: the analog integrator and the digital computer driven
+// through the frame schedule, frame by frame.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hybridsim/analog_model.hpp"
+#include "hybridsim/digital_computer.hpp"
+#include "hybridsim/frame_schedule.hpp"
+#include "hybridsim/integrator.hpp"
+#include "hybridsim/loop_spec.hpp"
+
+namespace hybridsim {
+
+/// What one frame did, handed to a FrameSink after the frame. Pointers are valid only
+/// during the call.
+struct FrameRecord {
+  std::int64_t frame = 0;
+  double t = 0;                          ///< n T, the frame's first sample instant
+  const double* state = nullptr;         ///< augmented analog state at t (before quantization)
+  const DigitalComputer* digital = nullptr;  ///< raw / adc / updated / function values
+  const double* dac = nullptr;           ///< DAC outputs held after this frame's DAC event
+};
+
+/// Receives every frame (CSV writer, measurement buffer, LCM publisher...).
+class FrameSink {
+ public:
+  virtual ~FrameSink() = default;
+  virtual void on_frame(const FrameRecord& r) = 0;
+};
+
+/// One instant the emulator acted at, for tracing and tests.
+struct TraceEvent {
+  enum class Kind { Sample, Dac, Restart };
+  Kind kind;
+  double t;
+  std::int64_t frame;
+  std::size_t channel = 0;  ///< Sample only
+  double value = 0;         ///< Sample: the ADC feed; Dac: DAC 0's new value
+};
+using TraceFn = std::function<void(const TraceEvent&)>;
+
+/// Totals of one run.
+struct RunStats {
+  std::int64_t frames = 0;  ///< frames completed
+  bool completed = false;   ///< false: stopped early (see error)
+  std::string error;        ///< why the run stopped early
+  double wall_s = 0;
+  double frames_per_s = 0;
+  IntegratorStats integrator;
+  std::uint64_t adc_saturations = 0;
+  std::uint64_t dac_saturations = 0;
+  std::uint64_t table_out_of_range = 0;
+};
+
+/// Runs a LoopSpec. Construction validates the spec (InputError on a bad one).
+class Emulator {
+ public:
+  explicit Emulator(LoopSpec spec);
+  ~Emulator();
+
+  const LoopSpec& spec() const { return spec_; }
+  const AnalogModel& model() const { return model_; }
+  const FrameSchedule& schedule() const { return schedule_; }
+  const DigitalComputer& digital() const { return *digital_; }
+
+  /// Runs all frames (spec.frames()), handing each to `sink` (may be null); a RunError
+  /// mid-run ends the run with completed = false and the frames so far delivered.
+  RunStats run(FrameSink* sink, const TraceFn& trace = {});
+
+  /// Frame-by-frame use (real time): start() then step() once per frame.
+  void start();
+  /// Runs frame `next_frame()` and hands it to `sink`. Throws RunError.
+  void step(FrameSink* sink, const TraceFn& trace = {});
+  std::int64_t next_frame() const { return frame_; }
+  RunStats stats() const;
+
+ private:
+  LoopSpec spec_;
+  AnalogModel model_;
+  FrameSchedule schedule_;
+  std::unique_ptr<DigitalComputer> digital_;
+  std::unique_ptr<AnalogIntegrator> integrator_;
+  std::vector<double> xdot_, x_frame_;
+  std::int64_t frame_ = 0;
+};
+
+}  // namespace hybridsim

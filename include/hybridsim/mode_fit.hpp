@@ -1,0 +1,53 @@
+#pragma once
+// Measurement of a loop's dominant oscillatory mode from its sampled response alone
+// (never from the theory): the emulator's frame samples in, sigma and omega out.
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace hybridsim {
+
+/// Options for fit_dominant_mode.
+struct ModeFitOptions {
+  /// Samples to skip at the start so that fast extraneous modes have decayed. < 0: choose
+  /// automatically.
+  long skip = -1;
+  /// Use every k-th sample (k >= 1); 0: choose automatically so that one period of the
+  /// dominant mode spans a few tens of used samples when the frame is tiny against it.
+  std::size_t stride = 0;
+  /// Model order of the linear-prediction / matrix-pencil fit (number of modes fitted);
+  /// 0: automatic.
+  std::size_t order = 0;
+  /// Absolute magnitude above which the response counts as divergent (not fitted).
+  double divergence_limit = 1e6;
+  /// > 0: among the significant oscillatory modes pick the one whose omega (rad/s) is
+  /// nearest this value instead of the one of largest energy (e.g. near the stability
+  /// limit, where an extraneous pair may carry more energy than the principal pair).
+  double omega_hint = 0;
+};
+
+/// Result of fitting the dominant mode.
+struct ModeFit {
+  bool ok = false;           ///< a pair was identified
+  bool divergent = false;    ///< response grew without bound: reported unstable, not fitted
+  bool oscillatory = true;   ///< false: the dominant mode is real (overdamped), omega = 0
+  long diverged_at = -1;     ///< first sample index exceeding divergence_limit (if divergent)
+  double sigma = 0;          ///< decay rate, 1/s (negative when decaying)
+  double omega = 0;          ///< damped angular frequency, rad/s (>= 0)
+  double sigma_uncertainty = 0;  ///< 1-sigma estimate from the fit residual, 1/s
+  double omega_uncertainty = 0;  ///< same for omega, rad/s
+  double residual_rms = 0;   ///< RMS of the fit residual relative to the signal RMS
+  std::size_t samples_used = 0;
+  std::size_t stride = 1;
+  std::size_t order = 0;     ///< model order used (number of fitted modes)
+  long skip = 0;             ///< samples skipped at the start
+  std::string message;       ///< why not ok, in words
+};
+
+/// Fits the dominant (slowest decaying, oscillatory if any) mode of `y`, uniformly
+/// sampled every `dt` seconds. Works from aT = 0.001 to the stability limit with
+/// extraneous (fast) modes present, to ~1e-9 relative on noise-free linear responses;
+/// the uncertainty grows with quantization or noise in y.
+ModeFit fit_dominant_mode(const std::vector<double>& y, double dt, const ModeFitOptions& opt = {});
+
+}  // namespace hybridsim

@@ -1,0 +1,20 @@
+#pragma once
+// Durations and frequencies with units, as the command line and loop files give them.
+#include <string>
+
+namespace hybridsim {
+
+/// "1.6ms", "1.6 ms", "250us", "2s", "0.5" (bare: seconds) -> seconds. Units: s, ms,
+/// us (or µs), ns, min. "inf" -> +infinity when allow_inf. Throws InputError "FLAG: ...".
+double parse_duration(const std::string& text, const std::string& flag, bool allow_inf = false);
+
+/// "1Hz", "2.5 kHz", "6.283rad/s" -> rad/s. A unit is required (Hz and rad/s differ by 2 pi).
+double parse_frequency(const std::string& text, const std::string& flag);
+
+/// A plain number ("0.2", "1e-10"), finite. Throws InputError "FLAG: ...".
+double parse_number(const std::string& text, const std::string& flag);
+
+/// Shortest round-trip text of a double.
+std::string format_double(double v);
+
+}  // namespace hybridsim
