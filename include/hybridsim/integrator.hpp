@@ -40,7 +40,8 @@ class AnalogIntegrator {
 
 /// CVODE (Adams with fixed-point iteration, or BDF with Newton and a dense solver);
 /// stops at every event with CVodeSetStopTime and re-initialises at each DAC change.
-std::unique_ptr<AnalogIntegrator> make_cvode_integrator(const AnalogModel& model, const SolverSpec& solver);
+std::unique_ptr<AnalogIntegrator> make_cvode_integrator(const AnalogModel& model, const SolverSpec& solver,
+                                                        const FrameSchedule& schedule);
 
 /// Exact propagation of a linear patch by the matrix exponential of the patch augmented
 /// with the held DAC values and the input generator, one precomputed exponential per

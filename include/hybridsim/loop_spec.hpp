@@ -106,8 +106,8 @@ struct SolverSpec {
   enum class Method { Adams, Bdf };
   Integrator integrator = Integrator::Cvode;
   Method method = Method::Adams;
-  double rtol = 1e-11;
-  double atol = 1e-13;
+  double rtol = 1e-12;
+  double atol = 1e-14;
 };
 const char* to_string(SolverSpec::Integrator i);
 const char* to_string(SolverSpec::Method m);

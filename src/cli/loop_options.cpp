@@ -45,8 +45,8 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
   const char* sol = "Analog integration";
   app.add_option("--integrator", o.integrator, "cvode | exact (matrix exponential, linear patches) (default cvode)")->group(sol);
   app.add_option("--solver", o.solver, "CVODE method: adams | bdf (default adams)")->group(sol);
-  app.add_option("--rtol", o.rtol, "CVODE relative tolerance (default 1e-11)")->group(sol);
-  app.add_option("--atol", o.atol, "CVODE absolute tolerance (default 1e-13)")->group(sol);
+  app.add_option("--rtol", o.rtol, "CVODE relative tolerance (default 1e-12)")->group(sol);
+  app.add_option("--atol", o.atol, "CVODE absolute tolerance (default 1e-14)")->group(sol);
 }
 
 namespace {

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -16,7 +17,8 @@ namespace {
 
 class CvodeIntegrator final : public AnalogIntegrator {
  public:
-  CvodeIntegrator(const AnalogModel& model, const SolverSpec& solver) : model_(model), solver_(solver) {
+  CvodeIntegrator(const AnalogModel& model, const SolverSpec& solver, double shortest_interval)
+      : model_(model), solver_(solver), h0_(1e-6 * shortest_interval) {
     check(SUNContext_Create(nullptr, &ctx_), "SUNContext_Create");
     n_ = model.states();
     y_ = N_VNew_Serial(static_cast<sunindextype>(n_), ctx_);
@@ -100,6 +102,11 @@ class CvodeIntegrator final : public AnalogIntegrator {
     steps_done_ += static_cast<std::uint64_t>(steps);
     rhs_done_ += static_cast<std::uint64_t>(rhs);
     check(CVodeReInit(mem_, t_, y_), "CVodeReInit");
+    // CVODE restarts at order 1. Its own first-step estimate costs right-hand-side
+    // evaluations at every restart, and the order-1 steps carry most of the per-frame
+    // error; a fixed tiny first step (a millionth of the shortest interval between
+    // events) is cheaper and more accurate (measured: bench_emulator, NOTES in README).
+    check(CVodeSetInitStep(mem_, h0_), "CVodeSetInitStep");
     ++restarts_;
     last_restart_t_ = t_;
   }
@@ -124,6 +131,7 @@ class CvodeIntegrator final : public AnalogIntegrator {
 
   const AnalogModel& model_;
   SolverSpec solver_;
+  double h0_;
   SUNContext ctx_ = nullptr;
   void* mem_ = nullptr;
   N_Vector y_ = nullptr;
@@ -139,8 +147,12 @@ class CvodeIntegrator final : public AnalogIntegrator {
 
 }  // namespace
 
-std::unique_ptr<AnalogIntegrator> make_cvode_integrator(const AnalogModel& model, const SolverSpec& solver) {
-  return std::make_unique<CvodeIntegrator>(model, solver);
+std::unique_ptr<AnalogIntegrator> make_cvode_integrator(const AnalogModel& model, const SolverSpec& solver,
+                                                        const FrameSchedule& schedule) {
+  double shortest = schedule.frame();
+  for (std::size_t i = 0; i < schedule.instants().size(); ++i)
+    if (schedule.segment(i) > 0) shortest = std::min(shortest, schedule.segment(i));
+  return std::make_unique<CvodeIntegrator>(model, solver, shortest);
 }
 
 }  // namespace hybridsim

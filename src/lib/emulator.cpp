@@ -25,7 +25,7 @@ void Emulator::start() {
   digital_ = std::make_unique<DigitalComputer>(spec_);
   integrator_ = spec_.solver.integrator == SolverSpec::Integrator::Exact
                     ? make_exact_integrator(model_, spec_, schedule_)
-                    : make_cvode_integrator(model_, spec_.solver);
+                    : make_cvode_integrator(model_, spec_.solver, schedule_);
   integrator_->start(0.0, model_.initial_state().data(), digital_->outputs(-1));
   frame_ = 0;
 }
