@@ -1,0 +1,37 @@
+#pragma once
+// Runs the hybridsim executable for end-to-end tests and captures its output.
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+
+struct CliResult {
+  int code = -1;
+  std::string out, err;
+};
+
+inline std::string slurp(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+/// Runs `hybridsim ARGS` (ARGS is shell text) and returns its exit code, stdout and stderr.
+inline CliResult run_cli(const std::string& args) {
+  char dir_tmpl[] = "/tmp/hybridsim-cli-XXXXXX";
+  const std::string dir = mkdtemp(dir_tmpl);
+  const std::string cmd = std::string(HYBRIDSIM_CLI) + " " + args + " >" + dir + "/out 2>" + dir + "/err";
+  CliResult r;
+  const int st = std::system(cmd.c_str());
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  r.out = slurp(dir + "/out");
+  r.err = slurp(dir + "/err");
+  std::remove((dir + "/out").c_str());
+  std::remove((dir + "/err").c_str());
+  rmdir(dir.c_str());
+  return r;
+}
