@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <unsupported/Eigen/MatrixFunctions>
 #include <vector>
 
@@ -83,7 +84,9 @@ TEST_P(EmulatorExact, MatchesIndependentDiscretization) {
     const double e = std::max(std::abs(got.x[n] - xs[n]), std::abs(got.v[n] - vs[n]) / p.a) / peak;
     if (e > worst) worst = e, worst_n = n;
   }
-  RecordProperty("worst_relative_deviation", std::to_string(worst));
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", worst);
+  RecordProperty("worst_relative_deviation", buf);
   EXPECT_LE(worst, 1e-9) << "worst relative deviation " << worst << " at frame " << worst_n << " x " << got.x[worst_n] << " ref " << xs[worst_n];
 }
 

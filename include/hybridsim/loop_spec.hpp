@@ -106,8 +106,18 @@ struct SolverSpec {
   enum class Method { Adams, Bdf };
   Integrator integrator = Integrator::Cvode;
   Method method = Method::Adams;
-  double rtol = 1e-12;
-  double atol = 1e-14;
+  /// NaN: the method's default, tight enough for 1e-9 agreement with the exact
+  /// discretization over 2000 frames: 1e-10 for Adams, 1e-12 for BDF (whose local error
+  /// estimate lets more error through at the same tolerance: measured 7.8e-9 at 1e-10).
+  double rtol = std::numeric_limits<double>::quiet_NaN();
+  /// NaN: rtol / 100.
+  double atol = std::numeric_limits<double>::quiet_NaN();
+
+  double effective_rtol() const {
+    if (!std::isnan(rtol)) return rtol;
+    return method == Method::Adams ? 1e-10 : 1e-12;
+  }
+  double effective_atol() const { return std::isnan(atol) ? effective_rtol() * 1e-2 : atol; }
 };
 const char* to_string(SolverSpec::Integrator i);
 const char* to_string(SolverSpec::Method m);

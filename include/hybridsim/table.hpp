@@ -81,14 +81,19 @@ class FunctionTable {
 /// out-of-range inputs per axis and NaN inputs.
 class TableCursor {
  public:
+  /// The table must outlive the cursor and stay unmodified (the cursor caches pointers
+  /// into it).
   explicit TableCursor(const FunctionTable& table);
 
-  /// Looks up `input` (table.inputs() values). NaN in any input: returns NaN and
-  /// counts it in nan_inputs(); the caller must not use the result silently.
+  /// Looks up `input` (table.inputs() values); never allocates. The result is
+  /// bit-identical to table().evaluate(input). NaN in any input: returns NaN and counts
+  /// the lookup once in nan_inputs() (no range counts, cells unchanged); the caller must
+  /// not use the result silently.
   double evaluate(const double* input);
 
   const FunctionTable& table() const { return *table_; }
-  /// Inputs below the first / above the last breakpoint, per axis, since construction.
+  /// Inputs below the first / above the last breakpoint, per axis, since construction
+  /// (an input equal to an end breakpoint is in range).
   const std::vector<std::uint64_t>& below_range() const { return below_; }
   const std::vector<std::uint64_t>& above_range() const { return above_; }
   std::uint64_t out_of_range_total() const;
@@ -107,7 +112,7 @@ class TableCursor {
     bool uniform = false;
   };
   std::size_t locate(std::size_t axis, double v);
-  template <std::size_t D>
+  template <std::size_t D, bool Clamp>
   double evaluate_n(const double* input);
 
   const FunctionTable* table_;

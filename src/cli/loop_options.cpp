@@ -45,8 +45,8 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
   const char* sol = "Analog integration";
   app.add_option("--integrator", o.integrator, "cvode | exact (matrix exponential, linear patches) (default cvode)")->group(sol);
   app.add_option("--solver", o.solver, "CVODE method: adams | bdf (default adams)")->group(sol);
-  app.add_option("--rtol", o.rtol, "CVODE relative tolerance (default 1e-12)")->group(sol);
-  app.add_option("--atol", o.atol, "CVODE absolute tolerance (default 1e-14)")->group(sol);
+  app.add_option("--rtol", o.rtol, "CVODE relative tolerance (default 1e-10 adams, 1e-12 bdf)")->group(sol);
+  app.add_option("--atol", o.atol, "CVODE absolute tolerance (default rtol/100)")->group(sol);
 }
 
 namespace {
@@ -124,8 +124,8 @@ LoopSpec make_spec(const LoopOptions& o) {
       o.integrator, "--integrator", {{"cvode", SolverSpec::Integrator::Cvode}, {"exact", SolverSpec::Integrator::Exact}});
   spec.solver.method =
       choose<SolverSpec::Method>(o.solver, "--solver", {{"adams", SolverSpec::Method::Adams}, {"bdf", SolverSpec::Method::Bdf}});
-  spec.solver.rtol = parse_number(o.rtol, "--rtol");
-  spec.solver.atol = parse_number(o.atol, "--atol");
+  if (!o.rtol.empty()) spec.solver.rtol = parse_number(o.rtol, "--rtol");
+  if (!o.atol.empty()) spec.solver.atol = parse_number(o.atol, "--atol");
 
   validate(spec);
   return spec;

@@ -22,7 +22,7 @@ struct LoopOptions {
   std::string adc_range = "10", dac_range = "100", noise = "0";
   std::uint64_t seed = 1;
   std::string input = "initial", amplitude = "1", input_freq, x0, xdot0 = "0";
-  std::string integrator = "cvode", solver = "adams", rtol = "1e-12", atol = "1e-14";
+  std::string integrator = "cvode", solver = "adams", rtol, atol;
 };
 
 /// Registers the loop flags on `app`.

@@ -38,7 +38,7 @@ void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r, const E
   std::fprintf(out, "  integrator %s", to_string(s.solver.integrator));
   if (s.solver.integrator == SolverSpec::Integrator::Cvode)
     std::fprintf(out, " (%s, rtol %.3g, atol %.3g): %llu steps, %llu rhs evaluations, %llu restarts",
-                 to_string(s.solver.method), s.solver.rtol, s.solver.atol,
+                 to_string(s.solver.method), s.solver.effective_rtol(), s.solver.effective_atol(),
                  static_cast<unsigned long long>(r.integrator.steps), static_cast<unsigned long long>(r.integrator.rhs_evals),
                  static_cast<unsigned long long>(r.integrator.restarts));
   std::fprintf(out, "\n  %lld frames in %.3f s wall (%.4g frames/s)\n", static_cast<long long>(r.frames), r.wall_s, r.frames_per_s);

@@ -18,7 +18,7 @@ namespace {
 class CvodeIntegrator final : public AnalogIntegrator {
  public:
   CvodeIntegrator(const AnalogModel& model, const SolverSpec& solver, double shortest_interval)
-      : model_(model), solver_(solver), h0_(1e-6 * shortest_interval) {
+      : model_(model), solver_(solver), h0_(1e-8 * shortest_interval) {
     check(SUNContext_Create(nullptr, &ctx_), "SUNContext_Create");
     n_ = model.states();
     y_ = N_VNew_Serial(static_cast<sunindextype>(n_), ctx_);
@@ -29,7 +29,7 @@ class CvodeIntegrator final : public AnalogIntegrator {
     N_VConst(0.0, y_);
     check(CVodeInit(mem_, &CvodeIntegrator::rhs, 0.0, y_), "CVodeInit");
     check(CVodeSetUserData(mem_, this), "CVodeSetUserData");
-    check(CVodeSStolerances(mem_, solver.rtol, solver.atol), "CVodeSStolerances");
+    check(CVodeSStolerances(mem_, solver.effective_rtol(), solver.effective_atol()), "CVodeSStolerances");
     check(CVodeSetMaxNumSteps(mem_, 1000000), "CVodeSetMaxNumSteps");
     if (adams) {
       // Non-stiff loops: functional iteration needs no Jacobian and no linear solve.
@@ -104,7 +104,7 @@ class CvodeIntegrator final : public AnalogIntegrator {
     check(CVodeReInit(mem_, t_, y_), "CVodeReInit");
     // CVODE restarts at order 1. Its own first-step estimate costs right-hand-side
     // evaluations at every restart, and the order-1 steps carry most of the per-frame
-    // error; a fixed tiny first step (a millionth of the shortest interval between
+    // error; a fixed tiny first step (1e-8 of the shortest interval between
     // events) is cheaper and more accurate (measured: bench_emulator, NOTES in README).
     check(CVodeSetInitStep(mem_, h0_), "CVodeSetInitStep");
     ++restarts_;

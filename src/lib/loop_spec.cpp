@@ -119,8 +119,9 @@ void validate(const LoopSpec& s) {
   if (!std::isfinite(s.input.amplitude)) fail("--amplitude: must be finite");
   if (s.input.kind == InputSpec::Kind::Sine && (!std::isfinite(s.input.freq_rad_s) || s.input.freq_rad_s <= 0))
     fail("--input-freq: a sine input needs a positive frequency");
-  if (!(s.solver.rtol > 0 && s.solver.rtol < 1)) fail("--rtol: must be in (0, 1), got " + num(s.solver.rtol));
-  if (!(s.solver.atol > 0 && std::isfinite(s.solver.atol))) fail("--atol: must be positive, got " + num(s.solver.atol));
+  const double rtol = s.solver.effective_rtol(), atol = s.solver.effective_atol();
+  if (!(rtol > 0 && rtol < 1)) fail("--rtol: must be in (0, 1), got " + num(rtol));
+  if (!(atol > 0 && std::isfinite(atol))) fail("--atol: must be positive, got " + num(atol));
   if (s.solver.integrator == SolverSpec::Integrator::Exact && p.rhs)
     fail("--integrator: exact needs a linear patch; this loop has a nonlinear right-hand side");
 }

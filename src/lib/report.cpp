@@ -35,8 +35,8 @@ nlohmann::json config_json(const LoopSpec& s) {
   c["input_freq_rad_s"] = s.input.kind == InputSpec::Kind::Sine ? nlohmann::json(s.input.freq_rad_s) : nlohmann::json();
   c["integrator"] = to_string(s.solver.integrator);
   c["solver"] = to_string(s.solver.method);
-  c["rtol"] = s.solver.rtol;
-  c["atol"] = s.solver.atol;
+  c["rtol"] = s.solver.effective_rtol();
+  c["atol"] = s.solver.effective_atol();
   c["clock"] = "virtual";
   nlohmann::json states = nlohmann::json::array(), channels = nlohmann::json::array(), functions = nlohmann::json::array();
   for (const auto& st : s.patch.states) states.push_back({{"name", st.name}, {"initial", st.initial}});

@@ -1,0 +1,73 @@
+// Virtual-clock loop throughput: the CVODE path and the exact (matrix-exponential) path
+// side by side in one run, at aT = 0.01 and 0.1, CVODE at rtol 1e-10. Each benchmark also
+// reports how far its samples deviate from the exact path (max |dx| over the run, x(0) = 1),
+// so that speed is never bought with accuracy unnoticed.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <vector>
+
+#include "hybridsim/builtin_loop.hpp"
+#include "hybridsim/emulator.hpp"
+
+using namespace hybridsim;
+
+namespace {
+
+constexpr int kFrames = 20000;
+
+LoopSpec spec_for(double aT, SolverSpec::Integrator integ, bool update, double rtol) {
+  LoopSpec s = make_builtin_loop({});
+  s.timing.frame_s = aT / s.a;
+  s.timing.duration_s = kFrames * s.timing.frame_s;
+  s.update.enabled = update;
+  s.solver.integrator = integ;
+  s.solver.rtol = rtol;
+  return s;
+}
+
+struct Xs final : FrameSink {
+  std::vector<double> x;
+  void on_frame(const FrameRecord& r) override { x.push_back(r.state[0]); }
+};
+
+double deviation_from_exact(const LoopSpec& s) {
+  LoopSpec e = s;
+  e.solver.integrator = SolverSpec::Integrator::Exact;
+  Xs a, b;
+  Emulator(s).run(&a);
+  Emulator(e).run(&b);
+  double w = 0;
+  for (std::size_t i = 0; i < a.x.size(); ++i) w = std::max(w, std::abs(a.x[i] - b.x[i]));
+  return w;
+}
+
+void BM_Loop(benchmark::State& st, SolverSpec::Integrator integ, double aT, bool update, double rtol = 1e-10,
+             SolverSpec::Method method = SolverSpec::Method::Adams) {
+  LoopSpec s = spec_for(aT, integ, update, rtol);
+  s.solver.method = method;
+  std::int64_t frames = 0;
+  for (auto _ : st) {
+    Emulator em(s);
+    const RunStats r = em.run(nullptr);
+    benchmark::DoNotOptimize(r.frames);
+    frames += r.frames;
+  }
+  st.counters["frames_per_s"] = benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
+  st.counters["max_dev_vs_exact"] = deviation_from_exact(s);
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(BM_Loop, cvode_aT0.01, SolverSpec::Integrator::Cvode, 0.01, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, exact_aT0.01, SolverSpec::Integrator::Exact, 0.01, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, cvode_aT0.1, SolverSpec::Integrator::Cvode, 0.1, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, exact_aT0.1, SolverSpec::Integrator::Exact, 0.1, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, cvode_update_aT0.01, SolverSpec::Integrator::Cvode, 0.01, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, exact_update_aT0.01, SolverSpec::Integrator::Exact, 0.01, true)->Unit(benchmark::kMillisecond);
+
+// A tighter tolerance for comparison.
+BENCHMARK_CAPTURE(BM_Loop, cvode_rtol1e-12_aT0.01, SolverSpec::Integrator::Cvode, 0.01, false, 1e-12)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, cvode_bdf_aT0.01, SolverSpec::Integrator::Cvode, 0.01, false, 1e-10, SolverSpec::Method::Bdf)->Unit(benchmark::kMillisecond);
+
+BENCHMARK_MAIN();
