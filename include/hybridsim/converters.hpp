@@ -12,12 +12,13 @@ namespace hybridsim {
 class Quantizer {
  public:
   Quantizer(int bits, double range);
-  double operator()(double v);
+  double operator()(double v) { return bits_ == 0 ? v : quantize(v); }
   double lsb() const { return lsb_; }
   bool enabled() const { return bits_ > 0; }
   std::uint64_t saturations() const { return saturations_; }
 
  private:
+  double quantize(double v);
   int bits_;
   double lsb_ = 0, min_code_ = 0, max_code_ = 0;
   std::uint64_t saturations_ = 0;
@@ -27,10 +28,11 @@ class Quantizer {
 class Adc {
  public:
   Adc(int bits, double range, double noise_rms, std::uint64_t seed);
-  double convert(double v);
+  double convert(double v) { return noise_rms_ > 0 ? convert_noisy(v) : q_(v); }
   const Quantizer& quantizer() const { return q_; }
 
  private:
+  double convert_noisy(double v);
   Quantizer q_;
   double noise_rms_;
   std::mt19937_64 rng_;

@@ -38,7 +38,10 @@ class FrameSchedule {
   /// Length of the interval after instant i (up to the next instant or the next frame).
   double segment(std::size_t i) const;
   /// Absolute time of instant i of frame n (n*T + offset, or (n+1)*T for the frame end).
-  double time(std::int64_t n, std::size_t i) const;
+  double time(std::int64_t n, std::size_t i) const {
+    if (i >= instants_.size()) return static_cast<double>(n + 1) * T_;
+    return static_cast<double>(n) * T_ + instants_[i].offset;
+  }
   double frame_start(std::int64_t n) const { return static_cast<double>(n) * T_; }
 
  private:

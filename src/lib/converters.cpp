@@ -13,8 +13,8 @@ Quantizer::Quantizer(int bits, double range) : bits_(bits) {
   }
 }
 
-double Quantizer::operator()(double v) {
-  if (bits_ == 0 || std::isnan(v)) return v;  // NaN is the digital computer's to report
+double Quantizer::quantize(double v) {
+  if (std::isnan(v)) return v;  // NaN is the digital computer's to report
   double code = std::nearbyint(v / lsb_);
   if (code < min_code_) {
     code = min_code_;
@@ -29,9 +29,6 @@ double Quantizer::operator()(double v) {
 Adc::Adc(int bits, double range, double noise_rms, std::uint64_t seed)
     : q_(bits, range), noise_rms_(noise_rms), rng_(seed) {}
 
-double Adc::convert(double v) {
-  if (noise_rms_ > 0) v += noise_rms_ * normal_(rng_);
-  return q_(v);
-}
+double Adc::convert_noisy(double v) { return q_(v + noise_rms_ * normal_(rng_)); }
 
 }  // namespace hybridsim

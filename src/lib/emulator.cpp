@@ -38,7 +38,7 @@ void Emulator::step(FrameSink* sink, const TraceFn& trace) {
   for (std::size_t i = 0; i < instants.size(); ++i) {
     const double t = schedule_.time(n, i);
     const double* x = integrator_->state();
-    if (i == 0) std::memcpy(x_frame_.data(), x, N * sizeof(double));
+    if (i == 0 && sink) std::memcpy(x_frame_.data(), x, N * sizeof(double));
     bool have_derivative = false;
     for (const FrameEvent& ev : instants[i].events) {
       if (ev.kind == FrameEvent::Kind::Sample) {

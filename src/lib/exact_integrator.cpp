@@ -44,6 +44,7 @@ class ExactIntegrator final : public AnalogIntegrator {
     }
     z_.assign(Z_, 0.0);
     tmp_.assign(Z_, 0.0);
+    multiply_ = pick_multiply(Z_);
   }
 
   void start(double t0, const double* x0, const double* u) override {
@@ -55,13 +56,7 @@ class ExactIntegrator final : public AnalogIntegrator {
   }
 
   void advance(double t, std::size_t segment) override {
-    const double* P = phi_[segment].data();
-    for (std::size_t r = 0; r < Z_; ++r) {
-      const double* row = P + r * Z_;
-      double s = 0;
-      for (std::size_t c = 0; c < Z_; ++c) s += row[c] * z_[c];
-      tmp_[r] = s;
-    }
+    multiply_(phi_[segment].data(), z_.data(), tmp_.data(), Z_);
     z_.swap(tmp_);
     t_ = t;
   }
@@ -83,6 +78,37 @@ class ExactIntegrator final : public AnalogIntegrator {
   }
 
  private:
+  using Multiply = void (*)(const double*, const double*, double*, std::size_t);
+  // Small loops (the paper's loop has Z = 3) run at a fixed size the compiler unrolls.
+  template <std::size_t Z>
+  static void multiply_fixed(const double* P, const double* z, double* out, std::size_t) {
+    for (std::size_t r = 0; r < Z; ++r) {
+      double s = 0;
+      for (std::size_t c = 0; c < Z; ++c) s += P[r * Z + c] * z[c];
+      out[r] = s;
+    }
+  }
+  static void multiply_any(const double* P, const double* z, double* out, std::size_t Z) {
+    for (std::size_t r = 0; r < Z; ++r) {
+      double s = 0;
+      for (std::size_t c = 0; c < Z; ++c) s += P[r * Z + c] * z[c];
+      out[r] = s;
+    }
+  }
+  static Multiply pick_multiply(std::size_t Z) {
+    switch (Z) {
+      case 2: return &multiply_fixed<2>;
+      case 3: return &multiply_fixed<3>;
+      case 4: return &multiply_fixed<4>;
+      case 5: return &multiply_fixed<5>;
+      case 6: return &multiply_fixed<6>;
+      case 7: return &multiply_fixed<7>;
+      case 8: return &multiply_fixed<8>;
+      default: return &multiply_any;
+    }
+  }
+
+  Multiply multiply_ = &multiply_any;
   std::size_t N_ = 0, m_ = 0, Z_ = 0;
   std::vector<std::vector<double>> phi_;
   std::vector<double> z_, tmp_, g0_;

@@ -45,9 +45,5 @@ double FrameSchedule::segment(std::size_t i) const {
   return end - instants_[i].offset;
 }
 
-double FrameSchedule::time(std::int64_t n, std::size_t i) const {
-  if (i >= instants_.size()) return static_cast<double>(n + 1) * T_;
-  return static_cast<double>(n) * T_ + instants_[i].offset;
-}
 
 }  // namespace hybridsim
