@@ -1,0 +1,75 @@
+#include "analysis_report.hpp"
+
+#include <cmath>
+
+#include "hybridsim/paper_reference.hpp"
+
+namespace hybridsim::cli {
+
+namespace {
+
+nlohmann::json paper_json(const std::optional<PaperFigures>& p) {
+  if (!p) return nullptr;
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  return {{"source", p->source}, {"freq_ratio", num(p->freq_ratio)}, {"zeta_hat", num(p->zeta_hat)}, {"note", p->note}};
+}
+
+void row(std::FILE* out, const char* name, double fr, double zh, double ar, double zs, const char* note = "",
+         const char* format = " %14.10f") {
+  auto cell = [&](double v) {
+    if (std::isfinite(v))
+      std::fprintf(out, format, v);
+    else
+      std::fprintf(out, " %14s", "-");
+  };
+  std::fprintf(out, "  %-16s", name);
+  cell(fr);
+  cell(zh);
+  cell(ar);
+  cell(zs);
+  std::fprintf(out, "%s%s\n", *note ? "  " : "", note);
+}
+
+}  // namespace
+
+nlohmann::json theory_json(const LoopSpec& spec, const TheoryResult& t) {
+  return {{"exact", theory_exact_json(t)}, {"series", paper_json(paper_series(spec))}, {"paper", paper_json(paper_quote(spec))}};
+}
+
+void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t, const Measurement* m) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::fprintf(out, "  loop dynamics against the ideal a = %.6g rad/s, zeta = %.6g\n", t.a, t.zeta);
+  std::fprintf(out, "  paper's convention: freq_ratio = omega^/(a sqrt(1-zeta^2)), zeta_hat = -sigma^/a;\n");
+  std::fprintf(out, "  standard:           a_hat_ratio = |s^|/a, zeta_std = -sigma^/|s^|\n");
+  std::fprintf(out, "  %-16s %14s %14s %14s %14s\n", "", "freq_ratio", "zeta_hat", "a_hat_ratio", "zeta_std");
+  if (m) {
+    if (m->ok && m->oscillatory) {
+      row(out, "measured", m->figures.freq_ratio, m->figures.zeta_hat, m->figures.a_hat_ratio, m->figures.zeta_std);
+      row(out, "  +/- (1 sigma)", m->freq_ratio_uncertainty, m->zeta_hat_uncertainty, nan, nan, "", " %14.2e");
+    } else if (m->ok) {
+      row(out, "measured", nan, m->figures.zeta_hat, nan, nan, "(real dominant mode)");
+    } else {
+      std::fprintf(out, "  %-16s %s\n", "measured", m->divergent ? "unstable: the response diverged" : m->message.c_str());
+      if (m->divergent && m->diverged_frame >= 0)
+        std::fprintf(out, "  %-16s it left the ADC range (+/-%g) at frame %lld\n", "", spec.adc.range,
+                     static_cast<long long>(m->diverged_frame));
+    }
+  }
+  if (t.principal >= 0 && t.oscillatory)
+    row(out, "theory (exact)", t.figures.freq_ratio, t.figures.zeta_hat, t.figures.a_hat_ratio, t.figures.zeta_std);
+  else if (t.principal >= 0)
+    row(out, "theory (exact)", nan, t.figures.zeta_hat, nan, nan);
+  if (const auto s = paper_series(spec)) row(out, s->source.c_str(), s->freq_ratio, s->zeta_hat, nan, nan);
+  if (const auto q = paper_quote(spec)) row(out, q->source.c_str(), q->freq_ratio, q->zeta_hat, nan, nan);
+  if (const auto q = paper_quote(spec)) std::fprintf(out, "  (%s)\n", q->note.c_str());
+  if (!t.message.empty()) std::fprintf(out, "  theory: %s\n", t.message.c_str());
+  std::fprintf(out, "  stability margin: max|z| = %.9f (%s)\n", t.max_abs_root, t.stable ? "stable" : "UNSTABLE");
+  for (int i : t.extraneous) {
+    const auto& r = t.roots[static_cast<std::size_t>(i)];
+    if (r.z.imag() < 0) continue;  // conjugates print once
+    std::fprintf(out, "  extraneous root z = %.6g%+.6gi: sigma = %.6g 1/s, omega = %.6g rad/s\n", r.z.real(), r.z.imag(), r.sigma,
+                 r.omega);
+  }
+}
+
+}  // namespace hybridsim::cli

@@ -1,0 +1,20 @@
+#pragma once
+// Measured against predicted: the theory (exact), the paper's series and quoted numbers,
+// as the JSON `measured` and `theory` blocks and as a short table for people.
+#include <cstdio>
+#include <optional>
+
+#include <nlohmann/json.hpp>
+
+#include "hybridsim/measurement.hpp"
+#include "hybridsim/theory.hpp"
+
+namespace hybridsim::cli {
+
+/// theory.{exact, series, paper} (series / paper null where the paper has nothing).
+nlohmann::json theory_json(const LoopSpec& spec, const TheoryResult& t);
+
+/// Prints the prediction, and the measurement when given.
+void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t, const Measurement* m);
+
+}  // namespace hybridsim::cli
