@@ -8,4 +8,7 @@ target_compile_definitions(hybridsim_tests PRIVATE
   HYBRIDSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   HYBRIDSIM_CLI="$<TARGET_FILE:hybridsim>")
 add_dependencies(hybridsim_tests hybridsim)
-gtest_discover_tests(hybridsim_tests DISCOVERY_TIMEOUT 60)
+# LCM's default transport is UDP multicast on the host network, which no test may use:
+# every test defaults to the in-process memq:// provider (udpm tests make their own
+# network namespace and name their URL).
+gtest_discover_tests(hybridsim_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "LCM_DEFAULT_URL=memq://")

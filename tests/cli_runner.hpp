@@ -24,7 +24,10 @@ inline std::string slurp(const std::string& path) {
 inline CliResult run_cli(const std::string& args) {
   char dir_tmpl[] = "/tmp/hybridsim-cli-XXXXXX";
   const std::string dir = mkdtemp(dir_tmpl);
-  const std::string cmd = std::string(HYBRIDSIM_CLI) + " " + args + " >" + dir + "/out 2>" + dir + "/err";
+  // LCM's default transport is UDP multicast on the host network, which tests must never
+  // use: every CLI run in the tests defaults to the in-process memq:// provider instead
+  // (tests that need udpm make their own network namespace).
+  const std::string cmd = "LCM_DEFAULT_URL=memq:// " + std::string(HYBRIDSIM_CLI) + " " + args + " >" + dir + "/out 2>" + dir + "/err";
   CliResult r;
   const int st = std::system(cmd.c_str());
   r.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
