@@ -17,6 +17,7 @@ find_package(SUNDIALS 6.4 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
+include(cmake/Lcm.cmake)
 
 # Every translation unit of the library lives in src/lib; one file, one module.
 file(GLOB HYBRIDSIM_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/lib/*.cpp)
@@ -29,6 +30,7 @@ target_link_libraries(hybridsim_lib
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
           SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
           SUNDIALS::sunnonlinsolfixedpoint_shared)
+target_link_libraries(hybridsim_lib PUBLIC hybridsim_lcm_types)
 
 file(GLOB HYBRIDSIM_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(hybridsim ${HYBRIDSIM_CLI_SOURCES})

@@ -58,7 +58,7 @@ TEST(Cli, DefaultRunPrintsASummaryAndSucceeds) {
 
 TEST(Cli, CsvHasTheDocumentedColumnsAndOneRowPerFrame) {
   const std::string path = ::testing::TempDir() + "/frames.csv";
-  const auto r = run_cli("--frame 10ms --duration 1s --update --csv " + path + " -q");
+  const auto r = run_cli("--clock virtual --frame 10ms --duration 1s --update --csv " + path + " -q");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
   const std::string csv = slurp(path);
@@ -92,7 +92,7 @@ TEST(Cli, HelpShowsExamplesAndExitsZero) {
 TEST(Cli, DivergentLoopStopsWithExitOneAndKeepsTheFramesSoFar) {
   const std::string path = ::testing::TempDir() + "/diverge.csv";
   // aT = 2.5 without updating is far past the stability limit: the loop blows up.
-  const auto r = run_cli("--frame 0.4s --duration 2000s --integrator exact --csv " + path + " -q");
+  const auto r = run_cli("--clock virtual --frame 0.4s --duration 2000s --integrator exact --csv " + path + " -q");
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("diverged"), std::string::npos) << r.err;
   const std::string csv = slurp(path);
@@ -100,7 +100,7 @@ TEST(Cli, DivergentLoopStopsWithExitOneAndKeepsTheFramesSoFar) {
 }
 
 TEST(Cli, UserTableDrivesTheBuiltinLoop) {
-  const auto r = run_cli("--table " + data + "/cli/F-linear.csv --duration 1s --json - -q");
+  const auto r = run_cli("--clock virtual --table " + data + "/cli/F-linear.csv --duration 1s --json - -q");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(nlohmann::json::parse(r.out)["config"]["functions"][0]["name"], "F");
 }

@@ -3,6 +3,7 @@
 // through the frame schedule, frame by frame.
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "hybridsim/frame_schedule.hpp"
 #include "hybridsim/integrator.hpp"
 #include "hybridsim/loop_spec.hpp"
+#include "hybridsim/timing_stats.hpp"
 
 namespace hybridsim {
 
@@ -23,6 +25,15 @@ struct FrameRecord {
   const double* state = nullptr;         ///< augmented analog state at t (before quantization)
   const DigitalComputer* digital = nullptr;  ///< raw / adc / updated / function values
   const double* dac = nullptr;           ///< DAC outputs held after this frame's DAC event
+  // Real-time runs only (virtual runs leave them at their defaults).
+  bool realtime = false;
+  bool computed = true;       ///< false: the frame slipped (the digital computer skipped it;
+                              ///< digital's updated/function values are the last computed frame's)
+  bool overrun = false;       ///< computed, but its result missed its DAC deadline
+  std::int64_t wall_time_ns = 0;  ///< CLOCK_REALTIME when the frame's result was ready
+  double wake_latency_us = std::numeric_limits<double>::quiet_NaN();
+  double compute_us = std::numeric_limits<double>::quiet_NaN();
+  double sample_to_dac_us = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Receives every frame (CSV writer, measurement buffer, LCM publisher...).
@@ -54,6 +65,8 @@ struct RunStats {
   std::uint64_t adc_saturations = 0;
   std::uint64_t dac_saturations = 0;
   std::uint64_t table_out_of_range = 0;
+  std::string clock = "virtual";  ///< virtual | realtime
+  std::shared_ptr<const TimingReport> timing;  ///< real-time runs only
 };
 
 /// Runs a LoopSpec. Construction validates the spec (InputError on a bad one).
@@ -77,6 +90,17 @@ class Emulator {
   void step(FrameSink* sink, const TraceFn& trace = {});
   std::int64_t next_frame() const { return frame_; }
   RunStats stats() const;
+
+  // --- The two halves of a frame. step() runs them in order on one thread; the real-time
+  // runner (realtime_runner.hpp) runs the analog half on one thread and the digital half
+  // on another, in the same order of operations, so both give the same numbers.
+  /// Analog half: the ADC feeds of `events`' Sample events at time t from the current
+  /// analog state, just before any DAC change at t: raw[i], feed[i] for the i-th Sample
+  /// event (in order).
+  void analog_sample(double t, const std::vector<FrameEvent>& events, double* raw, double* feed);
+  AnalogIntegrator& integrator() { return *integrator_; }
+  /// Digital half: the digital computer (sample() the latched values, then compute()).
+  DigitalComputer& digital_computer() { return *digital_; }
 
  private:
   LoopSpec spec_;

@@ -19,6 +19,9 @@ struct IntegratorStats {
   double last_restart_t = -1;   ///< time of the last restart
 };
 
+/// advance()'s segment for an arbitrary stop time.
+inline constexpr std::size_t kAnySegment = static_cast<std::size_t>(-1);
+
 /// Common interface of the CVODE and the exact (matrix-exponential) integrators.
 class AnalogIntegrator {
  public:
@@ -26,7 +29,8 @@ class AnalogIntegrator {
   /// Starts at t0 from the augmented state x0 with DAC outputs u.
   virtual void start(double t0, const double* x0, const double* u) = 0;
   /// Integrates to absolute time t, the end of schedule segment `segment`, stopping
-  /// exactly there.
+  /// exactly there. segment = kAnySegment: t is anywhere (not a schedule instant; the
+  /// real-time runner's wake-time samples).
   virtual void advance(double t, std::size_t segment) = 0;
   /// The DACs took new values at the current time: restart with them.
   virtual void set_dac(const double* u) = 0;

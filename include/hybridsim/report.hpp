@@ -16,7 +16,8 @@ nlohmann::json config_json(const LoopSpec& spec);
 ///  "restarts", "adc_saturations", "dac_saturations", "table_out_of_range"}.
 nlohmann::json run_json(const RunStats& stats);
 
-/// The summary document: config, run, and null placeholders measured, theory, timing,
+/// The summary document: config (config.clock from stats.clock), run, timing (real-time
+/// runs: timing_json of stats.timing, else null), and null placeholders measured, theory,
 /// lcm for the parts other modules fill.
 nlohmann::json summary_json(const LoopSpec& spec, const RunStats& stats);
 

@@ -6,22 +6,46 @@ Commands::Commands(CLI::App& app) {
   run_ = app.add_subcommand("run", "Run the loop (the default subcommand)");
   add_loop_options(*run_, run_opts_.loop);
   const char* out = "Output";
-  run_->add_option("--clock", run_opts_.clock, "virtual: deterministic, as fast as possible (default virtual)")->group(out);
+  run_->add_option("--clock", run_opts_.clock,
+                   "realtime: the frames at the wall-clock rate, timing reported | virtual: deterministic, as fast as "
+                   "possible (default realtime)")->group(out);
+  add_realtime_options(*run_, run_opts_.rt);
   run_->add_option("--csv", run_opts_.csv, "Write one row per frame to FILE ('-' for stdout)")->group(out);
   run_->add_option("--json", run_opts_.json, "Write the summary JSON to FILE ('-' for stdout)")->group(out);
   run_->add_flag("--quiet,-q", run_opts_.quiet, "No human-readable summary")->group(out);
+  add_lcm_options(*run_, run_opts_.lcm);
   run_->footer(
       "Examples:\n"
       "  hybridsim --frame 1.6ms --update                 the paper's loop, 1 Hz, zeta 0.2, rate updating\n"
       "  hybridsim --freq 2Hz --zeta 0.5 --frame 10ms --csv frames.csv\n"
       "  hybridsim --update --derivative filtered --tf 0.8ms --json -\n"
       "  hybridsim --no-sample-hold --conversion-time 100us --adc-bits 12 --adc-range 10\n"
-      "  hybridsim --loop docs/examples/pitch.json --integrator exact\n"
+      "  hybridsim --loop docs/examples/soft-spring.json --integrator exact\n"
+      "Other subcommands: theory (prediction only). hybridsim SUBCOMMAND --help for each.\n"
       "Exit codes: 0 ok, 1 the run failed (diverged, solver failure), 2 bad input.");
+
+  theory_ = app.add_subcommand("theory", "Predict the loop's damping and frequency (Z-transform theory, no run)");
+  add_loop_options(*theory_, theory_opts_.loop);
+  theory_->add_option("--op", theory_opts_.op, "Operating point for linearising the tables: x=0.5,xdot=0 (default all 0)")->group("Output");
+  theory_->add_option("--json", theory_opts_.json, "Write the prediction JSON to FILE ('-' for stdout)")->group("Output");
+  theory_->add_flag("--quiet,-q", theory_opts_.quiet, "No human-readable output")->group("Output");
+  theory_->footer(
+      "Examples:\n"
+      "  hybridsim theory --aT 0.1 --zeta 0.2               the paper's example, no updating\n"
+      "  hybridsim theory --aT 0.1 --update --json -\n"
+      "  hybridsim theory --loop docs/examples/soft-spring.json --op x=1 --frame 20ms");
+
+  analyze_ = add_analyze_command(app, analyze_opts_);
+  sweep_ = add_sweep_command(app, sweep_opts_);
+  require_ = add_require_command(app, require_opts_);
 }
 
 int Commands::execute() {
   if (run_->parsed()) return run_command(run_opts_);
+  if (theory_->parsed()) return theory_command(theory_opts_);
+  if (analyze_->parsed()) return analyze_command(analyze_opts_);
+  if (sweep_->parsed()) return sweep_command(sweep_opts_);
+  if (require_->parsed()) return require_command(require_opts_);
   return 2;
 }
 

@@ -2,15 +2,27 @@
 // Registration and execution of hybridsim's subcommands.
 #include <CLI/CLI.hpp>
 
+#include "lcm_options.hpp"
 #include "loop_options.hpp"
+#include "realtime_options.hpp"
+#include "sweep_options.hpp"
 
 namespace hybridsim::cli {
 
 /// Options of `hybridsim run`.
 struct RunOptions {
   LoopOptions loop;
-  std::string clock = "virtual";
+  std::string clock = "realtime";
+  RealtimeCliOptions rt;
   std::string csv, json;
+  bool quiet = false;
+  LcmOptions lcm;
+};
+
+/// Options of `hybridsim theory`.
+struct TheoryCommandOptions {
+  LoopOptions loop;
+  std::string json, op;
   bool quiet = false;
 };
 
@@ -23,9 +35,19 @@ class Commands {
  private:
   CLI::App* run_ = nullptr;
   RunOptions run_opts_;
+  CLI::App* theory_ = nullptr;
+  TheoryCommandOptions theory_opts_;
+  CLI::App* analyze_ = nullptr;
+  AnalyzeOptions analyze_opts_;
+  CLI::App* sweep_ = nullptr;
+  SweepCommandOptions sweep_opts_;
+  CLI::App* require_ = nullptr;
+  RequireCommandOptions require_opts_;
 };
 
 /// `hybridsim run`.
 int run_command(const RunOptions& o);
+/// `hybridsim theory`.
+int theory_command(const TheoryCommandOptions& o);
 
 }  // namespace hybridsim::cli

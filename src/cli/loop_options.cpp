@@ -1,5 +1,7 @@
 #include "loop_options.hpp"
 
+#include <cmath>
+
 #include "hybridsim/builtin_loop.hpp"
 #include "hybridsim/errors.hpp"
 #include "hybridsim/loop_file.hpp"
@@ -23,6 +25,7 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
 
   const char* frame = "Frame timing";
   app.add_option("--frame", o.frame, "Frame time T, with unit: 1.6ms, 100us (default 1.6ms)")->group(frame);
+  app.add_option("--aT", o.aT, "Frame time as the dimensionless aT (T = aT / a; built-in loop; instead of --frame)")->group(frame);
   app.add_option("--duration", o.duration, "Simulated time (default 10s)")->group(frame);
   app.add_option("--dac-delay", o.dac_delay, "Sample-to-DAC delay D, 0 < D <= T (default T: the next frame clock)")->group(frame);
 
@@ -96,7 +99,15 @@ LoopSpec make_spec(const LoopOptions& o) {
     if (!o.table_file.empty()) use_table(spec, load_table_file(o.table_file));
   }
 
-  spec.timing.frame_s = parse_duration(o.frame, "--frame");
+  if (!o.aT.empty()) {
+    if (!o.frame.empty()) throw InputError("--aT: give --frame or --aT, not both");
+    if (!std::isfinite(spec.a)) throw InputError("--aT: needs the built-in loop (a loop file has no single a); use --frame");
+    const double aT = parse_number(o.aT, "--aT");
+    if (!(aT > 0)) throw InputError("--aT: must be positive, got " + o.aT);
+    spec.timing.frame_s = aT / spec.a;
+  } else {
+    spec.timing.frame_s = parse_duration(o.frame.empty() ? "1.6ms" : o.frame, "--frame");
+  }
   spec.timing.duration_s = parse_duration(o.duration, "--duration");
   if (!o.dac_delay.empty()) spec.timing.dac_delay_s = parse_duration(o.dac_delay, "--dac-delay");
 

@@ -13,7 +13,7 @@ namespace hybridsim::cli {
 struct LoopOptions {
   std::string loop_file, table_file;
   std::string freq, a, zeta = "0.2";
-  std::string frame = "1.6ms", duration = "10s";
+  std::string frame, aT, duration = "10s";
   bool update = false;
   std::string derivative = "analog", tf, horizon, dac_delay;
   bool no_sample_hold = false;

@@ -13,7 +13,7 @@
 namespace {
 
 bool is_subcommand(const char* a) {
-  for (const char* s : {"run", "help"})
+  for (const char* s : {"run", "theory", "analyze", "sweep", "require", "help"})
     if (std::strcmp(a, s) == 0) return true;
   return false;
 }

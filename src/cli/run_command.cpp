@@ -3,16 +3,34 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <vector>
 
 #include "commands.hpp"
+#include "realtime_options.hpp"
 #include "hybridsim/csv_writer.hpp"
 #include "hybridsim/emulator.hpp"
 #include "hybridsim/errors.hpp"
+#include "hybridsim/lcm_publisher.hpp"
+#include "hybridsim/measurement.hpp"
 #include "hybridsim/report.hpp"
+#include "hybridsim/theory.hpp"
+#include "analysis_report.hpp"
 
 namespace hybridsim::cli {
 
 namespace {
+
+// Hands every frame to several sinks (response recorder, CSV, ...).
+class FanOut final : public FrameSink {
+ public:
+  void add(FrameSink* s) { sinks_.push_back(s); }
+  void on_frame(const FrameRecord& r) override {
+    for (FrameSink* s : sinks_) s->on_frame(r);
+  }
+
+ private:
+  std::vector<FrameSink*> sinks_;
+};
 
 void write_json(const std::string& path, const nlohmann::json& j) {
   if (path == "-") {
@@ -55,17 +73,42 @@ void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r, const E
 }  // namespace
 
 int run_command(const RunOptions& o) {
-  if (o.clock != "virtual")
-    throw InputError("--clock: '" + o.clock + "' is not available (only virtual: deterministic, as fast as possible)");
+  if (o.clock != "virtual" && o.clock != "realtime")
+    throw InputError("--clock: unknown value '" + o.clock + "' (choose realtime, virtual)");
+  LoopOptions loop = o.loop;
+  const bool forever = take_duration_inf(loop, o.clock);  // --duration inf (realtime_options.hpp)
   if (o.csv == "-" && o.json == "-") throw InputError("--csv: --csv - and --json - cannot both write to stdout");
-  Emulator em(make_spec(o.loop));
+  Emulator em(make_spec(loop));
+  const TheoryResult theory = analyse(em.spec());
+  FanOut sinks;
+  ResponseRecorder response(em.spec());
+  sinks.add(&response);
   std::unique_ptr<CsvFrameWriter> csv;
-  if (!o.csv.empty()) csv = std::make_unique<CsvFrameWriter>(o.csv, em);
-  const RunStats r = em.run(csv.get());
+  if (!o.csv.empty()) sinks.add((csv = std::make_unique<CsvFrameWriter>(o.csv, em)).get());
+  std::unique_ptr<LcmPublisher> lcm;  // LCM telemetry (lcm_options.hpp decides when)
+  if (lcm_enabled(o.lcm, o.clock)) {
+    LcmSettings ls = make_lcm_settings(o.lcm, o.clock);
+    ls.ref_a = theory.a, ls.ref_zeta = theory.zeta;
+    sinks.add((lcm = std::make_unique<LcmPublisher>(ls, em, config_json(em.spec()))).get());
+  }
+  const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt, o.quiet, forever);
   if (csv) csv->close();
-  const auto summary = summary_json(em.spec(), r);
+  Measurement measured = measure(response.samples(), em.spec().frame(), theory.a, theory.zeta);
+  if (measured.diverged_frame < 0 && (measured.divergent || !r.completed)) measured.diverged_frame = response.left_adc_range_at();
+  if (!r.completed) measured.divergent = true;
+  auto summary = summary_json(em.spec(), r);
+  summary["measured"] = measured_json(measured);
+  summary["theory"] = theory_json(em.spec(), theory);
+  if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
+  summary["lcm"] = lcm ? lcm->finish(summary) : nlohmann::json{{"enabled", false}};
   if (!o.json.empty()) write_json(o.json, summary);
-  if (!o.quiet) print_summary(o.json == "-" || o.csv == "-" ? stderr : stdout, em.spec(), r, em);
+  if (!o.quiet) {
+    std::FILE* out = o.json == "-" || o.csv == "-" ? stderr : stdout;
+    print_summary(out, em.spec(), r, em);
+    if (r.timing) std::fputs(timing_text(*r.timing).c_str(), out);
+    print_analysis(out, em.spec(), theory, &measured);
+    print_lcm_summary(out, summary["lcm"]);
+  }
   if (!r.completed) {
     std::fprintf(stderr, "hybridsim: error: %s\n", r.error.c_str());
     return 1;

@@ -30,37 +30,63 @@ void Emulator::start() {
   frame_ = 0;
 }
 
+void Emulator::analog_sample(double t, const std::vector<FrameEvent>& events, double* raw, double* feed) {
+  const double* x = integrator_->state();
+  const bool need_derivative = model_.analog_horizon() != 0.0;
+  bool have_derivative = false;
+  std::size_t i = 0;
+  for (const FrameEvent& ev : events) {
+    if (ev.kind != FrameEvent::Kind::Sample) continue;
+    // Sampled just before any DAC change at this instant: the derivative sees the DAC
+    // value still held.
+    if (need_derivative && !have_derivative) {
+      model_.derivative(t, x, integrator_->dac(), xdot_.data());
+      have_derivative = true;
+    }
+    raw[i] = model_.channel_value(ev.channel, x);
+    feed[i] = need_derivative ? model_.adc_feed(ev.channel, x, xdot_.data()) : raw[i];
+    ++i;
+  }
+}
+
 void Emulator::step(FrameSink* sink, const TraceFn& trace) {
   const std::int64_t n = frame_;
   const auto& instants = schedule_.instants();
   const std::size_t N = model_.states();
-  const bool need_derivative = model_.analog_horizon() != 0.0;
+  double raw[64], feed[64];
   for (std::size_t i = 0; i < instants.size(); ++i) {
     const double t = schedule_.time(n, i);
-    const double* x = integrator_->state();
-    if (i == 0 && sink) std::memcpy(x_frame_.data(), x, N * sizeof(double));
-    bool have_derivative = false;
-    for (const FrameEvent& ev : instants[i].events) {
-      if (ev.kind == FrameEvent::Kind::Sample) {
-        // Sampled just before any DAC change at this instant: the derivative sees the
-        // DAC value still held.
-        if (need_derivative && !have_derivative) {
-          model_.derivative(t, x, integrator_->dac(), xdot_.data());
-          have_derivative = true;
-        }
-        const double raw = model_.channel_value(ev.channel, x);
-        const double feed = need_derivative ? model_.adc_feed(ev.channel, x, xdot_.data()) : raw;
-        digital_->sample(ev.channel, raw, feed);
-        if (trace) trace({TraceEvent::Kind::Sample, t, n, ev.channel, feed});
-      } else {
-        const double* u = digital_->outputs(n - schedule_.dac_lag());
-        integrator_->set_dac(u);
-        x = integrator_->state();
-        have_derivative = false;
-        if (trace) {
-          trace({TraceEvent::Kind::Dac, t, n, 0, u[0]});
-          trace({TraceEvent::Kind::Restart, integrator_->stats().last_restart_t, n, 0, 0});
-        }
+    if (i == 0 && sink) std::memcpy(x_frame_.data(), integrator_->state(), N * sizeof(double));
+    const auto& events = instants[i].events;
+    // Samples come before the DAC event at the same instant (FrameSchedule's order).
+    std::size_t nsamples = 0;
+    for (const FrameEvent& ev : events) nsamples += ev.kind == FrameEvent::Kind::Sample;
+    if (nsamples) {
+      std::vector<double> big_raw, big_feed;
+      double* r = raw;
+      double* f = feed;
+      if (nsamples > 64) {
+        big_raw.resize(nsamples);
+        big_feed.resize(nsamples);
+        r = big_raw.data();
+        f = big_feed.data();
+      }
+      analog_sample(t, events, r, f);
+      std::size_t k = 0;
+      for (const FrameEvent& ev : events) {
+        if (ev.kind != FrameEvent::Kind::Sample) continue;
+        digital_->sample(ev.channel, r[k], f[k]);
+        if (trace) trace({TraceEvent::Kind::Sample, t, n, ev.channel, f[k]});
+        ++k;
+      }
+    }
+    for (const FrameEvent& ev : events) {
+      if (ev.kind != FrameEvent::Kind::Dac) continue;
+      const double* u = digital_->outputs(n - schedule_.dac_lag());
+      integrator_->set_dac(u);
+      if (trace) {
+        trace({TraceEvent::Kind::Dac, t, n, 0, u[0]});
+        trace({TraceEvent::Kind::Restart, integrator_->stats().last_restart_t, n, 0, 0});
       }
     }
     if (instants[i].compute_after) digital_->compute(n);

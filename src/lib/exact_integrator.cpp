@@ -31,6 +31,7 @@ class ExactIntegrator final : public AnalogIntegrator {
       M(N + m, N + m + 1) = w;   // (sin)' = w cos
       M(N + m + 1, N + m) = -w;  // (cos)' = -w sin
     }
+    M_ = M;
     g0_.assign(ng, 0.0);
     if (kind == InputSpec::Kind::Step) g0_[0] = 1.0;
     if (kind == InputSpec::Kind::Sine) g0_[1] = 1.0;
@@ -56,6 +57,20 @@ class ExactIntegrator final : public AnalogIntegrator {
   }
 
   void advance(double t, std::size_t segment) override {
+    if (segment == kAnySegment) {
+      if (t <= t_) return;
+      // An arbitrary interval: its exponential now (real-time wake-time samples only).
+      const long Z = static_cast<long>(Z_);
+      const Eigen::MatrixXd P = (M_ * (t - t_)).exp();
+      for (long r = 0; r < Z; ++r) {
+        double s = 0;
+        for (long c = 0; c < Z; ++c) s += P(r, c) * z_[static_cast<std::size_t>(c)];
+        tmp_[static_cast<std::size_t>(r)] = s;
+      }
+      z_.swap(tmp_);
+      t_ = t;
+      return;
+    }
     multiply_(phi_[segment].data(), z_.data(), tmp_.data(), Z_);
     z_.swap(tmp_);
     t_ = t;
@@ -111,6 +126,7 @@ class ExactIntegrator final : public AnalogIntegrator {
   Multiply multiply_ = &multiply_any;
   std::size_t N_ = 0, m_ = 0, Z_ = 0;
   std::vector<std::vector<double>> phi_;
+  Eigen::MatrixXd M_;
   std::vector<double> z_, tmp_, g0_;
   double t_ = 0;
   std::uint64_t restarts_ = 0;

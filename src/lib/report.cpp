@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "hybridsim/timing_stats.hpp"
+
 namespace hybridsim {
 
 namespace {
@@ -72,7 +74,8 @@ nlohmann::json summary_json(const LoopSpec& spec, const RunStats& stats) {
   j["run"] = run_json(stats);
   j["measured"] = nullptr;
   j["theory"] = nullptr;
-  j["timing"] = nullptr;
+  j["config"]["clock"] = stats.clock;
+  j["timing"] = stats.timing ? timing_json(*stats.timing) : nlohmann::json();
   j["lcm"] = nullptr;
   return j;
 }

@@ -1,0 +1,68 @@
+#include "lcm_options.hpp"
+
+#include <cmath>
+
+#include "hybridsim/errors.hpp"
+
+namespace hybridsim::cli {
+
+void add_lcm_options(CLI::App& app, LcmOptions& o) {
+  const char* g = "LCM telemetry";
+  auto* url = app.add_option_function<std::string>(
+                     "--lcm-url",
+                     [&o](const std::string& v) {
+                       o.url = v;
+                       o.url_given = true;
+                     },
+                     "Publish frames and run messages over LCM at URL (udpm://GROUP:PORT?ttl=N, file://LOG, ...); "
+                     "default LCM's own (LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0). "
+                     "On by default in real-time runs; virtual runs publish only when this is given")
+                 ->group(g);
+  app.add_flag("--no-lcm", o.no_lcm, "Do not publish over LCM")->group(g)->excludes(url);
+  app.add_option("--lcm-channel", o.channel, "Channel prefix: PREFIX_FRAME, PREFIX_FRAMES, PREFIX_RUN (default HYBRIDSIM)")
+      ->group(g);
+  app.add_option("--publish-every", o.publish_every, "Publish every N-th frame (default 1: all)")
+      ->group(g)
+      ->check(CLI::PositiveNumber);
+  app.add_option("--lcm-batch", o.batch,
+                 "Frames per message; 0 (default): automatic, 1 per message up to 1000 messages/s in real time, "
+                 "batches of several above (hybridsim.frame_batch_t), 100 in virtual runs")
+      ->group(g)
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--lcm-queue", o.queue, "Frames the queue to the publisher thread holds (default 16384)")
+      ->group(g)
+      ->check(CLI::Range(std::size_t{16}, std::size_t{1} << 24));
+}
+
+bool lcm_enabled(const LcmOptions& o, const std::string& clock) {
+  if (o.no_lcm) return false;
+  return o.url_given || clock == "realtime";
+}
+
+LcmSettings make_lcm_settings(const LcmOptions& o, const std::string& clock) {
+  LcmSettings s;
+  s.url = o.url;
+  s.channel_prefix = o.channel;
+  s.publish_every = o.publish_every;
+  s.batch = o.batch;
+  s.queue_frames = o.queue;
+  s.clock = clock;
+  s.block_when_full = clock != "realtime";
+  for (char c : o.channel)
+    if (static_cast<unsigned char>(c) <= ' ' || c == 127)
+      throw InputError("--lcm-channel: '" + o.channel + "' contains a space or control character");
+  return s;
+}
+
+void print_lcm_summary(std::FILE* out, const nlohmann::json& l) {
+  if (!l.is_object() || !l.value("enabled", false)) return;
+  const auto i = [&](const char* k) { return static_cast<long long>(l.value(k, std::int64_t{0})); };
+  std::fprintf(out, "  lcm: %lld frames published to %s on %s in %lld messages (batch %lld, every %lld-th frame)",
+               i("frames_published"), l.value("url", std::string()).c_str(),
+               l["channels"].value("frame", std::string()).c_str(), i("messages"), i("batch"), i("publish_every"));
+  if (i("frames_dropped")) std::fprintf(out, ", %lld DROPPED (queue full)", i("frames_dropped"));
+  if (i("publish_errors")) std::fprintf(out, ", %lld messages FAILED to send", i("publish_errors"));
+  std::fprintf(out, "\n");
+}
+
+}  // namespace hybridsim::cli

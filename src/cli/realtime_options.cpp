@@ -1,0 +1,107 @@
+#include "realtime_options.hpp"
+
+#include <signal.h>
+
+#include <atomic>
+
+#include "hybridsim/errors.hpp"
+#include "hybridsim/realtime_runner.hpp"
+#include "hybridsim/units.hpp"
+
+namespace hybridsim::cli {
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+
+extern "C" void on_stop_signal(int) { g_stop.store(true, std::memory_order_relaxed); }
+
+/// Installs the SIGINT/SIGTERM handlers for the lifetime of a real-time run.
+class StopSignals {
+ public:
+  StopSignals() {
+    g_stop.store(false);
+    struct sigaction sa {};
+    sa.sa_handler = on_stop_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int_);
+    sigaction(SIGTERM, &sa, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ {}, old_term_{};
+};
+
+}  // namespace
+
+void add_realtime_options(CLI::App& app, RealtimeCliOptions& o) {
+  const char* rt = "Real time";
+  app.add_option("--sample-at", o.sample_at,
+                 "frame: latch the analog state at the frame instant (a run without overruns equals --clock virtual "
+                 "bit for bit) | wake: at the measured wake-up time (default frame)")
+      ->group(rt);
+  app.add_option("--overrun", o.overrun,
+                 "hold: a late result is a frame slip, the DAC keeps its value and takes the late one at the next "
+                 "frame clock | stop: end the run at the first overrun (default hold)")
+      ->group(rt);
+  app.add_option("--startup-grace", o.startup_grace, "First N frames whose overruns are not counted (default 0)")->group(rt);
+  app.add_option("--rt-priority", o.rt_priority, "SCHED_FIFO priority 1-99 of both threads (default 0: SCHED_OTHER)")->group(rt);
+  app.add_option("--cpu", o.cpu, "Pin the digital thread to CPU K (default: not pinned)")->group(rt);
+  app.add_flag("--no-mlock", o.no_mlock, "Do not lock memory (mlockall)")->group(rt);
+  app.add_option("--compute-load", o.compute_load, "Busy work added to every frame, with unit: 500us (default 0)")->group(rt);
+}
+
+bool take_duration_inf(LoopOptions& loop, const std::string& clock) {
+  if (loop.duration != "inf") return false;
+  if (clock != "realtime") throw InputError("--duration: inf needs --clock realtime");
+  loop.duration = "10s";  // the LoopSpec's nominal duration; the run goes on until stopped
+  return true;
+}
+
+RunStats run_with_clock(Emulator& em, FrameSink* sink, const std::string& clock, const RealtimeCliOptions& rt,
+                        bool quiet, bool forever) {
+  const bool defaults = rt.sample_at == "frame" && rt.overrun == "hold" && rt.compute_load == "0" &&
+                        rt.startup_grace == 0 && rt.rt_priority == 0 && rt.cpu == -1 && !rt.no_mlock;
+  if (clock == "virtual") {
+    if (!defaults)
+      throw InputError("--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --no-mlock and "
+                       "--compute-load need --clock realtime");
+    return em.run(sink);
+  }
+  if (clock != "realtime") throw InputError("--clock: unknown value '" + clock + "' (choose realtime, virtual)");
+  RealtimeOptions o;
+  if (rt.sample_at == "frame")
+    o.sample_at = RealtimeOptions::SampleAt::Frame;
+  else if (rt.sample_at == "wake")
+    o.sample_at = RealtimeOptions::SampleAt::Wake;
+  else
+    throw InputError("--sample-at: unknown value '" + rt.sample_at + "' (choose frame, wake)");
+  if (rt.overrun == "hold")
+    o.overrun = RealtimeOptions::Overrun::Hold;
+  else if (rt.overrun == "stop")
+    o.overrun = RealtimeOptions::Overrun::Stop;
+  else
+    throw InputError("--overrun: unknown value '" + rt.overrun + "' (choose hold, stop)");
+  if (rt.startup_grace < 0) throw InputError("--startup-grace: must be >= 0");
+  if (rt.rt_priority < 0 || rt.rt_priority > 99) throw InputError("--rt-priority: must be 0-99");
+  if (rt.cpu < -1) throw InputError("--cpu: must be >= 0");
+  o.startup_grace = rt.startup_grace;
+  o.rt_priority = rt.rt_priority;
+  o.cpu = rt.cpu;
+  o.lock_memory = !rt.no_mlock;
+  o.compute_load_s = rt.compute_load == "0" ? 0.0 : parse_duration(rt.compute_load, "--compute-load");
+  if (forever) o.frames = RealtimeOptions::kForever;
+  o.status_line = !quiet && (forever || em.spec().timing.duration_s >= 5.0);
+  StopSignals signals;
+  o.stop = &g_stop;
+  return run_realtime(em, sink, o);
+}
+
+}  // namespace hybridsim::cli

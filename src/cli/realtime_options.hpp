@@ -1,0 +1,37 @@
+#pragma once
+// The real-time flags of `hybridsim run` and the runner that honours --clock.
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "hybridsim/emulator.hpp"
+#include "loop_options.hpp"
+
+namespace hybridsim::cli {
+
+/// Raw real-time flag values.
+struct RealtimeCliOptions {
+  std::string sample_at = "frame";  ///< frame | wake
+  std::string overrun = "hold";     ///< hold | stop
+  std::string compute_load = "0";
+  long long startup_grace = 0;
+  int rt_priority = 0;
+  int cpu = -1;
+  bool no_mlock = false;
+};
+
+/// Registers --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --no-mlock and
+/// --compute-load (group "Real time").
+void add_realtime_options(CLI::App& app, RealtimeCliOptions& o);
+
+/// `--duration inf`: true, and loop.duration replaced by a finite placeholder for the
+/// LoopSpec (the real-time run then lasts until SIGINT/SIGTERM). Call before make_spec.
+bool take_duration_inf(LoopOptions& loop, const std::string& clock);
+
+/// Runs `em` with the given clock ("realtime" or "virtual"): checks the flags (InputError
+/// naming the flag), stops at a frame boundary on SIGINT/SIGTERM, shows the live status
+/// line on stderr for long runs unless quiet.
+RunStats run_with_clock(Emulator& em, FrameSink* sink, const std::string& clock, const RealtimeCliOptions& rt,
+                        bool quiet, bool forever);
+
+}  // namespace hybridsim::cli

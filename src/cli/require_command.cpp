@@ -1,0 +1,111 @@
+// `hybridsim require`: the largest frame time per updating mechanism that keeps the
+// damped-frequency and damping errors within a bound, and the stability limit.
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "hybridsim/errors.hpp"
+#include "hybridsim/frame_rate.hpp"
+#include "hybridsim/units.hpp"
+#include "sweep_options.hpp"
+
+namespace hybridsim::cli {
+
+double parse_fraction(const std::string& text, const std::string& flag) {
+  std::string t = text;
+  while (!t.empty() && t.back() == ' ') t.pop_back();
+  const bool pct = !t.empty() && t.back() == '%';
+  if (pct) t.pop_back();
+  const double v = parse_number(t, flag) / (pct ? 100.0 : 1.0);
+  if (!(v > 0) || !(v < 1))
+    throw InputError(flag + ": must be between 0 and 100% (e.g. 1% or 0.01), got '" + text + "'");
+  return v;
+}
+
+namespace {
+
+std::string num(double v, const char* f) {
+  if (!std::isfinite(v)) return "-";
+  char b[48];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+}  // namespace
+
+CLI::App* add_require_command(CLI::App& app, RequireCommandOptions& o) {
+  auto* r = app.add_subcommand("require", "The frame rate each updating mechanism needs to keep the frequency and damping errors within a bound");
+  r->add_option("--freq", o.freq, "Natural frequency of the loop, with unit (default 1Hz)");
+  r->add_option("--a", o.a, "Natural frequency a in rad/s (alternative to --freq)");
+  r->add_option("--zeta", o.zeta, "Damping ratio (default 0.2)");
+  r->add_option("--max-error", o.max_error, "Bound on both errors: 1% or 0.01 (default 1%)");
+  r->add_option("--damping-error", o.damping_error,
+                "relative: |zeta_hat - zeta| / zeta | absolute: |zeta_hat - zeta| (default relative)");
+  r->add_option("--mechanisms", o.mechanisms, "Comma list of none, analog, filtered, digital, or all (default all)");
+  r->add_option("--tf-ratio", o.tf_ratio, "Differentiator lag of the filtered mechanism as T_f / T (default 0.5)");
+  r->add_option("--json", o.json, "Write the answer JSON to FILE ('-' for stdout)");
+  r->add_flag("--quiet,-q", o.quiet, "No human-readable output");
+  r->footer(
+      "The frequency error is |freq_ratio - 1| of the damped frequency, freq_ratio = omega^/(a sqrt(1-zeta^2)), and\n"
+      "zeta_hat = -sigma^/a (the paper's conventions), both from the exact theory. The search scans aT upward on a\n"
+      "log grid and bisects the first crossing (the errors need not be monotonic).\n"
+      "Examples:\n"
+      "  hybridsim require --freq 1Hz --zeta 0.2 --max-error 1%          the paper's headline question\n"
+      "  hybridsim require --freq 5Hz --zeta 0.5 --max-error 0.5% --damping-error absolute --json -\n"
+      "Exit codes: 0 ok, 2 bad input.");
+  return r;
+}
+
+int require_command(const RequireCommandOptions& o) {
+  FrameRateQuery q;
+  q.a = parse_loop_frequency(o.freq, o.a);
+  q.zeta = parse_number(o.zeta, "--zeta");
+  q.max_error = parse_fraction(o.max_error, "--max-error");
+  if (o.damping_error == "relative")
+    q.damping = DampingErrorKind::Relative;
+  else if (o.damping_error == "absolute")
+    q.damping = DampingErrorKind::Absolute;
+  else
+    throw InputError("--damping-error: unknown value '" + o.damping_error + "' (choose relative, absolute)");
+  q.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
+  q.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
+  const auto answers = required_frame_rate(q);
+  const nlohmann::json j = frame_rate_json(q, answers);
+  if (!o.json.empty()) {
+    if (o.json == "-") {
+      std::cout << j.dump(2) << '\n';
+    } else {
+      std::ofstream f(o.json);
+      if (!f) throw InputError("--json: " + o.json + ": cannot open for writing");
+      f << j.dump(2) << '\n';
+      if (!f) throw RunError("--json: " + o.json + ": write failed");
+    }
+  }
+  if (o.quiet) return 0;
+  std::FILE* out = o.json == "-" ? stderr : stdout;
+  const bool rel = q.damping == DampingErrorKind::Relative;
+  std::fprintf(out, "hybridsim require: a = %.6g rad/s (%.6g Hz), zeta = %g, bound %g%% on both errors (exact theory)\n", q.a,
+               q.a / (2 * M_PI), q.zeta, 100 * q.max_error);
+  std::fprintf(out, "  frequency error: |freq_ratio - 1|, damped frequency omega^/(a sqrt(1-zeta^2))\n");
+  std::fprintf(out, "  damping error:   %s, %s with zeta_hat = -sigma^/a\n", rel ? "RELATIVE" : "ABSOLUTE",
+               rel ? "|zeta_hat - zeta| / zeta" : "|zeta_hat - zeta|");
+  std::fprintf(out, "  %-9s %11s %12s %11s %12s %-10s %9s %9s %13s %12s\n", "mechanism", "max aT", "max frame", "frames/rad",
+               "frames/cycle", "limited by", "freq err", "damp err", "unstable at", "(aT)");
+  for (const auto& a : answers) {
+    if (!a.found) {
+      std::fprintf(out, "  %-9s no frame time down to aT = %g meets the bound\n", to_string(a.mechanism), q.aT_min);
+    } else {
+      std::fprintf(out, "  %-9s %11s %12s %11s %12s %-10s %9s %9s %13s %12s\n", to_string(a.mechanism), num(a.max_aT, "%.5g").c_str(),
+                   (num(a.max_frame_s * 1e3, "%.5g") + " ms").c_str(), num(a.frames_per_radian, "%.4g").c_str(),
+                   num(a.frames_per_cycle, "%.4g").c_str(), a.unbounded ? "(none)" : a.limited_by.c_str(),
+                   num(100 * a.freq_error, "%.4f%%").c_str(), num(rel ? 100 * a.damping_error : a.damping_error, rel ? "%.4f%%" : "%.5f").c_str(),
+                   (num(a.stability_limit_frame_s * 1e3, "%.5g") + " ms").c_str(), num(a.stability_limit_aT, "%.6g").c_str());
+    }
+    if (!a.stability_note.empty()) std::fprintf(out, "  %-9s stability: %s\n", "", a.stability_note.c_str());
+  }
+  std::fprintf(out, "  the paper (section 5): about 100 frames per radian without updating, 5 to 10 with, for 1%%\n");
+  return 0;
+}
+
+}  // namespace hybridsim::cli

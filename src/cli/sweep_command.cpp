@@ -1,0 +1,267 @@
+// `hybridsim sweep`: the paper's Figure 3.1 (errors against zeta) and its counterpart
+// against frames per radian, for every updating mechanism: exact theory, the paper's
+// series and emulator-measured points, to CSV / JSON / SVG (through tools/plot-sweep).
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <set>
+
+#include "hybridsim/errors.hpp"
+#include "hybridsim/sweep.hpp"
+#include "hybridsim/units.hpp"
+#include "sweep_options.hpp"
+
+extern char** environ;
+
+namespace hybridsim::cli {
+
+namespace fs = std::filesystem;
+
+double parse_loop_frequency(const std::string& freq, const std::string& a) {
+  if (!freq.empty() && !a.empty()) throw InputError("--a: give --freq or --a, not both");
+  double w = 2 * M_PI;
+  if (!freq.empty()) w = parse_frequency(freq, "--freq");
+  if (!a.empty())
+    w = a.find_first_not_of("0123456789.eE+-") == std::string::npos ? parse_number(a, "--a") : parse_frequency(a, "--a");
+  if (!(w > 0)) throw InputError(std::string(a.empty() ? "--freq" : "--a") + ": must be positive");
+  return w;
+}
+
+namespace {
+
+// The plotting script: $HYBRIDSIM_PLOT_SWEEP, next to the executable (build trees inside
+// the source tree, an installed share/hybridsim), or the source tree this was built from.
+fs::path find_plot_tool() {
+  if (const char* env = std::getenv("HYBRIDSIM_PLOT_SWEEP")) return env;
+  std::vector<fs::path> candidates;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path dir = exe.parent_path();
+    candidates = {dir / "../tools/plot-sweep", dir / "../../tools/plot-sweep", dir / "../share/hybridsim/plot-sweep"};
+  }
+  // __FILE__ is src/cli/sweep_command.cpp of the source tree.
+  const fs::path src = fs::path(__FILE__).parent_path().parent_path().parent_path();
+  candidates.push_back(src / "tools/plot-sweep");
+  for (const auto& c : candidates)
+    if (fs::exists(c, ec)) return fs::weakly_canonical(c, ec);
+  return {};
+}
+
+// Runs argv (searched in PATH), stdout/stderr inherited or silenced; returns the exit code
+// (127: could not start).
+int spawn(const std::vector<std::string>& args, bool silent) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  if (silent) {
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  }
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) return 127;
+  int st = 0;
+  if (waitpid(pid, &st, 0) < 0) return 127;
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+const char* kNoMatplotlib =
+    "--plot: needs python3 with matplotlib: install the Debian package python3-matplotlib "
+    "(tools/install-deps installs it), or write --csv and plot it yourself";
+
+struct Plotter {
+  fs::path tool;
+  std::string python;
+};
+
+// Fails early (before a long sweep) when the plot cannot be made. The interpreter:
+// $HYBRIDSIM_PYTHON if set, else the first of python3 (PATH) and /usr/bin/python3 (where
+// Debian's python3-matplotlib lives, when PATH holds another python3) that has matplotlib.
+Plotter check_plotting() {
+  Plotter p;
+  p.tool = find_plot_tool();
+  if (p.tool.empty()) throw RunError("--plot: tools/plot-sweep not found (set HYBRIDSIM_PLOT_SWEEP to its path)");
+  std::vector<std::string> pythons;
+  if (const char* env = std::getenv("HYBRIDSIM_PYTHON"))
+    pythons = {env};
+  else
+    pythons = {"python3", "/usr/bin/python3"};
+  for (const auto& py : pythons)
+    if (spawn({py, "-c", "import matplotlib"}, true) == 0) {
+      p.python = py;
+      return p;
+    }
+  throw RunError(kNoMatplotlib);
+}
+
+// A one-line progress bar on stderr, redrawn at most 10 times a second.
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool on) : on_(on), start_(std::chrono::steady_clock::now()) {}
+  void update(std::size_t done, std::size_t total) {
+    if (!on_) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (done < total && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    const int width = 30;
+    const int fill = static_cast<int>(width * done / std::max<std::size_t>(total, 1));
+    const double el = std::chrono::duration<double>(now - start_).count();
+    const double eta = done ? el * static_cast<double>(total - done) / static_cast<double>(done) : 0;
+    std::fprintf(stderr, "\r  sweep [%.*s%*s] %zu/%zu points, %.1fs elapsed, ~%.0fs left ", fill,
+                 "##############################", width - fill, "", done, total, el, eta);
+    std::fflush(stderr);
+    drawn_ = true;
+  }
+  void finish() {
+    if (drawn_) std::fprintf(stderr, "\r%*s\r", 100, "");
+  }
+
+ private:
+  bool on_, drawn_ = false;
+  std::chrono::steady_clock::time_point start_, last_{};
+};
+
+std::string cell(double v, const char* f = "%10.4f") {
+  if (!std::isfinite(v)) return "         -";
+  char b[32];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+void print_table(std::FILE* out, const SweepOptions& so, const std::vector<SweepPoint>& pts) {
+  std::fprintf(out, "hybridsim sweep: %zu zeta x %zu aT x %zu mechanisms, a = %.6g rad/s%s%s\n", so.zetas.size(), so.aTs.size(),
+               so.mechanisms.size(), so.a, so.measure ? ", measured with the " : ", theory only",
+               so.measure ? (std::string(to_string(so.integrator)) + " integrator").c_str() : "");
+  std::fprintf(out, "  freq err %% = 100 (omega^/(a sqrt(1-zeta^2)) - 1) (damped frequency); zeta err = -sigma^/a - zeta\n");
+  std::fprintf(out, "  %6s %8s %8s %-9s %7s %10s | %10s %10s %10s | %10s %10s %10s\n", "zeta", "aT", "frm/rad", "mechanism", "max|z|",
+               "", "freq%exact", "series", "measured", "zeta exact", "series", "measured");
+  for (const auto& p : pts) {
+    std::fprintf(out, "  %6.3f %8.4g %8.4g %-9s %7.4f %10s | %s %s %s | %s %s %s%s\n", p.zeta, p.aT, p.frames_per_radian(),
+                 to_string(p.mechanism), p.max_abs_root, p.stable ? "" : "UNSTABLE", cell(p.exact_freq_err_pct).c_str(),
+                 cell(p.series_freq_err_pct).c_str(), cell(p.measured_freq_err_pct).c_str(), cell(p.exact_zeta_err, "%10.5f").c_str(),
+                 cell(p.series_zeta_err, "%10.5f").c_str(), cell(p.measured_zeta_err, "%10.5f").c_str(),
+                 p.measured_status == "ok" || p.measured_status == "skipped" ? "" : ("  measured: " + p.measured_status).c_str());
+  }
+}
+
+}  // namespace
+
+CLI::App* add_sweep_command(CLI::App& app, SweepCommandOptions& o) {
+  auto* s = app.add_subcommand("sweep", "Sweep zeta and/or aT over the updating mechanisms: the paper's Figure 3.1 (theory, series, measured)");
+  const char* sw = "Sweep";
+  s->add_option("--zeta", o.zeta, "Damping ratios: lo:hi:step, lo:hi:xFACTOR (geometric), a value or a comma list (default 0.05:0.95:0.05)")->group(sw);
+  s->add_option("--aT", o.aT, "Dimensionless frame times aT, same forms, e.g. 0.001:0.3:x1.2 (default 0.1)")->group(sw);
+  s->add_option("--mechanisms", o.mechanisms, "Comma list of none, analog, filtered, digital, or all (default all)")->group(sw);
+  s->add_option("--tf-ratio", o.tf_ratio, "Differentiator lag of the filtered mechanism as T_f / T (default 0.5)")->group(sw);
+  s->add_option("--freq", o.freq, "Natural frequency, with unit (default 1Hz; the errors do not depend on it)")->group(sw);
+  s->add_option("--a", o.a, "Natural frequency a in rad/s (alternative to --freq)")->group(sw);
+  s->add_option("--integrator", o.integrator, "Measured runs: exact | cvode (default exact)")->group(sw);
+  s->add_flag("--no-measure", o.no_measure, "Theory and series only, no emulator runs")->group(sw);
+  s->add_option("--threads", o.threads, "Worker threads (default 0: all cores)")->group(sw);
+  const char* out = "Output";
+  s->add_option("--csv", o.csv, "Write one row per point and mechanism to FILE ('-' for stdout)")->group(out);
+  s->add_option("--plot", o.plot, "Write the figure to FILE.svg (or .png, .pdf) with tools/plot-sweep (python3-matplotlib)")->group(out);
+  s->add_option("--json", o.json, "Write the sweep JSON to FILE ('-' for stdout)")->group(out);
+  s->add_flag("--quiet,-q", o.quiet, "No table and no progress bar")->group(out);
+  s->footer(
+      "Examples:\n"
+      "  hybridsim sweep --zeta 0.05:0.95:0.05 --aT 0.1 --plot fig3-1.svg      the paper's Figure 3.1\n"
+      "  hybridsim sweep --zeta 0.2 --aT 0.001:0.3:x1.25 --plot err-vs-rate.svg  errors against frames per radian\n"
+      "  hybridsim sweep --zeta 0.1,0.2,0.5 --aT 0.01,0.1 --no-measure --csv grid.csv\n"
+      "Exit codes: 0 ok, 1 the plot could not be made, 2 bad input.");
+  return s;
+}
+
+int sweep_command(const SweepCommandOptions& o) {
+  SweepOptions so;
+  so.zetas = parse_sweep_values(o.zeta, "--zeta");
+  so.aTs = parse_sweep_values(o.aT, "--aT");
+  so.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
+  so.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
+  so.a = parse_loop_frequency(o.freq, o.a);
+  if (o.integrator == "exact")
+    so.integrator = SolverSpec::Integrator::Exact;
+  else if (o.integrator == "cvode")
+    so.integrator = SolverSpec::Integrator::Cvode;
+  else
+    throw InputError("--integrator: unknown value '" + o.integrator + "' (choose exact, cvode)");
+  so.measure = !o.no_measure;
+  const double threads = parse_number(o.threads, "--threads");
+  if (!(threads >= 0) || threads != std::floor(threads) || threads > 4096)
+    throw InputError("--threads: must be a whole number >= 0, got " + o.threads);
+  so.threads = static_cast<unsigned>(threads);
+  validate(so);
+  if (o.csv == "-" && o.json == "-") throw InputError("--csv: --csv - and --json - cannot both write to stdout");
+  if (o.plot == "-") throw InputError("--plot: needs a file name");
+  {
+    std::set<double> z(so.zetas.begin(), so.zetas.end()), t(so.aTs.begin(), so.aTs.end());
+    if (z.size() != so.zetas.size()) throw InputError("--zeta: repeated value");
+    if (t.size() != so.aTs.size()) throw InputError("--aT: repeated value");
+  }
+  Plotter plotter;
+  if (!o.plot.empty()) plotter = check_plotting();
+  auto open_out = [](const std::string& path, const char* flag) {
+    std::ofstream f(path);
+    if (!f) throw InputError(std::string(flag) + ": " + path + ": cannot open for writing");
+    return f;
+  };
+  // Open the outputs before the sweep, so a bad path fails at once.
+  std::ofstream csv_file, json_file;
+  if (!o.csv.empty() && o.csv != "-") csv_file = open_out(o.csv, "--csv");
+  if (!o.json.empty() && o.json != "-") json_file = open_out(o.json, "--json");
+
+  ProgressBar bar(!o.quiet && isatty(STDERR_FILENO));
+  so.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total); };
+  const std::vector<SweepPoint> pts = run_sweep(so);
+  bar.finish();
+
+  if (o.csv == "-") write_sweep_csv(std::cout, pts);
+  if (csv_file.is_open()) {
+    write_sweep_csv(csv_file, pts);
+    csv_file.close();
+    if (!csv_file) throw RunError("--csv: " + o.csv + ": write failed");
+  }
+  const nlohmann::json j = sweep_json(so, pts);
+  if (o.json == "-") std::cout << j.dump(2) << '\n';
+  if (json_file.is_open()) {
+    json_file << j.dump(2) << '\n';
+    json_file.close();
+    if (!json_file) throw RunError("--json: " + o.json + ": write failed");
+  }
+  if (!o.quiet) print_table(o.json == "-" || o.csv == "-" ? stderr : stdout, so, pts);
+
+  if (!o.plot.empty()) {
+    fs::path csv = o.csv;
+    fs::path tmp;
+    if (o.csv.empty() || o.csv == "-") {
+      char tmpl[] = "/tmp/hybridsim-sweep-XXXXXX";
+      const int fd = mkstemp(tmpl);
+      if (fd < 0) throw RunError("--plot: cannot create a temporary CSV");
+      close(fd);
+      tmp = csv = tmpl;
+      std::ofstream f(tmp);
+      write_sweep_csv(f, pts);
+    }
+    const int rc = spawn({plotter.python, plotter.tool.string(), csv.string(), o.plot}, false);
+    if (!tmp.empty()) fs::remove(tmp);
+    if (rc != 0) throw RunError("--plot: " + plotter.tool.string() + " failed (exit " + std::to_string(rc) + ")");
+    if (!o.quiet) std::fprintf(o.json == "-" || o.csv == "-" ? stderr : stdout, "  plot written to %s\n", o.plot.c_str());
+  }
+  return 0;
+}
+
+}  // namespace hybridsim::cli
