@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "json_output.hpp"
 #include "realtime_options.hpp"
 #include "hybridsim/csv_writer.hpp"
 #include "hybridsim/emulator.hpp"
@@ -32,16 +33,6 @@ class FanOut final : public FrameSink {
   std::vector<FrameSink*> sinks_;
 };
 
-void write_json(const std::string& path, const nlohmann::json& j) {
-  if (path == "-") {
-    std::cout << j.dump(2) << '\n';
-    return;
-  }
-  std::ofstream f(path);
-  if (!f) throw InputError("--json: " + path + ": cannot open for writing");
-  f << j.dump(2) << '\n';
-  if (!f) throw RunError("--json: " + path + ": write failed");
-}
 
 void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r, const Emulator& em) {
   std::fprintf(out, "hybridsim: loop %s", s.name.c_str());
@@ -101,7 +92,7 @@ int run_command(const RunOptions& o) {
   summary["theory"] = theory_json(em.spec(), theory);
   if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
   summary["lcm"] = lcm ? lcm->finish(summary) : nlohmann::json{{"enabled", false}};
-  if (!o.json.empty()) write_json(o.json, summary);
+  if (!o.json.empty()) write_json_output(o.json, summary);
   if (!o.quiet) {
     std::FILE* out = o.json == "-" || o.csv == "-" ? stderr : stdout;
     print_summary(out, em.spec(), r, em);

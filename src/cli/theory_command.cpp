@@ -1,10 +1,9 @@
 // `hybridsim theory`: the prediction alone, from the same loop flags as `run`.
-#include <fstream>
-#include <iostream>
 #include <sstream>
 
 #include "analysis_report.hpp"
 #include "commands.hpp"
+#include "json_output.hpp"
 #include "hybridsim/errors.hpp"
 #include "hybridsim/report.hpp"
 #include "hybridsim/units.hpp"
@@ -40,15 +39,7 @@ int theory_command(const TheoryCommandOptions& o) {
   nlohmann::json j;
   j["config"] = config_json(spec);
   j["theory"] = theory_json(spec, t);
-  if (!o.json.empty()) {
-    if (o.json == "-") {
-      std::cout << j.dump(2) << '\n';
-    } else {
-      std::ofstream f(o.json);
-      if (!f) throw InputError("--json: " + o.json + ": cannot open for writing");
-      f << j.dump(2) << '\n';
-    }
-  }
+  if (!o.json.empty()) write_json_output(o.json, j);
   if (!o.quiet) {
     std::FILE* out = o.json == "-" ? stderr : stdout;
     std::fprintf(out, "hybridsim theory: loop %s, frame T = %.6g s", spec.name.c_str(), spec.frame());
