@@ -72,16 +72,7 @@ int require_command(const RequireCommandOptions& o) {
   q.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
   const auto answers = required_frame_rate(q);
   const nlohmann::json j = frame_rate_json(q, answers);
-  if (!o.json.empty()) {
-    if (o.json == "-") {
-      std::cout << j.dump(2) << '\n';
-    } else {
-      std::ofstream f(o.json);
-      if (!f) throw InputError("--json: " + o.json + ": cannot open for writing");
-      f << j.dump(2) << '\n';
-      if (!f) throw RunError("--json: " + o.json + ": write failed");
-    }
-  }
+  if (!o.json.empty()) write_json_output(o.json, j);
   if (o.quiet) return 0;
   std::FILE* out = o.json == "-" ? stderr : stdout;
   const bool rel = q.damping == DampingErrorKind::Relative;
