@@ -2,12 +2,12 @@
 // damped-frequency and damping errors within a bound, and the stability limit.
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 
 #include "hybridsim/errors.hpp"
 #include "hybridsim/frame_rate.hpp"
 #include "hybridsim/units.hpp"
+#include "json_output.hpp"
 #include "sweep_options.hpp"
 
 namespace hybridsim::cli {
