@@ -4,6 +4,7 @@
 // invariants only, never on the machine's speed: on a loaded machine the identity test
 // compares the frames before the first overrun and says so.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -321,11 +322,16 @@ TEST(RealtimeCli, BadRealtimeFlagsExitTwo) {
 }
 
 TEST(RealtimeCli, SigintStopsAnEndlessRunAtAFrameBoundaryAndFlushesTheOutputs) {
-  const std::string dir = ::testing::TempDir();
+  // Per-process names: several builds' suites may run at once on one machine.
+  const std::string dir = ::testing::TempDir() + "/rt-inf-" + std::to_string(::getpid());
+  ASSERT_EQ(std::system(("mkdir -p " + dir).c_str()), 0);
   const std::string csv = dir + "/rt-inf.csv", json = dir + "/rt-inf.json", code = dir + "/rt-inf.code";
-  const std::string cmd = "timeout --preserve-status -s INT 0.7 " + std::string(HYBRIDSIM_CLI) +
-                          " --frame 1ms --duration inf --no-lcm -q --csv " + csv + " --json " + json +
-                          " >/dev/null 2>&1; echo $? >" + code;
+  // The signal goes only once frames are being written (the run has started and its
+  // handlers are in place), however slowly a loaded machine starts the process.
+  const std::string cmd = "sh -c '" + std::string(HYBRIDSIM_CLI) + " --frame 1ms --duration inf --no-lcm -q --csv " + csv +
+                          " --json " + json + " >/dev/null 2>&1 & pid=$!; i=0; " +
+                          "while [ \"$(cat " + csv + " 2>/dev/null | wc -l)\" -lt 50 ] && [ $i -lt 600 ]; do sleep 0.05; i=$((i+1)); done; " +
+                          "kill -INT $pid; wait $pid; echo $? >" + code + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   EXPECT_EQ(std::stoi(slurp(code)), 0);
   const auto j = nlohmann::json::parse(slurp(json));
