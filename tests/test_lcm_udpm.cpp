@@ -3,6 +3,7 @@
 // A stock lcm-logger records real-time runs at 1 kHz and 10 kHz, no frame lost, and
 // `hybridsim analyze` on its log reproduces each run's own measurement.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <thread>
 
@@ -111,6 +112,23 @@ TEST(LcmUdpm, AnUnreachableMulticastRouteIsAClearError) {
   EXPECT_EQ(ns.code, 20) << err;  // 2: bad --lcm-url; 0: --no-lcm runs on
   EXPECT_NE(err.find("hybridsim: error: --lcm-url"), std::string::npos) << err;
   EXPECT_NE(err.find("--no-lcm"), std::string::npos) << err;
+}
+
+TEST(LcmUdpm, DefaultTelemetryWithoutAMulticastRouteWarnsAndTheLoopRunsOn) {
+  // The README's main command publishes on LCM's default URL; a machine that cannot open
+  // it must still run the loop (only an explicit --lcm-url is fatal).
+  const std::string dir = lcmtest::temp_dir();
+  const auto ns = lcmtest::run_in_netns([&] {
+    if (std::system("ip route del 224.0.0.0/4 dev lo") != 0) return 3;
+    const std::string cmd = "env -u LCM_DEFAULT_URL " + std::string(HYBRIDSIM_CLI) +
+                            " --clock realtime --frame 10ms --duration 0.2s -q 2>" + dir + "/err-default";
+    const int st = std::system(cmd.c_str());
+    return WIFEXITED(st) ? WEXITSTATUS(st) : 100;
+  });
+  if (!ns.permitted) GTEST_SKIP() << ns.why;
+  const std::string err = slurp(dir + "/err-default");
+  EXPECT_EQ(ns.code, 0) << err;
+  EXPECT_NE(err.find("running without LCM"), std::string::npos) << err;
 }
 
 }  // namespace

@@ -80,7 +80,15 @@ int run_command(const RunOptions& o) {
   if (lcm_enabled(o.lcm, o.clock)) {
     LcmSettings ls = make_lcm_settings(o.lcm, o.clock);
     ls.ref_a = theory.a, ls.ref_zeta = theory.zeta;
-    sinks.add((lcm = std::make_unique<LcmPublisher>(ls, em, config_json(em.spec()))).get());
+    try {
+      lcm = std::make_unique<LcmPublisher>(ls, em, config_json(em.spec()));
+      sinks.add(lcm.get());
+    } catch (const InputError& e) {
+      // Telemetry the user did not ask for by URL must not stop the loop (a machine
+      // without a multicast route, say): warn and run on. A given --lcm-url stays fatal.
+      if (o.lcm.url_given) throw;
+      std::fprintf(stderr, "hybridsim: warning: %s; running without LCM\n", e.what());
+    }
   }
   const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt, o.quiet, forever);
   if (csv) csv->close();
