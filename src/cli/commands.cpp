@@ -21,7 +21,8 @@ Commands::Commands(CLI::App& app) {
       "  hybridsim --update --derivative filtered --tf 0.8ms --json -\n"
       "  hybridsim --no-sample-hold --conversion-time 100us --adc-bits 12 --adc-range 10\n"
       "  hybridsim --loop docs/examples/soft-spring.json --integrator exact\n"
-      "Other subcommands: theory (prediction only). hybridsim SUBCOMMAND --help for each.\n"
+      "Other subcommands: theory (prediction only), require (frame rate needed), sweep (error curves),\n"
+      "analyze (a recorded LCM log). hybridsim SUBCOMMAND --help for each.\n"
       "Exit codes: 0 ok, 1 the run failed (diverged, solver failure), 2 bad input.");
 
   theory_ = app.add_subcommand("theory", "Predict the loop's damping and frequency (Z-transform theory, no run)");
