@@ -34,7 +34,7 @@ class FanOut final : public FrameSink {
 };
 
 
-void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r, const Emulator& em) {
+void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r) {
   std::fprintf(out, "hybridsim: loop %s", s.name.c_str());
   if (std::isfinite(s.a)) std::fprintf(out, ", a = %.6g rad/s (%.6g Hz), zeta = %.6g", s.a, s.a / (2 * M_PI), s.zeta);
   std::fprintf(out, "\n  frame T = %.6g s", s.frame());
@@ -51,9 +51,6 @@ void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r, const E
                  static_cast<unsigned long long>(r.integrator.steps), static_cast<unsigned long long>(r.integrator.rhs_evals),
                  static_cast<unsigned long long>(r.integrator.restarts));
   std::fprintf(out, "\n  %lld frames in %.3f s wall (%.4g frames/s)\n", static_cast<long long>(r.frames), r.wall_s, r.frames_per_s);
-  const double* x = nullptr;
-  (void)x;
-  (void)em;
   if (r.adc_saturations || r.dac_saturations || r.table_out_of_range)
     std::fprintf(out, "  warning: %llu ADC saturations, %llu DAC saturations, %llu table inputs out of range\n",
                  static_cast<unsigned long long>(r.adc_saturations), static_cast<unsigned long long>(r.dac_saturations),
@@ -103,7 +100,7 @@ int run_command(const RunOptions& o) {
   if (!o.json.empty()) write_json_output(o.json, summary);
   if (!o.quiet) {
     std::FILE* out = o.json == "-" || o.csv == "-" ? stderr : stdout;
-    print_summary(out, em.spec(), r, em);
+    print_summary(out, em.spec(), r);
     if (r.timing) std::fputs(timing_text(*r.timing).c_str(), out);
     print_analysis(out, em.spec(), theory, &measured);
     print_lcm_summary(out, summary["lcm"]);
