@@ -17,4 +17,11 @@ double parse_number(const std::string& text, const std::string& flag);
 /// Shortest round-trip text of a double.
 std::string format_double(double v);
 
+/// The same with ".0" on integral values ("2.0", "0.5", "1e-07", "inf"), for messages
+/// that quote numbers from user files.
+std::string format_decimal(double v);
+
+/// `s` without leading and trailing blanks (spaces, tabs).
+std::string trim_blanks(const std::string& s);
+
 }  // namespace hybridsim

@@ -21,12 +21,6 @@ namespace hybridsim {
 
 namespace {
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t");
-  if (b == std::string::npos) return "";
-  return s.substr(b, s.find_last_not_of(" \t") - b + 1);
-}
-
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
   std::string item;
@@ -49,7 +43,7 @@ void size_run(LoopSpec& s) {
 }  // namespace
 
 std::vector<double> parse_sweep_values(const std::string& text, const std::string& flag, std::size_t max_points) {
-  const std::string t = trim(text);
+  const std::string t = trim_blanks(text);
   if (t.empty()) throw InputError(flag + ": empty value");
   std::vector<double> out;
   if (t.find(':') != std::string::npos) {
@@ -59,7 +53,7 @@ std::vector<double> parse_sweep_values(const std::string& text, const std::strin
     const double lo = parse_number(parts[0], flag + " (range start)");
     const double hi = parse_number(parts[1], flag + " (range end)");
     if (lo > hi) throw InputError(flag + ": bad range '" + text + "': start > end");
-    std::string step_text = trim(parts[2]);
+    std::string step_text = trim_blanks(parts[2]);
     const bool geometric = !step_text.empty() && (step_text[0] == 'x' || step_text[0] == '*');
     if (geometric) step_text = step_text.substr(1);
     const double step = parse_number(step_text, flag + " (range step)");
@@ -85,7 +79,7 @@ std::vector<double> parse_sweep_values(const std::string& text, const std::strin
     }
   } else {
     for (const auto& item : split(t, ',')) {
-      if (trim(item).empty()) throw InputError(flag + ": empty item in list '" + text + "'");
+      if (trim_blanks(item).empty()) throw InputError(flag + ": empty item in list '" + text + "'");
       out.push_back(parse_number(item, flag));
     }
     if (out.size() > max_points) throw InputError(flag + ": more than " + std::to_string(max_points) + " values");

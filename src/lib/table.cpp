@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "hybridsim/errors.hpp"
+#include "hybridsim/units.hpp"
 
 namespace hybridsim {
 
@@ -20,15 +21,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// Relative tolerance on the cell widths for an axis to count as uniform.
 constexpr double kUniformTol = 1e-12;
 
-/// Shortest round-trip text of a number, with ".0" on integral values ("2.0", "0.5",
-/// "1e-07", "inf", "nan").
-std::string fmt(double v) {
-  char buf[64];
-  auto res = std::to_chars(buf, buf + sizeof buf, v);
-  std::string s(buf, res.ptr);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
+std::string fmt(double v) { return format_decimal(v); }
 
 std::string squote(const std::string& s) { return "'" + s + "'"; }
 

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "hybridsim/errors.hpp"
+#include "hybridsim/units.hpp"
 
 namespace hybridsim {
 
@@ -26,14 +27,7 @@ namespace {
 
 using json = nlohmann::json;
 
-/// Shortest round-trip text of a number, ".0" on integral values (as in table.cpp).
-std::string fmt(double v) {
-  char buf[64];
-  auto res = std::to_chars(buf, buf + sizeof buf, v);
-  std::string s(buf, res.ptr);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
+std::string fmt(double v) { return format_decimal(v); }
 
 std::string squote(std::string_view s) { return "'" + std::string(s) + "'"; }
 

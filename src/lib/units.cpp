@@ -12,15 +12,9 @@ namespace hybridsim {
 
 namespace {
 
-std::string trim(const std::string& s) {
-  const auto b = s.find_first_not_of(" \t");
-  if (b == std::string::npos) return "";
-  return s.substr(b, s.find_last_not_of(" \t") - b + 1);
-}
-
 // Splits "1.6ms" into 1.6 and "ms"; throws when the number part is missing or bad.
 std::pair<double, std::string> split(const std::string& text, const std::string& flag) {
-  const std::string t = trim(text);
+  const std::string t = trim_blanks(text);
   if (t.empty()) throw InputError(flag + ": empty value");
   double v = 0;
   const char* b = t.data();
@@ -28,7 +22,7 @@ std::pair<double, std::string> split(const std::string& text, const std::string&
   auto r = std::from_chars(b, e, v);
   if (r.ec != std::errc() || r.ptr == b) throw InputError(flag + ": '" + text + "' is not a number with a unit");
   if (!std::isfinite(v)) throw InputError(flag + ": '" + text + "' is not finite");
-  return {v, trim(std::string(r.ptr, e))};
+  return {v, trim_blanks(std::string(r.ptr, e))};
 }
 
 }  // namespace
@@ -40,7 +34,7 @@ double parse_number(const std::string& text, const std::string& flag) {
 }
 
 double parse_duration(const std::string& text, const std::string& flag, bool allow_inf) {
-  const std::string t = trim(text);
+  const std::string t = trim_blanks(text);
   if (allow_inf && (t == "inf" || t == "infinity")) return std::numeric_limits<double>::infinity();
   auto [v, unit] = split(text, flag);
   static const std::vector<std::pair<std::string, double>> units = {
@@ -59,6 +53,18 @@ double parse_frequency(const std::string& text, const std::string& flag) {
   for (const auto& [name, scale] : units)
     if (unit == name) return v * scale;
   throw InputError(flag + ": unknown unit '" + unit + "' in '" + text + "' (use Hz, kHz or rad/s)");
+}
+
+std::string trim_blanks(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(" \t") - b + 1);
+}
+
+std::string format_decimal(double v) {
+  std::string s = format_double(v);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
 }
 
 std::string format_double(double v) {
