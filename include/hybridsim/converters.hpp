@@ -12,7 +12,7 @@ namespace hybridsim {
 class Quantizer {
  public:
   Quantizer(int bits, double range);
-  double operator()(double v) { return bits_ == 0 ? v : quantize(v); }
+  double operator()(double v) { return bits_ > 0 ? quantize(v) : v; }
   double lsb() const { return lsb_; }
   bool enabled() const { return bits_ > 0; }
   std::uint64_t saturations() const { return saturations_; }
@@ -30,6 +30,8 @@ class Adc {
   Adc(int bits, double range, double noise_rms, std::uint64_t seed);
   double convert(double v) { return noise_rms_ > 0 ? convert_noisy(v) : q_(v); }
   const Quantizer& quantizer() const { return q_; }
+  /// False: convert() returns its input unchanged.
+  bool alters() const { return noise_rms_ > 0 || q_.enabled(); }
 
  private:
   double convert_noisy(double v);

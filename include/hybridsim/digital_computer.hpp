@@ -21,13 +21,29 @@ class DigitalComputer {
 
   /// Latches and converts channel k: `raw` is the channel's variable, `feed` what the ADC
   /// is fed (raw, or raw + h v' with analog/filtered updating).
-  void sample(std::size_t k, double raw, double feed);
+  void sample(std::size_t k, double raw, double feed) {
+    raw_[k] = raw;
+    word_[k] = adc_.convert(feed);
+  }
+  /// sample() of channels[i] with raw[i], feed[i], for i < count (one instant's latch).
+  void sample(const std::size_t* channels, std::size_t count, const double* raw, const double* feed) {
+    if (!adc_plain_) {
+      for (std::size_t i = 0; i < count; ++i) sample(channels[i], raw[i], feed[i]);
+      return;
+    }
+    double* r = raw_.data();
+    double* w = word_.data();
+    for (std::size_t i = 0; i < count; ++i) {
+      r[channels[i]] = raw[i];
+      w[channels[i]] = feed[i];  // no noise, no quantization: the word is the feed
+    }
+  }
   /// Forms frame n's function outputs from its samples. Throws RunError naming the frame,
   /// function and input when a table input is NaN (a divergent loop), so that a NaN
   /// never reaches a DAC.
   void compute(std::int64_t n);
   /// The DAC words computed in frame n (all zero for n < 0: the DAC holds 0 at start).
-  const double* outputs(std::int64_t n) const;
+  const double* outputs(std::int64_t n) const { return n < 0 ? zeros_.data() : out_[n & 1].data(); }
 
   std::size_t channels() const { return raw_.size(); }
   std::size_t functions() const { return cursors_.size(); }
@@ -42,14 +58,23 @@ class DigitalComputer {
   std::uint64_t table_out_of_range() const;
 
  private:
+  /// A function's inputs as channel indices, flattened from the spec for the frame loop.
+  struct Inputs {
+    std::size_t count = 0;
+    std::size_t channel[FunctionTable::kMaxInputs] = {};
+  };
+  [[noreturn]] void diverged(std::int64_t n, std::size_t j, const double* in, double value) const;
+
   const LoopSpec& spec_;
   Adc adc_;
   std::vector<Quantizer> dac_q_;
   std::vector<TableCursor> cursors_;
-  std::vector<double> raw_, word_, upd_, prev_word_, fn_, in_;
+  std::vector<Inputs> inputs_;
+  std::vector<double> raw_, word_, upd_, prev_word_, fn_;
   std::vector<double> out_[2];
   std::vector<double> zeros_;
   bool digital_update_;
+  bool adc_plain_;  // the ADC neither adds noise nor quantizes
   double digital_gain_ = 0;  // h / T of the backward difference
 };
 

@@ -17,6 +17,8 @@
 
 namespace hybridsim {
 
+class ExactIntegrator;
+
 /// What one frame did, handed to a FrameSink after the frame. Pointers are valid only
 /// during the call.
 struct FrameRecord {
@@ -94,9 +96,9 @@ class Emulator {
   // --- The two halves of a frame. step() runs them in order on one thread; the real-time
   // runner (realtime_runner.hpp) runs the analog half on one thread and the digital half
   // on another, in the same order of operations, so both give the same numbers.
-  /// Analog half: the ADC feeds of `events`' Sample events at time t from the current
-  /// analog state, just before any DAC change at t: raw[i], feed[i] for the i-th Sample
-  /// event (in order).
+  /// Analog half: the ADC feeds of `events`' Sample events at the integrator's current
+  /// time (t, just before any DAC change at t): raw[i], feed[i] for the i-th Sample event
+  /// (in order).
   void analog_sample(double t, const std::vector<FrameEvent>& events, double* raw, double* feed);
   AnalogIntegrator& integrator() { return *integrator_; }
   /// Digital half: the digital computer (sample() the latched values, then compute()).
@@ -108,7 +110,26 @@ class Emulator {
   FrameSchedule schedule_;
   std::unique_ptr<DigitalComputer> digital_;
   std::unique_ptr<AnalogIntegrator> integrator_;
-  std::vector<double> xdot_, x_frame_;
+  ExactIntegrator* exact_ = nullptr;  ///< integrator_ when it is the exact one
+
+  /// The schedule's instants flattened once for the frame loop.
+  struct InstantPlan {
+    std::vector<std::size_t> channels;  ///< channels latched here, in order
+    bool dac = false;                   ///< the DACs change here (after the samples)
+    bool compute_after = false;
+  };
+  std::vector<InstantPlan> plan_;
+  /// One frame, generic over how the integrator is called (virtually, or the exact
+  /// integrator inlined at a fixed size): one body, so every path does the same thing.
+  struct FrameLoop;
+  FrameLoop frame_loop();
+  template <class Integ>
+  void step_with(const FrameLoop& loop, Integ& integ, FrameSink* sink, const TraceFn& trace);
+  template <class Integ>
+  void run_frames(Integ& integ, FrameSink* sink, const TraceFn& trace);
+  void run_exact_frames(FrameSink* sink, const TraceFn& trace);
+
+  std::vector<double> x_frame_, raw_, feed_;
   std::int64_t frame_ = 0;
 };
 

@@ -38,6 +38,12 @@ class AnalogIntegrator {
   virtual const double* state() const = 0;
   /// DAC outputs the analog side currently sees.
   virtual const double* dac() const = 0;
+  /// What ADC channels read at the current time, before any DAC change here: raw[i] is
+  /// channel channels[i]'s variable, feed[i] what its ADC is fed (raw, or raw + h v' with
+  /// analog or filtered rate updating). The integrator answers because it alone knows
+  /// its full state (the exact one carries the DAC and input generator in it).
+  virtual void read_channels(const std::size_t* channels, std::size_t count, double* raw,
+                             double* feed) = 0;
   virtual double time() const = 0;
   virtual IntegratorStats stats() const = 0;
 };

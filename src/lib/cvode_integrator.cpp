@@ -23,6 +23,7 @@ class CvodeIntegrator final : public AnalogIntegrator {
     n_ = model.states();
     y_ = N_VNew_Serial(static_cast<sunindextype>(n_), ctx_);
     u_.assign(model.dacs(), 0.0);
+    xdot_.assign(n_, 0.0);
     const bool adams = solver.method == SolverSpec::Method::Adams;
     mem_ = CVodeCreate(adams ? CV_ADAMS : CV_BDF, ctx_);
     if (!mem_ || !y_) throw RunError("cvode: out of memory");
@@ -73,6 +74,18 @@ class CvodeIntegrator final : public AnalogIntegrator {
   void set_dac(const double* u) override {
     for (std::size_t j = 0; j < u_.size(); ++j) u_[j] = u[j];
     reinit();
+  }
+
+  void read_channels(const std::size_t* channels, std::size_t count, double* raw, double* feed) override {
+    const double* x = state();
+    // One derivative serves every channel latched at this instant; it sees the DAC value
+    // still held (samples come before a DAC change at the same instant).
+    const bool updating = model_.analog_horizon() != 0.0;
+    if (updating && count) model_.derivative(t_, x, u_.data(), xdot_.data());
+    for (std::size_t i = 0; i < count; ++i) {
+      raw[i] = model_.channel_value(channels[i], x);
+      feed[i] = updating ? model_.adc_feed(channels[i], x, xdot_.data()) : raw[i];
+    }
   }
 
   const double* state() const override { return N_VGetArrayPointer(y_); }
@@ -139,7 +152,7 @@ class CvodeIntegrator final : public AnalogIntegrator {
   SUNLinearSolver ls_ = nullptr;
   SUNMatrix A_ = nullptr;
   std::size_t n_ = 0;
-  std::vector<double> u_;
+  std::vector<double> u_, xdot_;
   double t_ = 0;
   std::uint64_t steps_done_ = 0, rhs_done_ = 0, restarts_ = 0;
   double last_restart_t_ = -1;

@@ -9,28 +9,27 @@ namespace hybridsim {
 DigitalComputer::DigitalComputer(const LoopSpec& spec)
     : spec_(spec),
       adc_(spec.adc.bits, spec.adc.range, spec.adc.noise_rms, spec.adc.seed),
-      digital_update_(spec.update.enabled && spec.update.derivative == Derivative::Digital) {
+      digital_update_(spec.update.enabled && spec.update.derivative == Derivative::Digital),
+      adc_plain_(!adc_.alters()) {
   const std::size_t nch = spec.channels.size(), m = spec.functions.size();
   raw_.assign(nch, 0.0);
   word_.assign(nch, 0.0);
   upd_.assign(nch, 0.0);
   prev_word_.assign(nch, 0.0);
   fn_.assign(m, 0.0);
-  in_.assign(FunctionTable::kMaxInputs, 0.0);
   out_[0].assign(m, 0.0);
   out_[1].assign(m, 0.0);
   zeros_.assign(m, 0.0);
   cursors_.reserve(m);
   for (const auto& f : spec.functions) {
     cursors_.emplace_back(f.table);
+    Inputs in;
+    in.count = f.inputs.size();
+    for (std::size_t i = 0; i < in.count; ++i) in.channel[i] = f.inputs[i];
+    inputs_.push_back(in);
     dac_q_.emplace_back(spec.dac.bits, spec.dac.range);
   }
   if (digital_update_) digital_gain_ = spec.horizon() / spec.frame();
-}
-
-void DigitalComputer::sample(std::size_t k, double raw, double feed) {
-  raw_[k] = raw;
-  word_[k] = adc_.convert(feed);
 }
 
 void DigitalComputer::compute(std::int64_t n) {
@@ -47,25 +46,28 @@ void DigitalComputer::compute(std::int64_t n) {
     for (std::size_t k = 0; k < nch; ++k) upd_[k] = word_[k];
   }
   double* out = out_[n & 1].data();
-  for (std::size_t j = 0; j < cursors_.size(); ++j) {
-    const auto& f = spec_.functions[j];
-    for (std::size_t i = 0; i < f.inputs.size(); ++i) {
-      const double v = upd_[f.inputs[i]];
-      if (std::isnan(v))
-        throw RunError("frame " + std::to_string(n) + ": input '" + spec_.channels[f.inputs[i]].name +
-                       "' of function '" + f.table.name() + "' is NaN (the loop diverged)");
-      in_[i] = v;
-    }
-    fn_[j] = cursors_[j].evaluate(in_.data());
-    if (!std::isfinite(fn_[j]))
-      throw RunError("frame " + std::to_string(n) + ": function '" + f.table.name() + "' gave " +
-                     (std::isnan(fn_[j]) ? "NaN" : "an infinite value") + " (the loop diverged)");
-    out[j] = dac_q_[j](fn_[j]);
+  const std::size_t m = cursors_.size();
+  for (std::size_t j = 0; j < m; ++j) {
+    const Inputs& f = inputs_[j];
+    double in[FunctionTable::kMaxInputs];
+    for (std::size_t i = 0; i < f.count; ++i) in[i] = upd_[f.channel[i]];
+    // A NaN input gives a NaN value, so one finiteness test guards both.
+    const double v = cursors_[j].evaluate(in);
+    if (!std::isfinite(v)) [[unlikely]]
+      diverged(n, j, in, v);
+    fn_[j] = v;
+    out[j] = dac_q_[j](v);
   }
 }
 
-const double* DigitalComputer::outputs(std::int64_t n) const {
-  return n < 0 ? zeros_.data() : out_[n & 1].data();
+void DigitalComputer::diverged(std::int64_t n, std::size_t j, const double* in, double value) const {
+  const auto& f = spec_.functions[j];
+  for (std::size_t i = 0; i < f.inputs.size(); ++i)
+    if (std::isnan(in[i]))
+      throw RunError("frame " + std::to_string(n) + ": input '" + spec_.channels[f.inputs[i]].name +
+                     "' of function '" + f.table.name() + "' is NaN (the loop diverged)");
+  throw RunError("frame " + std::to_string(n) + ": function '" + f.table.name() + "' gave " +
+                 (std::isnan(value) ? "NaN" : "an infinite value") + " (the loop diverged)");
 }
 
 std::uint64_t DigitalComputer::dac_saturations() const {

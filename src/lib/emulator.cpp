@@ -1,8 +1,10 @@
 #include "hybridsim/emulator.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 
+#include "exact_integrator.hpp"
 #include "hybridsim/errors.hpp"
 
 namespace hybridsim {
@@ -12,95 +14,168 @@ const LoopSpec& validated(const LoopSpec& s) {
   validate(s);
   return s;
 }
+
+/// Any integrator, through its virtual interface.
+struct AnyIntegrator {
+  AnalogIntegrator& i;
+  void read(const std::size_t* ch, std::size_t n, double* raw, double* feed) { i.read_channels(ch, n, raw, feed); }
+  void set_dac(const double* u) { i.set_dac(u); }
+  void advance(double t, std::size_t segment) { i.advance(t, segment); }
+  const double* state() const { return i.state(); }
+};
+
+/// The exact integrator with the size of its state known at compile time: the same
+/// arithmetic as through AnyIntegrator, inlined and unrolled.
+template <std::size_t Z>
+struct FixedExact {
+  ExactIntegrator& e;
+  void read(const std::size_t* ch, std::size_t n, double* raw, double* feed) {
+    e.read_channels_fixed<Z>(ch, n, raw, feed);
+  }
+  void set_dac(const double* u) { e.set_dac(u); }
+  void advance(double t, std::size_t segment) { e.advance_fixed<Z>(t, segment); }
+  const double* state() const { return e.state(); }
+};
 }  // namespace
 
 Emulator::Emulator(LoopSpec spec) : spec_(std::move(spec)), model_(validated(spec_)), schedule_(spec_) {
-  xdot_.assign(model_.states(), 0.0);
   x_frame_.assign(model_.states(), 0.0);
+  std::size_t widest = 0;
+  for (const FrameInstant& in : schedule_.instants()) {
+    InstantPlan p;
+    for (const FrameEvent& ev : in.events) {
+      if (ev.kind == FrameEvent::Kind::Sample) p.channels.push_back(ev.channel);
+      if (ev.kind == FrameEvent::Kind::Dac) p.dac = true;
+    }
+    p.compute_after = in.compute_after;
+    widest = std::max(widest, p.channels.size());
+    plan_.push_back(std::move(p));
+  }
+  raw_.assign(widest, 0.0);
+  feed_.assign(widest, 0.0);
 }
 
 Emulator::~Emulator() = default;
 
 void Emulator::start() {
   digital_ = std::make_unique<DigitalComputer>(spec_);
-  integrator_ = spec_.solver.integrator == SolverSpec::Integrator::Exact
-                    ? make_exact_integrator(model_, spec_, schedule_)
-                    : make_cvode_integrator(model_, spec_.solver, schedule_);
+  exact_ = nullptr;
+  if (spec_.solver.integrator == SolverSpec::Integrator::Exact) {
+    auto e = std::make_unique<ExactIntegrator>(model_, spec_, schedule_);
+    exact_ = e.get();
+    integrator_ = std::move(e);
+  } else {
+    integrator_ = make_cvode_integrator(model_, spec_.solver, schedule_);
+  }
   integrator_->start(0.0, model_.initial_state().data(), digital_->outputs(-1));
   frame_ = 0;
 }
 
-void Emulator::analog_sample(double t, const std::vector<FrameEvent>& events, double* raw, double* feed) {
-  const double* x = integrator_->state();
-  const bool need_derivative = model_.analog_horizon() != 0.0;
-  bool have_derivative = false;
-  std::size_t i = 0;
-  for (const FrameEvent& ev : events) {
-    if (ev.kind != FrameEvent::Kind::Sample) continue;
-    // Sampled just before any DAC change at this instant: the derivative sees the DAC
-    // value still held.
-    if (need_derivative && !have_derivative) {
-      model_.derivative(t, x, integrator_->dac(), xdot_.data());
-      have_derivative = true;
-    }
-    raw[i] = model_.channel_value(ev.channel, x);
-    feed[i] = need_derivative ? model_.adc_feed(ev.channel, x, xdot_.data()) : raw[i];
-    ++i;
+void Emulator::analog_sample(double /*t*/, const std::vector<FrameEvent>& events, double* raw, double* feed) {
+  std::size_t channels[64];
+  std::vector<std::size_t> many;
+  std::size_t* ch = channels;
+  std::size_t count = 0;
+  for (const FrameEvent& ev : events) count += ev.kind == FrameEvent::Kind::Sample;
+  if (count > 64) {
+    many.resize(count);
+    ch = many.data();
   }
+  std::size_t i = 0;
+  for (const FrameEvent& ev : events)
+    if (ev.kind == FrameEvent::Kind::Sample) ch[i++] = ev.channel;
+  integrator_->read_channels(ch, count, raw, feed);
 }
 
-void Emulator::step(FrameSink* sink, const TraceFn& trace) {
+/// What the frame body touches, taken once per run into locals: the compiler can keep
+/// them in registers across the digital computer's calls (members would be reloaded).
+struct Emulator::FrameLoop {
+  const InstantPlan* plan;
+  std::size_t instants;
+  DigitalComputer* digital;
+  double* raw;
+  double* feed;
+  double* x_frame;
+  std::size_t state_bytes;
+  int dac_lag;
+};
+
+Emulator::FrameLoop Emulator::frame_loop() {
+  return {plan_.data(), plan_.size(), digital_.get(), raw_.data(), feed_.data(),
+          x_frame_.data(), model_.states() * sizeof(double), schedule_.dac_lag()};
+}
+
+template <class Integ>
+[[gnu::always_inline]] inline void Emulator::step_with(const FrameLoop& L, Integ& integ, FrameSink* sink,
+                                                       const TraceFn& trace) {
   const std::int64_t n = frame_;
-  const auto& instants = schedule_.instants();
-  const std::size_t N = model_.states();
-  double raw[64], feed[64];
-  for (std::size_t i = 0; i < instants.size(); ++i) {
-    const double t = schedule_.time(n, i);
-    if (i == 0 && sink) std::memcpy(x_frame_.data(), integrator_->state(), N * sizeof(double));
-    const auto& events = instants[i].events;
+  DigitalComputer& dig = *L.digital;
+  for (std::size_t i = 0; i < L.instants; ++i) {
+    const InstantPlan& p = L.plan[i];
+    if (i == 0 && sink) std::memcpy(L.x_frame, integ.state(), L.state_bytes);
     // Samples come before the DAC event at the same instant (FrameSchedule's order).
-    std::size_t nsamples = 0;
-    for (const FrameEvent& ev : events) nsamples += ev.kind == FrameEvent::Kind::Sample;
-    if (nsamples) {
-      std::vector<double> big_raw, big_feed;
-      double* r = raw;
-      double* f = feed;
-      if (nsamples > 64) {
-        big_raw.resize(nsamples);
-        big_feed.resize(nsamples);
-        r = big_raw.data();
-        f = big_feed.data();
-      }
-      analog_sample(t, events, r, f);
-      std::size_t k = 0;
-      for (const FrameEvent& ev : events) {
-        if (ev.kind != FrameEvent::Kind::Sample) continue;
-        digital_->sample(ev.channel, r[k], f[k]);
-        if (trace) trace({TraceEvent::Kind::Sample, t, n, ev.channel, f[k]});
-        ++k;
-      }
+    const std::size_t count = p.channels.size();
+    if (count) {
+      const std::size_t* ch = p.channels.data();
+      integ.read(ch, count, L.raw, L.feed);
+      dig.sample(ch, count, L.raw, L.feed);
+      if (trace)
+        for (std::size_t k = 0; k < count; ++k)
+          trace({TraceEvent::Kind::Sample, schedule_.time(n, i), n, ch[k], L.feed[k]});
     }
-    for (const FrameEvent& ev : events) {
-      if (ev.kind != FrameEvent::Kind::Dac) continue;
-      const double* u = digital_->outputs(n - schedule_.dac_lag());
-      integrator_->set_dac(u);
+    if (p.dac) {
+      const double* u = dig.outputs(n - L.dac_lag);
+      integ.set_dac(u);
       if (trace) {
-        trace({TraceEvent::Kind::Dac, t, n, 0, u[0]});
+        trace({TraceEvent::Kind::Dac, schedule_.time(n, i), n, 0, u[0]});
         trace({TraceEvent::Kind::Restart, integrator_->stats().last_restart_t, n, 0, 0});
       }
     }
-    if (instants[i].compute_after) digital_->compute(n);
-    integrator_->advance(schedule_.time(n, i + 1), i);
+    if (p.compute_after) dig.compute(n);
+    integ.advance(schedule_.time(n, i + 1), i);
   }
   frame_ = n + 1;
   if (sink) {
     FrameRecord r;
     r.frame = n;
     r.t = schedule_.frame_start(n);
-    r.state = x_frame_.data();
-    r.digital = digital_.get();
-    r.dac = digital_->outputs(n - schedule_.dac_lag());
+    r.state = L.x_frame;
+    r.digital = &dig;
+    r.dac = dig.outputs(n - L.dac_lag);
     sink->on_frame(r);
+  }
+}
+
+void Emulator::step(FrameSink* sink, const TraceFn& trace) {
+  AnyIntegrator integ{*integrator_};
+  step_with(frame_loop(), integ, sink, trace);
+}
+
+template <class Integ>
+void Emulator::run_frames(Integ& integ, FrameSink* sink, const TraceFn& trace) {
+  const FrameLoop L = frame_loop();
+  const std::int64_t frames = spec_.frames();
+  while (frame_ < frames) step_with(L, integ, sink, trace);
+}
+
+void Emulator::run_exact_frames(FrameSink* sink, const TraceFn& trace) {
+  // The common small loops (the paper's has z = [x, x', u]) at a fixed size.
+  auto fixed = [&]<std::size_t Z>() {
+    FixedExact<Z> integ{*exact_};
+    run_frames(integ, sink, trace);
+  };
+  switch (exact_->size()) {
+    case 2: return fixed.operator()<2>();
+    case 3: return fixed.operator()<3>();
+    case 4: return fixed.operator()<4>();
+    case 5: return fixed.operator()<5>();
+    case 6: return fixed.operator()<6>();
+    case 7: return fixed.operator()<7>();
+    case 8: return fixed.operator()<8>();
+    default: {
+      AnyIntegrator integ{*integrator_};
+      run_frames(integ, sink, trace);
+    }
   }
 }
 
@@ -119,10 +194,14 @@ RunStats Emulator::stats() const {
 RunStats Emulator::run(FrameSink* sink, const TraceFn& trace) {
   const auto t0 = std::chrono::steady_clock::now();
   start();
-  const std::int64_t frames = spec_.frames();
   std::string error;
   try {
-    while (frame_ < frames) step(sink, trace);
+    if (exact_) {
+      run_exact_frames(sink, trace);
+    } else {
+      AnyIntegrator integ{*integrator_};
+      run_frames(integ, sink, trace);
+    }
   } catch (const RunError& e) {
     error = e.what();
   }

@@ -322,6 +322,11 @@ namespace {
 
 [[gnu::always_inline]] inline std::size_t TableCursor::locate(std::size_t a, double v) {
   const Axis& ax = axis_[a];
+  const double* bp = ax.bp;
+  // Most frames stay in the last frame's cell; a value inside a cell is inside the range,
+  // so no range count can be missed by answering first.
+  const std::size_t last = cell_[a];
+  if (v >= bp[last] && v < bp[last + 1]) return last;
   if (v < ax.lo) {
     ++below_[a];
     return 0;
@@ -331,7 +336,6 @@ namespace {
     return ax.last_cell;
   }
   // Here lo <= v < hi, so every search below stays inside [0, last_cell].
-  const double* bp = ax.bp;
   if (ax.uniform) {
     // (v - lo) * inv_step is in [0, n-1]: the signed conversion is the cheap one.
     std::size_t i = static_cast<std::size_t>(static_cast<std::int64_t>((v - ax.lo) * ax.inv_step));
@@ -342,9 +346,7 @@ namespace {
     while (v >= bp[i + 1]) ++i;
     return i;
   }
-  const std::size_t i = cell_[a];
-  if (v >= bp[i] && v < bp[i + 1]) return i;
-  return walk_cell(bp, i, ax.last_cell, v);
+  return walk_cell(bp, last, ax.last_cell, v);
 }
 
 template <std::size_t D, bool Clamp>
