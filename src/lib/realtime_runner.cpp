@@ -296,17 +296,18 @@ class AnalogThread {
       nanosleep(&ts, nullptr);
     }
     LatchSlot& L = sh_.latch[static_cast<std::size_t>(m) % kRing];
+    // Seqlock writer: the mark, then release stores of the data (a reader that sees any
+    // new word then sees the mark on its re-check), then the frame number.
     L.frame.store(kWriting, relaxed);
-    std::atomic_thread_fence(release);
     for (std::size_t j = 0; j < sh_.S; ++j) {
-      L.raw[j].store(raw_[j], relaxed);
-      L.feed[j].store(feed_[j], relaxed);
+      L.raw[j].store(raw_[j], release);
+      L.feed[j].store(feed_[j], release);
     }
-    for (std::size_t j = 0; j < sh_.N; ++j) L.x[j].store(x_[j], relaxed);
-    for (std::size_t j = 0; j < sh_.M; ++j) L.u[j].store(u_[j], relaxed);
-    L.sampled.store(sampled, relaxed);
-    L.sample_ns.store(sample_ns, relaxed);
-    L.wall_ns.store(mono_ns(), relaxed);
+    for (std::size_t j = 0; j < sh_.N; ++j) L.x[j].store(x_[j], release);
+    for (std::size_t j = 0; j < sh_.M; ++j) L.u[j].store(u_[j], release);
+    L.sampled.store(sampled, release);
+    L.sample_ns.store(sample_ns, release);
+    L.wall_ns.store(mono_ns(), release);
     L.frame.store(m, release);
     sh_.latch_futex.bump();
   }
@@ -370,10 +371,9 @@ class AnalogThread {
     now = mono_ns();
     if (n >= sh_.opt.startup_grace) sh_.lag_hist.add(static_cast<double>(now - deadline) * 1e-3);
     AppliedSlot& A = sh_.applied[static_cast<std::size_t>(m) % kRing];
-    A.event.store(kWriting, relaxed);
-    std::atomic_thread_fence(release);
-    for (std::size_t j = 0; j < sh_.M; ++j) A.u[j].store(dac_[j], relaxed);
-    A.result.store(which, relaxed);
+    A.event.store(kWriting, relaxed);  // seqlock writer, as publish_latch
+    for (std::size_t j = 0; j < sh_.M; ++j) A.u[j].store(dac_[j], release);
+    A.result.store(which, release);
     A.event.store(m, release);
     sh_.applied_futex.bump();
     return true;
@@ -510,14 +510,16 @@ class DigitalThread {
       const auto seen = sh_.latch_futex.read();
       const std::int64_t f1 = L.frame.load(acquire);
       if (f1 == m) {
+        // Seqlock reader: acquire loads of the data, so that a word from a newer write
+        // makes the re-check see that write's mark. (No fences: ThreadSanitizer does not
+        // model std::atomic_thread_fence; on x86 both forms are plain moves.)
         for (std::size_t j = 0; j < sh_.S; ++j) {
-          raw_[j] = L.raw[j].load(relaxed);
-          feed_[j] = L.feed[j].load(relaxed);
+          raw_[j] = L.raw[j].load(acquire);
+          feed_[j] = L.feed[j].load(acquire);
         }
-        for (std::size_t j = 0; j < sh_.N; ++j) x_[j] = L.x[j].load(relaxed);
-        sampled_ = L.sampled.load(relaxed);
-        sample_ns_ = L.sample_ns.load(relaxed);
-        std::atomic_thread_fence(acquire);
+        for (std::size_t j = 0; j < sh_.N; ++j) x_[j] = L.x[j].load(acquire);
+        sampled_ = L.sampled.load(acquire);
+        sample_ns_ = L.sample_ns.load(acquire);
         if (L.frame.load(relaxed) == m) return true;
       }
       if (f1 > m) throw RunError("real time: the sample latch of frame " + std::to_string(m) + " was overwritten");
@@ -559,8 +561,7 @@ class DigitalThread {
       const auto seen = sh_.applied_futex.read();
       const std::int64_t e1 = A.event.load(acquire);
       if (e1 == k) {
-        for (std::size_t j = 0; j < sh_.M; ++j) u_[j] = A.u[j].load(relaxed);
-        std::atomic_thread_fence(acquire);
+        for (std::size_t j = 0; j < sh_.M; ++j) u_[j] = A.u[j].load(acquire);  // seqlock reader
         if (A.event.load(relaxed) == k) break;
       }
       if (e1 > k) throw RunError("real time: the DAC report of frame " + std::to_string(k) + " was overwritten");
@@ -601,7 +602,7 @@ class DigitalThread {
   Timing last_timing_;
 };
 
-std::string errno_text() { return std::strerror(errno); }
+[[maybe_unused]] std::string errno_text() { return std::strerror(errno); }
 
 }  // namespace
 
