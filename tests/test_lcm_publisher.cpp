@@ -43,29 +43,34 @@ struct Received {
   std::vector<frame_t> frames;
   std::vector<frame_batch_t> batches;
   std::vector<run_t> runs;
-  void on_frame(const lcm::ReceiveBuffer*, const std::string&, const frame_t* m) { frames.push_back(*m); }
-  void on_batch(const lcm::ReceiveBuffer*, const std::string&, const frame_batch_t* m) { batches.push_back(*m); }
-  void on_run(const lcm::ReceiveBuffer*, const std::string&, const run_t* m) { runs.push_back(*m); }
 };
 
-// Under UBSan, LCM's own C++ dispatch (lcm-cpp-impl.hpp:88, cb_func) reports a misaligned
-// subscription pointer when these memq round trips are handled; the release suite runs
-// them. Not yet explained (issue 5): skipped under the sanitizers, not hidden.
-#if defined(__SANITIZE_ADDRESS__)
-#define HYBRIDSIM_SKIP_MEMQ_ROUND_TRIP_UNDER_SANITIZERS() \
-  GTEST_SKIP() << "memq round trip: LCM's C++ dispatch trips UBSan (lcm-cpp-impl.hpp:88); runs in the release suite"
-#else
-#define HYBRIDSIM_SKIP_MEMQ_ROUND_TRIP_UNDER_SANITIZERS() (void)0
-#endif
+/// A typed LCM handler that keeps a copy of each message.
+template <class Message>
+void keep_message(const lcm::ReceiveBuffer*, const std::string&, const Message* m, std::vector<Message>* into) {
+  into->push_back(*m);
+}
+
+// The subscriptions use LCM's subscribeFunction (a plain function and a context pointer),
+// not subscribe(channel, &Class::method, object): GCC 12's -fsanitize=vptr (part of
+// -fsanitize=undefined) miscompiles the check of a call through a pointer to a non-virtual
+// member function whose object expression reads a polymorphic object's member, which is
+// exactly LCM's `(subs->handler->*subs->handlerMethod)(...)` (lcm-cpp-impl.hpp:88,
+// LCMMHSubscription::cb_func): the vptr of `subs` is checked through a register that only
+// the virtual-function branch sets, so UBSan reports garbage ("misaligned address", "null
+// pointer", "invalid vptr" of type LCMMHSubscription) and aborts. LCM's code is valid and
+// its user_data is right; clang 14 and GCC with -fno-sanitize=vptr accept it. Reproducer
+// without LCM: struct B { virtual ~B(); }; struct S : B { H* h; void (H::*f)(); };
+// (s->h->*s->f)(); compiled with g++-12 -fsanitize=undefined.
 
 Received publish_over_memq(const LcmSettings& settings, Emulator& em, std::vector<std::vector<double>>* raw = nullptr) {
   auto bus = std::make_shared<lcm::LCM>("memq://");
   EXPECT_TRUE(bus->good());
   Received got;
   const LcmChannels ch(settings.channel_prefix);
-  bus->subscribe(ch.frame, &Received::on_frame, &got);
-  bus->subscribe(ch.frames, &Received::on_batch, &got);
-  bus->subscribe(ch.run, &Received::on_run, &got);
+  bus->subscribeFunction(ch.frame, &keep_message<frame_t>, &got.frames);
+  bus->subscribeFunction(ch.frames, &keep_message<frame_batch_t>, &got.batches);
+  bus->subscribeFunction(ch.run, &keep_message<run_t>, &got.runs);
   struct Keep final : FrameSink {
     std::vector<std::vector<double>>* raw;
     void on_frame(const FrameRecord& r) override {
@@ -90,7 +95,6 @@ Received publish_over_memq(const LcmSettings& settings, Emulator& em, std::vecto
 }
 
 TEST(LcmPublisher, MemqDeliversEveryFrameInOrderWithStartAndEndRunMessages) {
-  HYBRIDSIM_SKIP_MEMQ_ROUND_TRIP_UNDER_SANITIZERS();
   Emulator em(small_loop());
   LcmSettings s;
   s.url = "memq://";
@@ -130,7 +134,6 @@ TEST(LcmPublisher, MemqDeliversEveryFrameInOrderWithStartAndEndRunMessages) {
 }
 
 TEST(LcmPublisher, BatchesCarryTheSameFramesAndPublishEverySkipsFrames) {
-  HYBRIDSIM_SKIP_MEMQ_ROUND_TRIP_UNDER_SANITIZERS();
   Emulator em(small_loop());
   LcmSettings s;
   s.batch = 7;
