@@ -197,6 +197,28 @@ TEST(LcmUrl, ChecksTheFormBeforeOpening) {
   EXPECT_EQ(lcm_auto_batch(0), 100);
 }
 
+TEST(LcmPublisher, WakesEveryFewMessagesAndRunsBelowTheLoopsPriorityInRealTime) {
+  LcmSettings rt;
+  rt.clock = "realtime";
+  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 100e-6, 10), 5e-3);   // 10 kHz, batch 10
+  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 1e-3, 1), 5e-3);      // 1 kHz, one per message
+  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 50e-6, 1), 0.5e-3);   // never busier than 2 kHz
+  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 0.1, 1), 5e-3);       // never lazier than 5 ms
+  rt.publisher_period_s = 2e-3;
+  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 100e-6, 10), 2e-3);
+  LcmSettings virt;
+  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(virt, 1.6e-3, 100), 100e-6);
+
+  Emulator em(small_loop(1e-3, 0.05));
+  auto bus = std::make_shared<lcm::LCM>("memq://");
+  LcmSettings s;
+  s.clock = "realtime";
+  LcmPublisher pub(s, em, config_json(em.spec()), bus);
+  const auto j = pub.finish(nlohmann::json());
+  EXPECT_EQ(j["publisher_period_s"], 5e-3);
+  EXPECT_EQ(j["publisher_nice"], 10);
+}
+
 // ---- file:// logs and `hybridsim analyze` ---------------------------------------------
 
 struct Recorded {

@@ -49,6 +49,14 @@ struct LcmSettings {
   int batch = 0;                    ///< frames per message; 0: automatic (lcm_auto_batch)
   std::size_t queue_frames = 16384; ///< capacity of the queue to the publisher thread
   bool block_when_full = false;     ///< wait for room instead of dropping (virtual runs)
+  /// How often the publisher thread wakes to drain the queue, s; 0: automatic (real time:
+  /// about 5 messages' worth of frames, 0.5 to 5 ms; virtual: 100 us).
+  double publisher_period_s = 0;
+  /// Real-time runs: added to the nice value of the publisher thread alone (setpriority on
+  /// its thread id), so that on a busy machine the telemetry yields the CPU to the loop's
+  /// threads (which keep theirs, or run SCHED_FIFO with --rt-priority); 0: the same as the
+  /// loop's. Virtual runs wait for the publisher, so it keeps their priority.
+  int publisher_nice = 10;
   std::string clock = "virtual";    ///< reported in run_t
   /// The ideal a and zeta the measurement is expressed against (TheoryResult::a, ::zeta),
   /// carried in run_t so that `hybridsim analyze` measures the same way; NaN: spec.a, spec.zeta.
@@ -68,6 +76,10 @@ void check_lcm_url(const std::string& url);
 /// (which a stock lcm-logger records completely), else enough to stay at or below
 /// ~1000 messages/s. Virtual runs (frames_per_s <= 0: as fast as possible) use 100.
 int lcm_auto_batch(double frames_per_s);
+
+/// How often a publisher with these settings wakes to drain its queue, s
+/// (LcmSettings::publisher_period_s, or its automatic value for this frame and batch).
+double lcm_publisher_period_s(const LcmSettings& settings, double frame_s, int batch);
 
 /// Channel names for a prefix.
 struct LcmChannels {
@@ -147,11 +159,14 @@ class LcmPublisher final : public FrameSink {
   std::size_t capacity_;
   std::vector<Slot> slots_;
   std::vector<double> values_;
+  // One cache line per writer: the producer's index and counters, the publisher's index,
+  // and the stop flag (which the publisher polls at every wake-up), so that neither thread
+  // invalidates a line the other writes.
   alignas(64) std::atomic<std::size_t> head_{0};
-  alignas(64) std::atomic<std::size_t> tail_{0};
-  alignas(64) std::int64_t next_seq_ = 0;  // producer only
+  std::int64_t next_seq_ = 0;  // producer only
   std::atomic<std::int64_t> offered_{0}, dropped_{0}, frames_done_{0};
-  std::atomic<bool> stop_{false};
+  alignas(64) std::atomic<std::size_t> tail_{0};
+  alignas(64) std::atomic<bool> stop_{false};
 
   // Publisher thread only (read after join).
   std::int64_t published_ = 0, messages_ = 0, run_messages_ = 0, errors_ = 0, batch_seq_ = 0;

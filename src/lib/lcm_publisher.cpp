@@ -3,8 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cerrno>
 #include <cstdlib>
 #include <ctime>
+
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -353,6 +358,8 @@ nlohmann::json LcmPublisher::lcm_json_now() const {
           {"batch", batch_},
           {"queue_frames", capacity_},
           {"blocking", settings_.block_when_full},
+          {"publisher_period_s", lcm_publisher_period_s(settings_, frame_s_, batch_)},
+          {"publisher_nice", settings_.clock == "realtime" ? settings_.publisher_nice : 0},
           {"frames_offered", offered_.load(std::memory_order_relaxed)},
           {"frames_published", published_},
           {"frames_dropped", dropped_.load(std::memory_order_relaxed)},
@@ -362,14 +369,28 @@ nlohmann::json LcmPublisher::lcm_json_now() const {
           {"queue_high_water", high_water_}};
 }
 
+double lcm_publisher_period_s(const LcmSettings& s, double frame_s, int batch) {
+  if (s.publisher_period_s > 0) return s.publisher_period_s;
+  if (s.clock != "realtime") return 100e-6;
+  // About 5 messages' worth of frames per wake-up, 0.5 to 5 ms: few wake-ups of a thread that
+  // competes with the loop's on a small machine, and bursts of a few messages only (a stock
+  // lcm-logger's subscription queue holds 30).
+  return std::clamp(5.0 * frame_s * s.publish_every * batch, 0.5e-3, 5e-3);
+}
+
 void LcmPublisher::thread_main() {
   using clock = std::chrono::steady_clock;
+  if (settings_.publisher_nice != 0 && settings_.clock == "realtime") {
+    // Linux: a thread id names one thread of the process; failure (a lower nice without
+    // CAP_SYS_NICE) leaves the thread as it was.
+    errno = 0;
+    const int now = getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)));
+    if (errno == 0)
+      (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), std::clamp(now + settings_.publisher_nice, -20, 19));
+  }
   publish_run("start", nullptr);
   auto last_run = clock::now();
-  // Sleep about half a batch's worth of real-time frames, 50 us to 1 ms.
-  const double batch_s = frame_s_ * settings_.publish_every * batch_;
-  const auto idle = std::chrono::microseconds(
-      settings_.clock == "realtime" ? static_cast<long>(std::clamp(batch_s * 0.5e6, 50.0, 1000.0)) : 100L);
+  const auto idle = std::chrono::nanoseconds(static_cast<long>(lcm_publisher_period_s(settings_, frame_s_, batch_) * 1e9));
   for (;;) {
     const bool stopping = stop_.load(std::memory_order_acquire);
     const std::size_t n = drain(static_cast<std::size_t>(batch_) * 64, stopping);
