@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -288,6 +289,28 @@ TEST(Realtime, SampleAtWakeLatchesAfterTheFrameInstant) {
   EXPECT_GT(differ, 0u);
 }
 
+TEST(Realtime, BothThreadsPinnedToOneCpu) {
+  // --cpu K --analog-cpu K: the hand-offs stay on one CPU. The run is still a real-time
+  // run of every frame; each pin is reported as obtained or warned about.
+  LoopSpec s = paper_loop(1e-3, 0.2, true, SolverSpec::Integrator::Exact);
+  Emulator rt(s);
+  Recorder r(rt.model().states());
+  RealtimeOptions o = test_options();
+  o.cpu = 0;
+  o.analog_cpu = 0;
+  std::vector<std::string> warnings;
+  o.warn = [&](const std::string& w) { warnings.push_back(w); };
+  const RunStats rs = run_realtime(rt, &r, o);
+  ASSERT_TRUE(rs.completed) << rs.error;
+  EXPECT_EQ(static_cast<std::int64_t>(r.rows.size()), s.frames());
+  const bool warned_cpu = std::any_of(warnings.begin(), warnings.end(), [](const std::string& w) { return w.rfind("--cpu ", 0) == 0; });
+  const bool warned_analog = std::any_of(warnings.begin(), warnings.end(), [](const std::string& w) { return w.rfind("--analog-cpu ", 0) == 0; });
+  EXPECT_EQ(rs.timing->cpu, warned_cpu ? -1 : 0);
+  EXPECT_EQ(rs.timing->analog_cpu, warned_analog ? -1 : 0);
+  std::printf("[realtime] pinned to cpu 0: digital %s, analog %s\n", warned_cpu ? "not permitted" : "pinned",
+              warned_analog ? "not permitted" : "pinned");
+}
+
 TEST(Realtime, WakeModeNeedsTheSampleHold) {
   LoopSpec s = paper_loop(2e-3, 0.1, false, SolverSpec::Integrator::Exact);
   s.adc.sample_hold = false;
@@ -314,6 +337,7 @@ TEST(RealtimeCli, JsonHasTheTimingKeys) {
 TEST(RealtimeCli, BadRealtimeFlagsExitTwo) {
   for (const char* args : {"--clock virtual --duration inf", "--sample-at later --duration 0.1s",
                            "--overrun retry --duration 0.1s", "--clock virtual --compute-load 1ms",
+                           "--clock virtual --analog-cpu 0", "--analog-cpu -2 --duration 0.1s",
                            "--compute-load 1parsec --duration 0.1s"}) {
     const auto r = run_cli(std::string(args) + " --no-lcm");
     EXPECT_EQ(r.code, 2) << args << ": " << r.err;

@@ -82,7 +82,8 @@ struct TimingReport {
   // Real-time hygiene actually obtained.
   std::string policy = "SCHED_OTHER";
   int rt_priority = 0;
-  int cpu = -1;
+  int cpu = -1;                         ///< the digital thread's CPU (-1: not pinned)
+  int analog_cpu = -1;                  ///< the analog thread's CPU (-1: not pinned)
   bool memory_locked = false;
   bool timer_slack_min = false;
   std::vector<std::string> warnings;
@@ -92,7 +93,7 @@ struct TimingReport {
 /// timing.{clock, sample_at, overrun_policy, wake_latency_us, compute_us, sample_to_dac_us,
 /// analog_lag_us (each {count, min, mean, p50, p99, p999, max, histogram}), overruns, slips,
 /// dac_holds, frames, frames_computed, startup_grace, max_overrun_us, policy, rt_priority,
-/// cpu, memory_locked, timer_slack_min, warnings, stopped_by_signal, stopped_by_overrun}.
+/// cpu, analog_cpu, memory_locked, timer_slack_min, warnings, stopped_by_signal, stopped_by_overrun}.
 nlohmann::json timing_json(const TimingReport& t);
 nlohmann::json latency_json(const LatencySummary& s);
 

@@ -52,8 +52,14 @@ void add_realtime_options(CLI::App& app, RealtimeCliOptions& o) {
                  "frame clock | stop: end the run at the first overrun (default hold)")
       ->group(rt);
   app.add_option("--startup-grace", o.startup_grace, "First N frames whose overruns are not counted (default 0)")->group(rt);
-  app.add_option("--rt-priority", o.rt_priority, "SCHED_FIFO priority 1-99 of both threads (default 0: SCHED_OTHER)")->group(rt);
+  app.add_option("--rt-priority", o.rt_priority,
+                 "SCHED_FIFO priority 1-99 of the digital thread, the analog thread one below (default 0: SCHED_OTHER)")
+      ->group(rt);
   app.add_option("--cpu", o.cpu, "Pin the digital thread to CPU K (default: not pinned)")->group(rt);
+  app.add_option("--analog-cpu", o.analog_cpu,
+                 "Pin the analog thread to CPU K (default: not pinned); the same K as --cpu keeps the hand-offs on "
+                 "one CPU, which on a virtual machine saves the cross-CPU wake-ups")
+      ->group(rt);
   app.add_flag("--no-mlock", o.no_mlock, "Do not lock memory (mlockall)")->group(rt);
   app.add_option("--compute-load", o.compute_load, "Busy work added to every frame, with unit: 500us (default 0)")->group(rt);
 }
@@ -68,10 +74,10 @@ bool take_duration_inf(LoopOptions& loop, const std::string& clock) {
 RunStats run_with_clock(Emulator& em, FrameSink* sink, const std::string& clock, const RealtimeCliOptions& rt,
                         bool quiet, bool forever) {
   const bool defaults = rt.sample_at == "frame" && rt.overrun == "hold" && rt.compute_load == "0" &&
-                        rt.startup_grace == 0 && rt.rt_priority == 0 && rt.cpu == -1 && !rt.no_mlock;
+                        rt.startup_grace == 0 && rt.rt_priority == 0 && rt.cpu == -1 && rt.analog_cpu == -1 && !rt.no_mlock;
   if (clock == "virtual") {
     if (!defaults)
-      throw InputError("--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --no-mlock and "
+      throw InputError("--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --analog-cpu, --no-mlock and "
                        "--compute-load need --clock realtime");
     return em.run(sink);
   }
@@ -92,9 +98,11 @@ RunStats run_with_clock(Emulator& em, FrameSink* sink, const std::string& clock,
   if (rt.startup_grace < 0) throw InputError("--startup-grace: must be >= 0");
   if (rt.rt_priority < 0 || rt.rt_priority > 99) throw InputError("--rt-priority: must be 0-99");
   if (rt.cpu < -1) throw InputError("--cpu: must be >= 0");
+  if (rt.analog_cpu < -1) throw InputError("--analog-cpu: must be >= 0");
   o.startup_grace = rt.startup_grace;
   o.rt_priority = rt.rt_priority;
   o.cpu = rt.cpu;
+  o.analog_cpu = rt.analog_cpu;
   o.lock_memory = !rt.no_mlock;
   o.compute_load_s = rt.compute_load == "0" ? 0.0 : parse_duration(rt.compute_load, "--compute-load");
   if (forever) o.frames = RealtimeOptions::kForever;

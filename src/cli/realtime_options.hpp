@@ -17,10 +17,11 @@ struct RealtimeCliOptions {
   long long startup_grace = 0;
   int rt_priority = 0;
   int cpu = -1;
+  int analog_cpu = -1;
   bool no_mlock = false;
 };
 
-/// Registers --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --no-mlock and
+/// Registers --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --analog-cpu, --no-mlock and
 /// --compute-load (group "Real time").
 void add_realtime_options(CLI::App& app, RealtimeCliOptions& o);
 

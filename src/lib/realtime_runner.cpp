@@ -176,6 +176,9 @@ struct Shared {
 /// Per-thread real-time set-up; problems become warnings (reported once by the caller).
 void setup_thread(const RealtimeOptions& o, bool digital, std::vector<std::string>& warnings, bool* fifo_ok,
                   bool* slack_ok, bool* cpu_ok) {
+  const int cpu = digital ? o.cpu : o.analog_cpu;
+  const char* cpu_flag = digital ? "--cpu" : "--analog-cpu";
+  const char* thread_name = digital ? "digital" : "analog";
   sigset_t set;
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
@@ -188,21 +191,24 @@ void setup_thread(const RealtimeOptions& o, bool digital, std::vector<std::strin
   }
   if (o.rt_priority > 0) {
     sched_param p{};
-    p.sched_priority = std::min(o.rt_priority, sched_get_priority_max(SCHED_FIFO));
+    // The analog thread one below the digital: sharing a CPU, the digital's wake-up
+    // preempts the analog (which it waits for only at the latch, where it blocks).
+    const int prio = digital ? o.rt_priority : std::max(1, o.rt_priority - 1);
+    p.sched_priority = std::min(prio, sched_get_priority_max(SCHED_FIFO));
     const int rc = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p);
     if (rc != 0)
       warnings.push_back("--rt-priority " + std::to_string(o.rt_priority) + ": SCHED_FIFO not permitted (" +
                          std::strerror(rc) + "); running SCHED_OTHER");
     if (fifo_ok) *fifo_ok = rc == 0;
   }
-  if (digital && o.cpu >= 0) {
+  if (cpu >= 0) {
     cpu_set_t cs;
     CPU_ZERO(&cs);
-    CPU_SET(static_cast<unsigned>(o.cpu), &cs);
-    const int rc = o.cpu < CPU_SETSIZE ? pthread_setaffinity_np(pthread_self(), sizeof cs, &cs) : EINVAL;
+    CPU_SET(static_cast<unsigned>(cpu), &cs);
+    const int rc = cpu < CPU_SETSIZE ? pthread_setaffinity_np(pthread_self(), sizeof cs, &cs) : EINVAL;
     if (rc != 0)
-      warnings.push_back("--cpu " + std::to_string(o.cpu) + ": cannot pin the digital thread (" + std::strerror(rc) +
-                         "); running unpinned");
+      warnings.push_back(std::string(cpu_flag) + " " + std::to_string(cpu) + ": cannot pin the " + thread_name +
+                         " thread (" + std::strerror(rc) + "); running unpinned");
     if (cpu_ok) *cpu_ok = rc == 0;
   }
 }
@@ -677,13 +683,13 @@ RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt)
 #endif
   }
 
-  bool fifo_d = false, fifo_a = false, slack_d = false, slack_a = false, cpu_ok = false;
+  bool fifo_d = false, fifo_a = false, slack_d = false, slack_a = false, cpu_ok = false, acpu_ok = false;
   AnalogThread analog(sh);
   analog.init_dac();
   DigitalThread digital(sh, sink);
   const auto wall0 = mono_ns();
   std::thread ta([&] {
-    setup_thread(opt, false, sh.analog_warnings, &fifo_a, &slack_a, nullptr);
+    setup_thread(opt, false, sh.analog_warnings, &fifo_a, &slack_a, &acpu_ok);
     wait_for_go(sh);
     analog.run();
   });
@@ -765,6 +771,7 @@ RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt)
   report->policy = opt.rt_priority > 0 && fifo_d ? "SCHED_FIFO" : "SCHED_OTHER";
   report->rt_priority = opt.rt_priority > 0 && fifo_d ? opt.rt_priority : 0;
   report->cpu = opt.cpu >= 0 && cpu_ok ? opt.cpu : -1;
+  report->analog_cpu = opt.analog_cpu >= 0 && acpu_ok ? opt.analog_cpu : -1;
   report->memory_locked = locked;
   report->timer_slack_min = opt.min_timer_slack && slack_d && slack_a;
   report->warnings = warnings;

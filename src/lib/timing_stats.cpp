@@ -104,6 +104,7 @@ nlohmann::json timing_json(const TimingReport& t) {
           {"policy", t.policy},
           {"rt_priority", t.rt_priority},
           {"cpu", t.cpu},
+          {"analog_cpu", t.analog_cpu},
           {"memory_locked", t.memory_locked},
           {"timer_slack_min", t.timer_slack_min},
           {"warnings", t.warnings},
@@ -123,8 +124,9 @@ std::string line(const char* name, const LatencySummary& s) {
 std::string timing_text(const TimingReport& t) {
   char buf[512];
   std::string out;
-  std::snprintf(buf, sizeof buf, "  real time: %s, priority %d%s%s%s, sampled at the %s instant, overrun policy %s\n",
+  std::snprintf(buf, sizeof buf, "  real time: %s, priority %d%s%s%s%s, sampled at the %s instant, overrun policy %s\n",
                 t.policy.c_str(), t.rt_priority, t.cpu >= 0 ? (", cpu " + std::to_string(t.cpu)).c_str() : "",
+                t.analog_cpu >= 0 ? (", analog cpu " + std::to_string(t.analog_cpu)).c_str() : "",
                 t.memory_locked ? ", memory locked" : "", t.timer_slack_min ? ", timer slack 1 ns" : "",
                 t.sample_at == "wake" ? "wake-up" : "frame", t.overrun_policy.c_str());
   out += buf;
