@@ -18,14 +18,6 @@ using namespace hybridsim;
 
 namespace {
 
-std::vector<std::string> lines_of(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string l;
-  while (std::getline(ss, l)) out.push_back(l);
-  return out;
-}
-
 const FrameRateAnswer& of(const std::vector<FrameRateAnswer>& v, Mechanism m) {
   for (const auto& a : v)
     if (a.mechanism == m) return a;

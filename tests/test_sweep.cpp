@@ -20,14 +20,6 @@ using namespace hybridsim;
 
 namespace {
 
-std::vector<std::string> lines_of(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string l;
-  while (std::getline(ss, l)) out.push_back(l);
-  return out;
-}
-
 std::vector<std::string> cells_of(const std::string& line) {
   std::vector<std::string> out;
   std::string c;
