@@ -61,28 +61,24 @@ class ExactIntegrator final : public AnalogIntegrator {
   }
 
  private:
-  // z <- P z. At a compile-time Z the products stay in registers until all rows are
-  // done; the runtime size goes through tmp_. Same sums in the same order either way.
-  [[gnu::always_inline]] inline void multiply(const double* P, std::size_t Z) {
-    double* z = z_.data();
-    double* out = tmp_.data();
+  // z <- P z. At a compile-time Z the products stay in a local array (registers) until
+  // all rows are done; the runtime size goes through tmp_. The same sums in the same order.
+  [[gnu::always_inline]] static inline void product(const double* P, const double* z, double* out, std::size_t Z) {
     for (std::size_t r = 0; r < Z; ++r) {
       double s = 0;
       for (std::size_t c = 0; c < Z; ++c) s += P[r * Z + c] * z[c];
       out[r] = s;
     }
-    for (std::size_t r = 0; r < Z; ++r) z[r] = out[r];
+  }
+  [[gnu::always_inline]] inline void multiply(const double* P, std::size_t Z) {
+    product(P, z_.data(), tmp_.data(), Z);
+    for (std::size_t r = 0; r < Z; ++r) z_[r] = tmp_[r];
   }
   template <std::size_t Z>
   [[gnu::always_inline]] inline void multiply_fixed(const double* P) {
-    double* z = z_.data();
     double out[Z];
-    for (std::size_t r = 0; r < Z; ++r) {
-      double s = 0;
-      for (std::size_t c = 0; c < Z; ++c) s += P[r * Z + c] * z[c];
-      out[r] = s;
-    }
-    for (std::size_t r = 0; r < Z; ++r) z[r] = out[r];
+    product(P, z_.data(), out, Z);
+    for (std::size_t r = 0; r < Z; ++r) z_[r] = out[r];
   }
   [[gnu::always_inline]] inline void read_rows(const std::size_t* channels, std::size_t count, double* raw,
                                                double* feed, std::size_t Z) const {
