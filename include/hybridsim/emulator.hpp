@@ -97,9 +97,9 @@ class Emulator {
   // runner (realtime_runner.hpp) runs the analog half on one thread and the digital half
   // on another, in the same order of operations, so both give the same numbers.
   /// Analog half: the ADC feeds of `events`' Sample events at the integrator's current
-  /// time (t, just before any DAC change at t): raw[i], feed[i] for the i-th Sample event
+  /// time, just before any DAC change there: raw[i], feed[i] for the i-th Sample event
   /// (in order).
-  void analog_sample(double t, const std::vector<FrameEvent>& events, double* raw, double* feed);
+  void analog_sample(const std::vector<FrameEvent>& events, double* raw, double* feed);
   AnalogIntegrator& integrator() { return *integrator_; }
   /// Digital half: the digital computer (sample() the latched values, then compute()).
   DigitalComputer& digital_computer() { return *digital_; }

@@ -71,7 +71,7 @@ void Emulator::start() {
   frame_ = 0;
 }
 
-void Emulator::analog_sample(double /*t*/, const std::vector<FrameEvent>& events, double* raw, double* feed) {
+void Emulator::analog_sample(const std::vector<FrameEvent>& events, double* raw, double* feed) {
   std::size_t channels[64];
   std::vector<std::size_t> many;
   std::size_t* ch = channels;

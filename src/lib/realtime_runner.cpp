@@ -264,7 +264,7 @@ class AnalogThread {
             std::count_if(evs.begin(), evs.end(), [](const FrameEvent& e) { return e.kind == FrameEvent::Kind::Sample; }));
         if (!sh_.wake_mode) {
           if (nsamp) {
-            em_.analog_sample(t, evs, raw_.data() + off, feed_.data() + off);
+            em_.analog_sample(evs, raw_.data() + off, feed_.data() + off);
             off += nsamp;
           }
           if (has_dac && !dac_event(m)) return;
@@ -292,7 +292,7 @@ class AnalogThread {
           sample_ns = sh_.request_ns.load(relaxed);
           const double s = std::clamp(static_cast<double>(sample_ns - sh_.t0) * 1e-9, t, t_end);
           integ_.advance(s, kAnySegment);
-          em_.analog_sample(s, evs, raw_.data(), feed_.data());
+          em_.analog_sample(evs, raw_.data(), feed_.data());
           sampled = true;
           publish_latch(m, sampled, sample_ns);
           integ_.advance(t_end, kAnySegment);
