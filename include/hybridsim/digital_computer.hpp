@@ -41,7 +41,7 @@ class DigitalComputer {
   /// Forms frame n's function outputs from its samples. Throws RunError naming the frame,
   /// function and input when a table input is NaN (a divergent loop), so that a NaN
   /// never reaches a DAC.
-  void compute(std::int64_t n);
+  void compute(std::int64_t n) { (this->*compute_)(n); }
   /// The DAC words computed in frame n (all zero for n < 0: the DAC holds 0 at start).
   const double* outputs(std::int64_t n) const { return n < 0 ? zeros_.data() : out_[n & 1].data(); }
 
@@ -64,6 +64,16 @@ class DigitalComputer {
     std::size_t channel[FunctionTable::kMaxInputs] = {};
   };
   [[noreturn]] void diverged(std::int64_t n, std::size_t j, const double* in, double value) const;
+  /// compute() is one of these, chosen at construction: the general one, or one with the
+  /// usual single table's dimension and extrapolation fixed at compile time (no dispatch
+  /// in the frame loop). Both run compute_with(), so they do the same arithmetic.
+  using ComputeFn = void (DigitalComputer::*)(std::int64_t);
+  static ComputeFn single_table_compute(std::size_t inputs, bool clamp);
+  void compute_any(std::int64_t n);
+  template <std::size_t D, bool Clamp>
+  void compute_single(std::int64_t n);
+  template <std::size_t D, class Lookup>
+  void compute_with(std::int64_t n, std::size_t functions, Lookup lookup);
 
   const LoopSpec& spec_;
   Adc adc_;
@@ -73,6 +83,7 @@ class DigitalComputer {
   std::vector<double> raw_, word_, upd_, prev_word_, fn_;
   std::vector<double> out_[2];
   std::vector<double> zeros_;
+  ComputeFn compute_ = nullptr;
   bool digital_update_;
   bool adc_plain_;  // the ADC neither adds noise nor quantizes
   double digital_gain_ = 0;  // h / T of the backward difference

@@ -111,6 +111,10 @@ class TableCursor {
     std::size_t last_cell = 0;
     bool uniform = false;
   };
+  // The lookup at a dimension and mode fixed at compile time: evaluate() dispatches to it,
+  // and the digital computer calls it directly for its usual single table (definitions in
+  // the library's table_lookup.hpp).
+  friend class DigitalComputer;
   std::size_t locate(std::size_t axis, double v);
   template <std::size_t D, bool Clamp>
   double evaluate_n(const double* input);

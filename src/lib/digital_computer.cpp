@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "hybridsim/errors.hpp"
+#include "table_lookup.hpp"
 
 namespace hybridsim {
 
@@ -30,9 +31,13 @@ DigitalComputer::DigitalComputer(const LoopSpec& spec)
     dac_q_.emplace_back(spec.dac.bits, spec.dac.range);
   }
   if (digital_update_) digital_gain_ = spec.horizon() / spec.frame();
+  compute_ = m == 1 ? single_table_compute(spec.functions[0].inputs.size(),
+                                           spec.functions[0].table.extrapolation() == Extrapolation::Clamp)
+                    : &DigitalComputer::compute_any;
 }
 
-void DigitalComputer::compute(std::int64_t n) {
+template <std::size_t D, class Lookup>
+[[gnu::always_inline]] inline void DigitalComputer::compute_with(std::int64_t n, std::size_t m, Lookup lookup) {
   const std::size_t nch = raw_.size();
   if (digital_update_) {
     // Backward difference of successive converted samples; frame 0 has no previous
@@ -43,20 +48,46 @@ void DigitalComputer::compute(std::int64_t n) {
       prev_word_[k] = word_[k];
     }
   } else {
+    // The table inputs are kept apart from the words: a slipped real-time frame converts
+    // new words but shows the inputs of the last computed frame.
     for (std::size_t k = 0; k < nch; ++k) upd_[k] = word_[k];
   }
+  const double* src = upd_.data();
   double* out = out_[n & 1].data();
-  const std::size_t m = cursors_.size();
   for (std::size_t j = 0; j < m; ++j) {
     const Inputs& f = inputs_[j];
+    const std::size_t count = D ? D : f.count;
     double in[FunctionTable::kMaxInputs];
-    for (std::size_t i = 0; i < f.count; ++i) in[i] = upd_[f.channel[i]];
+    for (std::size_t i = 0; i < count; ++i) in[i] = src[f.channel[i]];
     // A NaN input gives a NaN value, so one finiteness test guards both.
-    const double v = cursors_[j].evaluate(in);
+    const double v = lookup(j, in);
     if (!std::isfinite(v)) [[unlikely]]
       diverged(n, j, in, v);
     fn_[j] = v;
     out[j] = dac_q_[j](v);
+  }
+}
+
+void DigitalComputer::compute_any(std::int64_t n) {
+  compute_with<0>(n, cursors_.size(), [this](std::size_t j, const double* in) { return cursors_[j].evaluate(in); });
+}
+
+template <std::size_t D, bool Clamp>
+void DigitalComputer::compute_single(std::int64_t n) {
+  compute_with<D>(n, 1, [this](std::size_t, const double* in) { return cursors_[0].evaluate_n<D, Clamp>(in); });
+}
+
+DigitalComputer::ComputeFn DigitalComputer::single_table_compute(std::size_t inputs, bool clamp) {
+  switch (2 * inputs + (clamp ? 1 : 0)) {
+    case 2: return &DigitalComputer::compute_single<1, false>;
+    case 3: return &DigitalComputer::compute_single<1, true>;
+    case 4: return &DigitalComputer::compute_single<2, false>;
+    case 5: return &DigitalComputer::compute_single<2, true>;
+    case 6: return &DigitalComputer::compute_single<3, false>;
+    case 7: return &DigitalComputer::compute_single<3, true>;
+    case 8: return &DigitalComputer::compute_single<4, false>;
+    case 9: return &DigitalComputer::compute_single<4, true>;
+    default: return &DigitalComputer::compute_any;
   }
 }
 

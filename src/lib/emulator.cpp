@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <utility>
 
 #include "exact_integrator.hpp"
 #include "hybridsim/errors.hpp"
@@ -24,16 +25,16 @@ struct AnyIntegrator {
   const double* state() const { return i.state(); }
 };
 
-/// The exact integrator with the size of its state known at compile time: the same
-/// arithmetic as through AnyIntegrator, inlined and unrolled.
-template <std::size_t Z>
+/// The exact integrator with the size of its state (Z) and of its moving part (R) known
+/// at compile time: the same arithmetic as through AnyIntegrator, inlined and unrolled.
+template <std::size_t Z, std::size_t R>
 struct FixedExact {
   ExactIntegrator& e;
   void read(const std::size_t* ch, std::size_t n, double* raw, double* feed) {
     e.read_channels_fixed<Z>(ch, n, raw, feed);
   }
   void set_dac(const double* u) { e.set_dac(u); }
-  void advance(double t, std::size_t segment) { e.advance_fixed<Z>(t, segment); }
+  void advance(double t, std::size_t segment) { e.advance_fixed<Z, R>(t, segment); }
   const double* state() const { return e.state(); }
 };
 }  // namespace
@@ -159,23 +160,22 @@ void Emulator::run_frames(Integ& integ, FrameSink* sink, const TraceFn& trace) {
 }
 
 void Emulator::run_exact_frames(FrameSink* sink, const TraceFn& trace) {
-  // The common small loops (the paper's has z = [x, x', u]) at a fixed size.
-  auto fixed = [&]<std::size_t Z>() {
-    FixedExact<Z> integ{*exact_};
+  // The common small loops at a fixed size: one or two DACs, z of up to 8 entries (the
+  // paper's loop has z = [x, x', u], R = 2).
+  const std::size_t size = exact_->size(), moving = exact_->moving();
+  auto fixed = [&]<std::size_t Z, std::size_t R>() {
+    if (size != Z || moving != R) return false;
+    FixedExact<Z, R> integ{*exact_};
     run_frames(integ, sink, trace);
+    return true;
   };
-  switch (exact_->size()) {
-    case 2: return fixed.operator()<2>();
-    case 3: return fixed.operator()<3>();
-    case 4: return fixed.operator()<4>();
-    case 5: return fixed.operator()<5>();
-    case 6: return fixed.operator()<6>();
-    case 7: return fixed.operator()<7>();
-    case 8: return fixed.operator()<8>();
-    default: {
-      AnyIntegrator integ{*integrator_};
-      run_frames(integ, sink, trace);
-    }
+  const bool done = [&]<std::size_t... I>(std::index_sequence<I...>) {
+    return (fixed.template operator()<I + 2, I + 1>() || ...) ||
+           (fixed.template operator()<I + 3, I + 1>() || ...);
+  }(std::make_index_sequence<6>{}) || fixed.template operator()<8, 7>();
+  if (!done) {
+    AnyIntegrator integ{*integrator_};
+    run_frames(integ, sink, trace);
   }
 }
 

@@ -15,15 +15,17 @@ ExactIntegrator::ExactIntegrator(const AnalogModel& model, const LoopSpec& spec,
   if (kind == InputSpec::Kind::Step) ng = 1;
   if (kind == InputSpec::Kind::Sine) ng = 2;
   Z_ = N_ + m_ + ng;
+  R_ = N_ + ng;
   const long N = static_cast<long>(N_), m = static_cast<long>(m_), Z = static_cast<long>(Z_);
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(Z, Z);
   M.topLeftCorner(N, N) = model.A();
-  M.block(0, N, N, m) = model.B();
-  if (ng > 0) M.block(0, N + m, N, 1) = spec.input.amplitude * model.E();
+  const long G = N, U = N + static_cast<long>(ng);  // where g and u start in z
+  M.block(0, U, N, m) = model.B();
+  if (ng > 0) M.block(0, G, N, 1) = spec.input.amplitude * model.E();
   if (kind == InputSpec::Kind::Sine) {
     const double w = spec.input.freq_rad_s;
-    M(N + m, N + m + 1) = w;   // (sin)' = w cos
-    M(N + m + 1, N + m) = -w;  // (cos)' = -w sin
+    M(G, G + 1) = w;   // (sin)' = w cos
+    M(G + 1, G) = -w;  // (cos)' = -w sin
   }
   M_ = M;
   g0_.assign(ng, 0.0);
@@ -32,7 +34,7 @@ ExactIntegrator::ExactIntegrator(const AnalogModel& model, const LoopSpec& spec,
 
   for (std::size_t i = 0; i < schedule.instants().size(); ++i) {
     const Eigen::MatrixXd P = (M * schedule.segment(i)).exp();
-    for (long r = 0; r < Z; ++r)
+    for (long r = 0; r < U; ++r)
       for (long c = 0; c < Z; ++c) phi_.push_back(P(r, c));
   }
 
@@ -59,9 +61,9 @@ ExactIntegrator::ExactIntegrator(const AnalogModel& model, const LoopSpec& spec,
 
 void ExactIntegrator::start(double t0, const double* x0, const double* u) {
   for (std::size_t i = 0; i < N_; ++i) z_[i] = x0[i];
-  for (std::size_t j = 0; j < m_; ++j) z_[N_ + j] = u[j];
   // The generator state at t0 = 0 (runs always start at 0).
-  for (std::size_t k = 0; k < g0_.size(); ++k) z_[N_ + m_ + k] = g0_[k];
+  for (std::size_t k = 0; k < g0_.size(); ++k) z_[N_ + k] = g0_[k];
+  for (std::size_t j = 0; j < m_; ++j) z_[R_ + j] = u[j];
   t_ = t0;
 }
 
@@ -69,11 +71,11 @@ void ExactIntegrator::advance_any(double t) {
   if (t <= t_) return;
   // An arbitrary interval: its exponential now (real-time wake-time samples only).
   const Eigen::MatrixXd P = (M_ * (t - t_)).exp();
-  std::vector<double> rm(Z_ * Z_);
-  for (std::size_t r = 0; r < Z_; ++r)
+  std::vector<double> rm(R_ * Z_);
+  for (std::size_t r = 0; r < R_; ++r)
     for (std::size_t c = 0; c < Z_; ++c)
       rm[r * Z_ + c] = P(static_cast<long>(r), static_cast<long>(c));
-  multiply(rm.data(), Z_);
+  multiply(rm.data(), R_, Z_);
   t_ = t;
 }
 

@@ -12,11 +12,12 @@
 
 namespace hybridsim {
 
-/// z = [x (analog, N) ; u (held DAC values, m) ; g (input generator)], z' = M z with
+/// z = [x (analog, N) ; g (input generator) ; u (held DAC values, m)], z' = M z with
 /// u' = 0 and g generating f(t) = amplitude * g_0: constant for a step, [sin, cos] for a
-/// sine. Between events z(t + tau) = exp(M tau) z(t) exactly. What the ADC reads is
-/// linear in z too: v_k = c_k . z and v_k + h v_k' = (c_k + h c1_k M) . z, so a sample
-/// is one dot product per channel.
+/// sine. Between events z(t + tau) = exp(M tau) z(t) exactly. The held values come last:
+/// their rows of exp(M tau) are the identity, so only the first R = N + |g| rows move
+/// and only those are multiplied. What the ADC reads is linear in z too: v_k = c_k . z
+/// and v_k + h v_k' = (c_k + h c1_k M) . z, so a sample is one dot product per channel.
 class ExactIntegrator final : public AnalogIntegrator {
  public:
   ExactIntegrator(const AnalogModel& model, const LoopSpec& spec, const FrameSchedule& schedule);
@@ -24,11 +25,11 @@ class ExactIntegrator final : public AnalogIntegrator {
   void start(double t0, const double* x0, const double* u) override;
   void advance(double t, std::size_t segment) override {
     if (segment == kAnySegment) return advance_any(t);
-    multiply(&phi_[segment * Z_ * Z_], Z_);
+    multiply(&phi_[segment * R_ * Z_], R_, Z_);
     t_ = t;
   }
   void set_dac(const double* u) override {
-    double* held = z_.data() + N_;
+    double* held = z_.data() + R_;
     if (m_ == 1) {
       held[0] = u[0];  // most loops have one DAC: no loop set-up
     } else {
@@ -41,18 +42,19 @@ class ExactIntegrator final : public AnalogIntegrator {
     read_rows(channels, count, raw, feed, Z_);
   }
   const double* state() const override { return z_.data(); }
-  const double* dac() const override { return z_.data() + N_; }
+  const double* dac() const override { return z_.data() + R_; }
   double time() const override { return t_; }
   IntegratorStats stats() const override;
 
-  /// Size of z.
+  /// Size of z, and how many of its rows move (all but the held DAC values).
   std::size_t size() const { return Z_; }
+  std::size_t moving() const { return R_; }
 
-  /// advance() and read_channels() with the size of z known at compile time (Z ==
-  /// size()): the same arithmetic in the same order, so bit-identical, but unrolled.
-  template <std::size_t Z>
+  /// advance() and read_channels() with the sizes known at compile time (Z == size(),
+  /// R == moving()): the same arithmetic in the same order, so bit-identical, but unrolled.
+  template <std::size_t Z, std::size_t R>
   void advance_fixed(double t, std::size_t segment) {
-    multiply_fixed<Z>(&phi_[segment * Z * Z]);
+    multiply_fixed<Z, R>(&phi_[segment * R * Z]);
     t_ = t;
   }
   template <std::size_t Z>
@@ -61,49 +63,44 @@ class ExactIntegrator final : public AnalogIntegrator {
   }
 
  private:
-  // z <- P z. At a compile-time Z the products stay in a local array (registers) until
-  // all rows are done; the runtime size goes through tmp_. The same sums in the same order.
-  [[gnu::always_inline]] static inline void product(const double* P, const double* z, double* out, std::size_t Z) {
-    for (std::size_t r = 0; r < Z; ++r) {
-      double s = 0;
-      for (std::size_t c = 0; c < Z; ++c) s += P[r * Z + c] * z[c];
-      out[r] = s;
-    }
+  /// c . z over Z terms, the first term starting the sum (no 0 + ... add).
+  [[gnu::always_inline]] static inline double dot(const double* c, const double* z, std::size_t Z) {
+    double s = c[0] * z[0];
+    for (std::size_t j = 1; j < Z; ++j) s += c[j] * z[j];
+    return s;
   }
-  [[gnu::always_inline]] inline void multiply(const double* P, std::size_t Z) {
-    product(P, z_.data(), tmp_.data(), Z);
-    for (std::size_t r = 0; r < Z; ++r) z_[r] = tmp_[r];
+  // The moving rows: z[0:R] <- P z with P R x Z. At compile-time sizes the products stay
+  // in a local array (registers) until all rows are done; the runtime sizes go through
+  // tmp_. The same sums in the same order.
+  [[gnu::always_inline]] static inline void product(const double* P, const double* z, double* out, std::size_t R,
+                                                    std::size_t Z) {
+    for (std::size_t r = 0; r < R; ++r) out[r] = dot(P + r * Z, z, Z);
   }
-  template <std::size_t Z>
+  [[gnu::always_inline]] inline void multiply(const double* P, std::size_t R, std::size_t Z) {
+    product(P, z_.data(), tmp_.data(), R, Z);
+    for (std::size_t r = 0; r < R; ++r) z_[r] = tmp_[r];
+  }
+  template <std::size_t Z, std::size_t R>
   [[gnu::always_inline]] inline void multiply_fixed(const double* P) {
-    double out[Z];
-    product(P, z_.data(), out, Z);
-    for (std::size_t r = 0; r < Z; ++r) z_[r] = out[r];
+    double out[R];
+    product(P, z_.data(), out, R, Z);
+    for (std::size_t r = 0; r < R; ++r) z_[r] = out[r];
   }
   [[gnu::always_inline]] inline void read_rows(const std::size_t* channels, std::size_t count, double* raw,
                                                double* feed, std::size_t Z) const {
     const double* z = z_.data();
     for (std::size_t i = 0; i < count; ++i) {
       const std::size_t k = channels[i];
-      const double* c = &raw_rows_[k * Z];
-      double s = 0;
-      for (std::size_t j = 0; j < Z; ++j) s += c[j] * z[j];
+      const double s = dot(&raw_rows_[k * Z], z, Z);
       raw[i] = s;
-      if (updating_) {
-        const double* f = &feed_rows_[k * Z];
-        double v = 0;
-        for (std::size_t j = 0; j < Z; ++j) v += f[j] * z[j];
-        feed[i] = v;
-      } else {
-        feed[i] = s;
-      }
+      feed[i] = updating_ ? dot(&feed_rows_[k * Z], z, Z) : s;
     }
   }
   void advance_any(double t);
 
-  std::size_t N_ = 0, m_ = 0, Z_ = 0;
+  std::size_t N_ = 0, m_ = 0, Z_ = 0, R_ = 0;
   bool updating_ = false;                 // analog or filtered rate updating: feed != raw
-  std::vector<double> phi_;  // exp(M segment_i), row-major, one after another
+  std::vector<double> phi_;  // exp(M segment_i)'s moving rows, row-major, one after another
   std::vector<double> raw_rows_, feed_rows_;  // per channel, Z each
   Eigen::MatrixXd M_;
   std::vector<double> z_, tmp_, g0_;

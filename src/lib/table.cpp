@@ -12,40 +12,22 @@
 
 #include "hybridsim/errors.hpp"
 #include "hybridsim/units.hpp"
+#include "table_lookup.hpp"
 
 namespace hybridsim {
 
+using detail::cell_fraction;
+using detail::kNaN;
+using detail::mlerp;
+
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// Relative tolerance on the cell widths for an axis to count as uniform.
 constexpr double kUniformTol = 1e-12;
 
 std::string fmt(double v) { return format_decimal(v); }
 
 std::string squote(const std::string& s) { return "'" + s + "'"; }
-
-/// Fraction of the way through cell i of an axis at input v (outside [0, 1] when
-/// extrapolating linearly). Exactly 0 at bp[i] and exactly 1 at bp[i+1].
-inline double cell_fraction(double v, const double* bp, const double* inv_width, std::size_t i,
-                            bool clamp, double lo, double hi) {
-  if (clamp) v = v < lo ? lo : (v > hi ? hi : v);
-  const double t = (v - bp[i]) * inv_width[i];
-  return v == bp[i + 1] ? 1.0 : t;
-}
-
-/// Multilinear interpolation of the 2^D corners starting at p (strides per axis, the
-/// last stride is 1) at cell fractions t.
-template <std::size_t D>
-inline double mlerp(const double* p, const std::size_t* strides, const double* t) {
-  if constexpr (D == 1) {
-    return (1.0 - t[0]) * p[0] + t[0] * p[1];
-  } else {
-    const double a = mlerp<D - 1>(p, strides + 1, t + 1);
-    const double b = mlerp<D - 1>(p + strides[0], strides + 1, t + 1);
-    return (1.0 - t[0]) * a + t[0] * b;
-  }
-}
 
 /// Corner-difference recursion for the gradient: like mlerp, but along axis `dax` it
 /// takes the difference of the two faces instead of interpolating between them.
@@ -298,11 +280,8 @@ std::uint64_t TableCursor::out_of_range_total() const {
   return total;
 }
 
-namespace {
-/// The cursor's search on a non-uniform axis when v (lo <= v < hi) has left cell i:
-/// walks up to 3 cells, then falls back to binary search on the rest of the axis.
-[[gnu::noinline]] std::size_t walk_cell(const double* bp, std::size_t i, std::size_t last,
-                                        double v) {
+namespace detail {
+std::size_t walk_cell(const double* bp, std::size_t i, std::size_t last, double v) {
   if (v < bp[i]) {
     for (int k = 0; k < 3; ++k) {
       --i;
@@ -318,58 +297,7 @@ namespace {
   // bp[i+1] <= v < bp[last+1]: the cell is above i.
   return static_cast<std::size_t>(std::upper_bound(bp + i + 2, bp + last + 2, v) - bp) - 1;
 }
-}  // namespace
-
-[[gnu::always_inline]] inline std::size_t TableCursor::locate(std::size_t a, double v) {
-  const Axis& ax = axis_[a];
-  const double* bp = ax.bp;
-  // Most frames stay in the last frame's cell; a value inside a cell is inside the range,
-  // so no range count can be missed by answering first.
-  const std::size_t last = cell_[a];
-  if (v >= bp[last] && v < bp[last + 1]) return last;
-  if (v < ax.lo) {
-    ++below_[a];
-    return 0;
-  }
-  if (v >= ax.hi) {
-    if (v > ax.hi) ++above_[a];
-    return ax.last_cell;
-  }
-  // Here lo <= v < hi, so every search below stays inside [0, last_cell].
-  if (ax.uniform) {
-    // (v - lo) * inv_step is in [0, n-1]: the signed conversion is the cheap one.
-    std::size_t i = static_cast<std::size_t>(static_cast<std::int64_t>((v - ax.lo) * ax.inv_step));
-    if (i > ax.last_cell) i = ax.last_cell;
-    // Rounding can put the estimate one cell off (the spacing tolerance guarantees no
-    // more); the loops make the result exact regardless.
-    while (v < bp[i]) --i;
-    while (v >= bp[i + 1]) ++i;
-    return i;
-  }
-  return walk_cell(bp, last, ax.last_cell, v);
-}
-
-template <std::size_t D, bool Clamp>
-inline double TableCursor::evaluate_n(const double* input) {
-#pragma GCC unroll 4
-  for (std::size_t a = 0; a < D; ++a) {
-    if (std::isnan(input[a])) {
-      ++nan_;
-      return kNaN;
-    }
-  }
-  double t[D];
-  std::size_t off = 0;
-#pragma GCC unroll 4
-  for (std::size_t a = 0; a < D; ++a) {
-    const std::size_t i = locate(a, input[a]);
-    cell_[a] = i;
-    const Axis& ax = axis_[a];
-    t[a] = cell_fraction(input[a], ax.bp, ax.inv_width, i, Clamp, ax.lo, ax.hi);
-    off += i * strides_[a];
-  }
-  return mlerp<D>(values_ + off, strides_, t);
-}
+}  // namespace detail
 
 double TableCursor::evaluate(const double* input) {
   // One instantiation per dimension and extrapolation mode: the hot loop has no
