@@ -41,11 +41,11 @@ class DigitalComputer {
   /// Forms frame n's function outputs from its samples. Throws RunError naming the frame,
   /// function and input when a table input is NaN (a divergent loop), so that a NaN
   /// never reaches a DAC.
-  void compute(std::int64_t n) { (this->*compute_)(n); }
+  void compute(std::int64_t n) { compute_(*this, n); }
   /// The DAC words computed in frame n (all zero for n < 0: the DAC holds 0 at start).
   const double* outputs(std::int64_t n) const { return n < 0 ? zeros_.data() : out_[n & 1].data(); }
 
-  std::size_t channels() const { return raw_.size(); }
+  std::size_t channels() const { return nch_; }
   std::size_t functions() const { return cursors_.size(); }
   double raw(std::size_t k) const { return raw_[k]; }      ///< the channel's variable
   double adc(std::size_t k) const { return word_[k]; }     ///< the converted word
@@ -67,11 +67,12 @@ class DigitalComputer {
   /// compute() is one of these, chosen at construction: the general one, or one with the
   /// usual single table's dimension and extrapolation fixed at compile time (no dispatch
   /// in the frame loop). Both run compute_with(), so they do the same arithmetic.
-  using ComputeFn = void (DigitalComputer::*)(std::int64_t);
+  /// (A plain function pointer: a call through it is cheaper than through a member one.)
+  using ComputeFn = void (*)(DigitalComputer&, std::int64_t);
   static ComputeFn single_table_compute(std::size_t inputs, bool clamp);
-  void compute_any(std::int64_t n);
+  static void compute_any(DigitalComputer& d, std::int64_t n);
   template <std::size_t D, bool Clamp>
-  void compute_single(std::int64_t n);
+  static void compute_single(DigitalComputer& d, std::int64_t n);
   template <std::size_t D, class Lookup>
   void compute_with(std::int64_t n, std::size_t functions, Lookup lookup);
 
@@ -80,6 +81,7 @@ class DigitalComputer {
   std::vector<Quantizer> dac_q_;
   std::vector<TableCursor> cursors_;
   std::vector<Inputs> inputs_;
+  std::size_t nch_;  // channels
   std::vector<double> raw_, word_, upd_, prev_word_, fn_;
   std::vector<double> out_[2];
   std::vector<double> zeros_;

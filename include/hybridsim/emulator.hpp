@@ -114,15 +114,16 @@ class Emulator {
 
   /// The schedule's instants flattened once for the frame loop.
   struct InstantPlan {
-    std::vector<std::size_t> channels;  ///< channels latched here, in order
-    bool dac = false;                   ///< the DACs change here (after the samples)
+    std::size_t first = 0, count = 0;  ///< channels latched here: plan_channels_[first, +count)
+    bool dac = false;                  ///< the DACs change here (after the samples)
     bool compute_after = false;
   };
   std::vector<InstantPlan> plan_;
+  std::vector<std::size_t> plan_channels_;
   /// One frame, generic over how the integrator is called (virtually, or the exact
   /// integrator inlined at a fixed size): one body, so every path does the same thing.
   struct FrameLoop;
-  FrameLoop frame_loop();
+  FrameLoop frame_loop(const TraceFn& trace);
   template <class Integ>
   void step_with(const FrameLoop& loop, Integ& integ, FrameSink* sink, const TraceFn& trace);
   template <class Integ>

@@ -13,6 +13,7 @@ DigitalComputer::DigitalComputer(const LoopSpec& spec)
       digital_update_(spec.update.enabled && spec.update.derivative == Derivative::Digital),
       adc_plain_(!adc_.alters()) {
   const std::size_t nch = spec.channels.size(), m = spec.functions.size();
+  nch_ = nch;
   raw_.assign(nch, 0.0);
   word_.assign(nch, 0.0);
   upd_.assign(nch, 0.0);
@@ -33,12 +34,12 @@ DigitalComputer::DigitalComputer(const LoopSpec& spec)
   if (digital_update_) digital_gain_ = spec.horizon() / spec.frame();
   compute_ = m == 1 ? single_table_compute(spec.functions[0].inputs.size(),
                                            spec.functions[0].table.extrapolation() == Extrapolation::Clamp)
-                    : &DigitalComputer::compute_any;
+                    : &compute_any;
 }
 
 template <std::size_t D, class Lookup>
 [[gnu::always_inline]] inline void DigitalComputer::compute_with(std::int64_t n, std::size_t m, Lookup lookup) {
-  const std::size_t nch = raw_.size();
+  const std::size_t nch = nch_;
   if (digital_update_) {
     // Backward difference of successive converted samples; frame 0 has no previous
     // sample and uses a zero derivative.
@@ -68,26 +69,26 @@ template <std::size_t D, class Lookup>
   }
 }
 
-void DigitalComputer::compute_any(std::int64_t n) {
-  compute_with<0>(n, cursors_.size(), [this](std::size_t j, const double* in) { return cursors_[j].evaluate(in); });
+void DigitalComputer::compute_any(DigitalComputer& d, std::int64_t n) {
+  d.compute_with<0>(n, d.cursors_.size(), [&d](std::size_t j, const double* in) { return d.cursors_[j].evaluate(in); });
 }
 
 template <std::size_t D, bool Clamp>
-void DigitalComputer::compute_single(std::int64_t n) {
-  compute_with<D>(n, 1, [this](std::size_t, const double* in) { return cursors_[0].evaluate_n<D, Clamp>(in); });
+void DigitalComputer::compute_single(DigitalComputer& d, std::int64_t n) {
+  d.compute_with<D>(n, 1, [&d](std::size_t, const double* in) { return d.cursors_[0].evaluate_n<D, Clamp>(in); });
 }
 
 DigitalComputer::ComputeFn DigitalComputer::single_table_compute(std::size_t inputs, bool clamp) {
   switch (2 * inputs + (clamp ? 1 : 0)) {
-    case 2: return &DigitalComputer::compute_single<1, false>;
-    case 3: return &DigitalComputer::compute_single<1, true>;
-    case 4: return &DigitalComputer::compute_single<2, false>;
-    case 5: return &DigitalComputer::compute_single<2, true>;
-    case 6: return &DigitalComputer::compute_single<3, false>;
-    case 7: return &DigitalComputer::compute_single<3, true>;
-    case 8: return &DigitalComputer::compute_single<4, false>;
-    case 9: return &DigitalComputer::compute_single<4, true>;
-    default: return &DigitalComputer::compute_any;
+    case 2: return &compute_single<1, false>;
+    case 3: return &compute_single<1, true>;
+    case 4: return &compute_single<2, false>;
+    case 5: return &compute_single<2, true>;
+    case 6: return &compute_single<3, false>;
+    case 7: return &compute_single<3, true>;
+    case 8: return &compute_single<4, false>;
+    case 9: return &compute_single<4, true>;
+    default: return &compute_any;
   }
 }
 

@@ -33,7 +33,7 @@ struct FixedExact {
   void read(const std::size_t* ch, std::size_t n, double* raw, double* feed) {
     e.read_channels_fixed<Z>(ch, n, raw, feed);
   }
-  void set_dac(const double* u) { e.set_dac(u); }
+  void set_dac(const double* u) { e.set_dac_fixed<Z, R>(u); }
   void advance(double t, std::size_t segment) { e.advance_fixed<Z, R>(t, segment); }
   const double* state() const { return e.state(); }
 };
@@ -44,12 +44,14 @@ Emulator::Emulator(LoopSpec spec) : spec_(std::move(spec)), model_(validated(spe
   std::size_t widest = 0;
   for (const FrameInstant& in : schedule_.instants()) {
     InstantPlan p;
+    p.first = plan_channels_.size();
     for (const FrameEvent& ev : in.events) {
-      if (ev.kind == FrameEvent::Kind::Sample) p.channels.push_back(ev.channel);
+      if (ev.kind == FrameEvent::Kind::Sample) plan_channels_.push_back(ev.channel);
       if (ev.kind == FrameEvent::Kind::Dac) p.dac = true;
     }
+    p.count = plan_channels_.size() - p.first;
     p.compute_after = in.compute_after;
-    widest = std::max(widest, p.channels.size());
+    widest = std::max(widest, p.count);
     plan_.push_back(std::move(p));
   }
   raw_.assign(widest, 0.0);
@@ -93,6 +95,8 @@ void Emulator::analog_sample(const std::vector<FrameEvent>& events, double* raw,
 struct Emulator::FrameLoop {
   const InstantPlan* plan;
   std::size_t instants;
+  const std::size_t* channels;  ///< plan_channels_
+  bool tracing;
   DigitalComputer* digital;
   double* raw;
   double* feed;
@@ -101,8 +105,8 @@ struct Emulator::FrameLoop {
   int dac_lag;
 };
 
-Emulator::FrameLoop Emulator::frame_loop() {
-  return {plan_.data(), plan_.size(), digital_.get(), raw_.data(), feed_.data(),
+Emulator::FrameLoop Emulator::frame_loop(const TraceFn& trace) {
+  return {plan_.data(), plan_.size(), plan_channels_.data(), static_cast<bool>(trace), digital_.get(), raw_.data(), feed_.data(),
           x_frame_.data(), model_.states() * sizeof(double), schedule_.dac_lag()};
 }
 
@@ -115,19 +119,19 @@ template <class Integ>
     const InstantPlan& p = L.plan[i];
     if (i == 0 && sink) std::memcpy(L.x_frame, integ.state(), L.state_bytes);
     // Samples come before the DAC event at the same instant (FrameSchedule's order).
-    const std::size_t count = p.channels.size();
+    const std::size_t count = p.count;
     if (count) {
-      const std::size_t* ch = p.channels.data();
+      const std::size_t* ch = L.channels + p.first;
       integ.read(ch, count, L.raw, L.feed);
       dig.sample(ch, count, L.raw, L.feed);
-      if (trace)
+      if (L.tracing)
         for (std::size_t k = 0; k < count; ++k)
           trace({TraceEvent::Kind::Sample, schedule_.time(n, i), n, ch[k], L.feed[k]});
     }
     if (p.dac) {
       const double* u = dig.outputs(n - L.dac_lag);
       integ.set_dac(u);
-      if (trace) {
+      if (L.tracing) {
         trace({TraceEvent::Kind::Dac, schedule_.time(n, i), n, 0, u[0]});
         trace({TraceEvent::Kind::Restart, integrator_->stats().last_restart_t, n, 0, 0});
       }
@@ -149,12 +153,12 @@ template <class Integ>
 
 void Emulator::step(FrameSink* sink, const TraceFn& trace) {
   AnyIntegrator integ{*integrator_};
-  step_with(frame_loop(), integ, sink, trace);
+  step_with(frame_loop(trace), integ, sink, trace);
 }
 
 template <class Integ>
 void Emulator::run_frames(Integ& integ, FrameSink* sink, const TraceFn& trace) {
-  const FrameLoop L = frame_loop();
+  const FrameLoop L = frame_loop(trace);
   const std::int64_t frames = spec_.frames();
   while (frame_ < frames) step_with(L, integ, sink, trace);
 }

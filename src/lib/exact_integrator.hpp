@@ -28,16 +28,7 @@ class ExactIntegrator final : public AnalogIntegrator {
     multiply(&phi_[segment * R_ * Z_], R_, Z_);
     t_ = t;
   }
-  void set_dac(const double* u) override {
-    double* held = z_.data() + R_;
-    if (m_ == 1) {
-      held[0] = u[0];  // most loops have one DAC: no loop set-up
-    } else {
-      for (std::size_t j = 0; j < m_; ++j) held[j] = u[j];
-    }
-    ++restarts_;
-    last_restart_t_ = t_;
-  }
+  void set_dac(const double* u) override { hold(u, R_, m_); }
   void read_channels(const std::size_t* channels, std::size_t count, double* raw, double* feed) override {
     read_rows(channels, count, raw, feed, Z_);
   }
@@ -57,12 +48,22 @@ class ExactIntegrator final : public AnalogIntegrator {
     multiply_fixed<Z, R>(&phi_[segment * R * Z]);
     t_ = t;
   }
+  template <std::size_t Z, std::size_t R>
+  void set_dac_fixed(const double* u) {
+    hold(u, R, Z - R);
+  }
   template <std::size_t Z>
   void read_channels_fixed(const std::size_t* channels, std::size_t count, double* raw, double* feed) {
     read_rows(channels, count, raw, feed, Z);
   }
 
  private:
+  [[gnu::always_inline]] inline void hold(const double* u, std::size_t R, std::size_t m) {
+    double* held = z_.data() + R;
+    for (std::size_t j = 0; j < m; ++j) held[j] = u[j];
+    ++restarts_;
+    last_restart_t_ = t_;
+  }
   /// c . z over Z terms, the first term starting the sum (no 0 + ... add).
   [[gnu::always_inline]] static inline double dot(const double* c, const double* z, std::size_t Z) {
     double s = c[0] * z[0];
