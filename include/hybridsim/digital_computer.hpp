@@ -23,20 +23,14 @@ class DigitalComputer {
   /// is fed (raw, or raw + h v' with analog/filtered updating).
   void sample(std::size_t k, double raw, double feed) {
     raw_[k] = raw;
-    word_[k] = adc_.convert(feed);
+    word_[k] = adc_plain_ ? feed : adc_.convert(feed);  // plain: no noise, no quantization
   }
+  /// sample() in a frame that will not be computed (a slipped real-time frame): the new
+  /// word is converted, and updated() keeps showing the last computed frame's inputs.
+  void sample_uncomputed(std::size_t k, double raw, double feed);
   /// sample() of channels[i] with raw[i], feed[i], for i < count (one instant's latch).
   void sample(const std::size_t* channels, std::size_t count, const double* raw, const double* feed) {
-    if (!adc_plain_) {
-      for (std::size_t i = 0; i < count; ++i) sample(channels[i], raw[i], feed[i]);
-      return;
-    }
-    double* r = raw_.data();
-    double* w = word_.data();
-    for (std::size_t i = 0; i < count; ++i) {
-      r[channels[i]] = raw[i];
-      w[channels[i]] = feed[i];  // no noise, no quantization: the word is the feed
-    }
+    for (std::size_t i = 0; i < count; ++i) sample(channels[i], raw[i], feed[i]);
   }
   /// Forms frame n's function outputs from its samples. Throws RunError naming the frame,
   /// function and input when a table input is NaN (a divergent loop), so that a NaN
@@ -49,7 +43,7 @@ class DigitalComputer {
   std::size_t functions() const { return cursors_.size(); }
   double raw(std::size_t k) const { return raw_[k]; }      ///< the channel's variable
   double adc(std::size_t k) const { return word_[k]; }     ///< the converted word
-  double updated(std::size_t k) const { return upd_[k]; }  ///< the table's input
+  double updated(std::size_t k) const { return shown_in_[k]; }  ///< the table's input
   double function_value(std::size_t j) const { return fn_[j]; }  ///< before DAC quantization
 
   std::uint64_t adc_saturations() const { return adc_.quantizer().saturations(); }
@@ -85,6 +79,11 @@ class DigitalComputer {
   std::vector<double> raw_, word_, upd_, prev_word_, fn_;
   std::vector<double> out_[2];
   std::vector<double> zeros_;
+  // What the tables read: upd_ with digital updating, else the words themselves (no copy
+  // on the frame's feedback path). shown_in_ is what updated() shows: table_in_, or a copy
+  // kept by sample_uncomputed().
+  const double* table_in_ = nullptr;
+  const double* shown_in_ = nullptr;
   ComputeFn compute_ = nullptr;
   bool digital_update_;
   bool adc_plain_;  // the ADC neither adds noise nor quantizes

@@ -32,6 +32,7 @@ DigitalComputer::DigitalComputer(const LoopSpec& spec)
     dac_q_.emplace_back(spec.dac.bits, spec.dac.range);
   }
   if (digital_update_) digital_gain_ = spec.horizon() / spec.frame();
+  table_in_ = shown_in_ = digital_update_ ? upd_.data() : word_.data();
   compute_ = m == 1 ? single_table_compute(spec.functions[0].inputs.size(),
                                            spec.functions[0].table.extrapolation() == Extrapolation::Clamp)
                     : &compute_any;
@@ -48,12 +49,9 @@ template <std::size_t D, class Lookup>
       upd_[k] = word_[k] + digital_gain_ * d;
       prev_word_[k] = word_[k];
     }
-  } else {
-    // The table inputs are kept apart from the words: a slipped real-time frame converts
-    // new words but shows the inputs of the last computed frame.
-    for (std::size_t k = 0; k < nch; ++k) upd_[k] = word_[k];
   }
-  const double* src = upd_.data();
+  const double* src = table_in_;
+  shown_in_ = src;
   double* out = out_[n & 1].data();
   for (std::size_t j = 0; j < m; ++j) {
     const Inputs& f = inputs_[j];
@@ -90,6 +88,14 @@ DigitalComputer::ComputeFn DigitalComputer::single_table_compute(std::size_t inp
     case 9: return &compute_single<4, true>;
     default: return &compute_any;
   }
+}
+
+void DigitalComputer::sample_uncomputed(std::size_t k, double raw, double feed) {
+  if (shown_in_ == word_.data()) {
+    upd_ = word_;
+    shown_in_ = upd_.data();
+  }
+  sample(k, raw, feed);
 }
 
 void DigitalComputer::diverged(std::int64_t n, std::size_t j, const double* in, double value) const {

@@ -19,7 +19,11 @@ const LoopSpec& validated(const LoopSpec& s) {
 /// Any integrator, through its virtual interface.
 struct AnyIntegrator {
   AnalogIntegrator& i;
-  void read(const std::size_t* ch, std::size_t n, double* raw, double* feed) { i.read_channels(ch, n, raw, feed); }
+  /// Reads the channels into raw/feed and latches them in the digital computer.
+  void latch(const std::size_t* ch, std::size_t n, double* raw, double* feed, DigitalComputer& dig) {
+    i.read_channels(ch, n, raw, feed);
+    dig.sample(ch, n, raw, feed);
+  }
   void set_dac(const double* u) { i.set_dac(u); }
   void advance(double t, std::size_t segment) { i.advance(t, segment); }
   const double* state() const { return i.state(); }
@@ -30,8 +34,10 @@ struct AnyIntegrator {
 template <std::size_t Z, std::size_t R>
 struct FixedExact {
   ExactIntegrator& e;
-  void read(const std::size_t* ch, std::size_t n, double* raw, double* feed) {
-    e.read_channels_fixed<Z>(ch, n, raw, feed);
+  /// The same, each channel's values going to the digital computer without a round trip
+  /// through memory (they are on the loop's feedback path).
+  void latch(const std::size_t* ch, std::size_t n, double* raw, double* feed, DigitalComputer& dig) {
+    e.read_channels_fixed<Z>(ch, n, raw, feed, [&](std::size_t i, double r, double f) { dig.sample(ch[i], r, f); });
   }
   void set_dac(const double* u) { e.set_dac_fixed<Z, R>(u); }
   void advance(double t, std::size_t segment) { e.advance_fixed<Z, R>(t, segment); }
@@ -122,8 +128,7 @@ template <class Integ>
     const std::size_t count = p.count;
     if (count) {
       const std::size_t* ch = L.channels + p.first;
-      integ.read(ch, count, L.raw, L.feed);
-      dig.sample(ch, count, L.raw, L.feed);
+      integ.latch(ch, count, L.raw, L.feed, dig);
       if (L.tracing)
         for (std::size_t k = 0; k < count; ++k)
           trace({TraceEvent::Kind::Sample, schedule_.time(n, i), n, ch[k], L.feed[k]});

@@ -55,6 +55,16 @@ ExactIntegrator::ExactIntegrator(const AnalogModel& model, const LoopSpec& spec,
       feed_rows_[k * Z_ + static_cast<std::size_t>(j)] = c + h * rate(kk, j);
     }
   }
+  unit_.assign(K, kDense);
+  for (std::size_t k = 0; k < K; ++k) {
+    std::size_t ones = 0, nonzero = 0, at = 0;
+    for (std::size_t j = 0; j < Z_; ++j) {
+      const double c = raw_rows_[k * Z_ + j];
+      nonzero += c != 0.0;
+      if (c == 1.0) ++ones, at = j;
+    }
+    if (ones == 1 && nonzero == 1) unit_[k] = at;
+  }
   z_.assign(Z_, 0.0);
   tmp_.assign(Z_, 0.0);
 }

@@ -30,7 +30,7 @@ class ExactIntegrator final : public AnalogIntegrator {
   }
   void set_dac(const double* u) override { hold(u, R_, m_); }
   void read_channels(const std::size_t* channels, std::size_t count, double* raw, double* feed) override {
-    read_rows(channels, count, raw, feed, Z_);
+    read_rows(channels, count, raw, feed, Z_, [](std::size_t, double, double) {});
   }
   const double* state() const override { return z_.data(); }
   const double* dac() const override { return z_.data() + R_; }
@@ -52,9 +52,12 @@ class ExactIntegrator final : public AnalogIntegrator {
   void set_dac_fixed(const double* u) {
     hold(u, R, Z - R);
   }
-  template <std::size_t Z>
-  void read_channels_fixed(const std::size_t* channels, std::size_t count, double* raw, double* feed) {
-    read_rows(channels, count, raw, feed, Z);
+  /// read_channels() at the compile-time size, handing each channel's values to
+  /// latch(i, raw, feed) as well, straight from registers.
+  template <std::size_t Z, class Latch>
+  void read_channels_fixed(const std::size_t* channels, std::size_t count, double* raw, double* feed,
+                           Latch&& latch) {
+    read_rows(channels, count, raw, feed, Z, latch);
   }
 
  private:
@@ -87,14 +90,20 @@ class ExactIntegrator final : public AnalogIntegrator {
     product(P, z_.data(), out, R, Z);
     for (std::size_t r = 0; r < R; ++r) z_[r] = out[r];
   }
+  template <class Latch>
   [[gnu::always_inline]] inline void read_rows(const std::size_t* channels, std::size_t count, double* raw,
-                                               double* feed, std::size_t Z) const {
+                                               double* feed, std::size_t Z, Latch&& latch) const {
     const double* z = z_.data();
     for (std::size_t i = 0; i < count; ++i) {
       const std::size_t k = channels[i];
-      const double s = dot(&raw_rows_[k * Z], z, Z);
+      // A channel that reads one state (most do) takes it as is: a dot product here would
+      // lengthen the loop's feedback path by a multiply and Z - 1 adds.
+      const std::size_t u = unit_[k];
+      const double s = u != kDense ? z[u] : dot(&raw_rows_[k * Z], z, Z);
+      const double v = updating_ ? dot(&feed_rows_[k * Z], z, Z) : s;
       raw[i] = s;
-      feed[i] = updating_ ? dot(&feed_rows_[k * Z], z, Z) : s;
+      feed[i] = v;
+      latch(i, s, v);
     }
   }
   void advance_any(double t);
@@ -103,6 +112,8 @@ class ExactIntegrator final : public AnalogIntegrator {
   bool updating_ = false;                 // analog or filtered rate updating: feed != raw
   std::vector<double> phi_;  // exp(M segment_i)'s moving rows, row-major, one after another
   std::vector<double> raw_rows_, feed_rows_;  // per channel, Z each
+  static constexpr std::size_t kDense = static_cast<std::size_t>(-1);
+  std::vector<std::size_t> unit_;  // per channel: j when its raw row is e_j, else kDense
   Eigen::MatrixXd M_;
   std::vector<double> z_, tmp_, g0_;
   double t_ = 0;

@@ -512,7 +512,7 @@ class DigitalThread {
         // The sample-hold and the ADC are clocked by the frame clock: a slipped frame is
         // still converted (frame mode); the software-triggered ADC of wake mode is not.
         if (sampled_)
-          for (std::size_t j = 0; j < sh_.S; ++j) dig_.sample(sh_.sample_channel[j], raw_[j], feed_[j]);
+          for (std::size_t j = 0; j < sh_.S; ++j) dig_.sample_uncomputed(sh_.sample_channel[j], raw_[j], feed_[j]);
         last_timing_ = {};
         if (!emit(k, false)) return;
       }
