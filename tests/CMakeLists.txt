@@ -11,4 +11,10 @@ add_dependencies(hybridsim_tests hybridsim)
 # LCM's default transport is UDP multicast on the host network, which no test may use:
 # every test defaults to the in-process memq:// provider (udpm tests make their own
 # network namespace and name their URL).
-gtest_discover_tests(hybridsim_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "LCM_DEFAULT_URL=memq://")
+# Real-time runs (and the lcm-logger that must keep up with one at 10 kHz) measure this
+# machine's scheduling: they run alone, not beside another test using the second core.
+set(HYBRIDSIM_REALTIME_TESTS "Realtime.*:RealtimeCli.*:LcmUdpm.*")
+gtest_discover_tests(hybridsim_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${HYBRIDSIM_REALTIME_TESTS}"
+  PROPERTIES ENVIRONMENT "LCM_DEFAULT_URL=memq://")
+gtest_discover_tests(hybridsim_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${HYBRIDSIM_REALTIME_TESTS}"
+  PROPERTIES ENVIRONMENT "LCM_DEFAULT_URL=memq://" RUN_SERIAL TRUE)
