@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "choice.hpp"
+
 #include "hybridsim/builtin_loop.hpp"
 #include "hybridsim/errors.hpp"
 #include "hybridsim/loop_file.hpp"
@@ -51,20 +53,6 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
   app.add_option("--rtol", o.rtol, "CVODE relative tolerance (default 1e-10 adams, 1e-12 bdf)")->group(sol);
   app.add_option("--atol", o.atol, "CVODE absolute tolerance (default rtol/100)")->group(sol);
 }
-
-namespace {
-
-template <class E>
-E choose(const std::string& v, const std::string& flag, std::initializer_list<std::pair<const char*, E>> options) {
-  std::string names;
-  for (const auto& [name, e] : options) {
-    if (v == name) return e;
-    names += (names.empty() ? "" : ", ") + std::string(name);
-  }
-  throw InputError(flag + ": unknown value '" + v + "' (choose " + names + ")");
-}
-
-}  // namespace
 
 LoopSpec make_spec(const LoopOptions& o) {
   InputSpec input;

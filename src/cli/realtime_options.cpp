@@ -4,6 +4,7 @@
 
 #include <atomic>
 
+#include "choice.hpp"
 #include "hybridsim/errors.hpp"
 #include "hybridsim/realtime_runner.hpp"
 #include "hybridsim/units.hpp"
@@ -64,6 +65,8 @@ void add_realtime_options(CLI::App& app, RealtimeCliOptions& o) {
   app.add_option("--compute-load", o.compute_load, "Busy work added to every frame, with unit: 500us (default 0)")->group(rt);
 }
 
+void check_clock(const std::string& clock) { choose<bool>(clock, "--clock", {{"realtime", true}, {"virtual", false}}); }
+
 bool take_duration_inf(LoopOptions& loop, const std::string& clock) {
   if (loop.duration != "inf") return false;
   if (clock != "realtime") throw InputError("--duration: inf needs --clock realtime");
@@ -81,20 +84,12 @@ RunStats run_with_clock(Emulator& em, FrameSink* sink, const std::string& clock,
                        "--compute-load need --clock realtime");
     return em.run(sink);
   }
-  if (clock != "realtime") throw InputError("--clock: unknown value '" + clock + "' (choose realtime, virtual)");
+  check_clock(clock);
   RealtimeOptions o;
-  if (rt.sample_at == "frame")
-    o.sample_at = RealtimeOptions::SampleAt::Frame;
-  else if (rt.sample_at == "wake")
-    o.sample_at = RealtimeOptions::SampleAt::Wake;
-  else
-    throw InputError("--sample-at: unknown value '" + rt.sample_at + "' (choose frame, wake)");
-  if (rt.overrun == "hold")
-    o.overrun = RealtimeOptions::Overrun::Hold;
-  else if (rt.overrun == "stop")
-    o.overrun = RealtimeOptions::Overrun::Stop;
-  else
-    throw InputError("--overrun: unknown value '" + rt.overrun + "' (choose hold, stop)");
+  using SampleAt = RealtimeOptions::SampleAt;
+  using Overrun = RealtimeOptions::Overrun;
+  o.sample_at = choose<SampleAt>(rt.sample_at, "--sample-at", {{"frame", SampleAt::Frame}, {"wake", SampleAt::Wake}});
+  o.overrun = choose<Overrun>(rt.overrun, "--overrun", {{"hold", Overrun::Hold}, {"stop", Overrun::Stop}});
   if (rt.startup_grace < 0) throw InputError("--startup-grace: must be >= 0");
   if (rt.rt_priority < 0 || rt.rt_priority > 99) throw InputError("--rt-priority: must be 0-99");
   if (rt.cpu < -1) throw InputError("--cpu: must be >= 0");

@@ -27,6 +27,8 @@ void add_realtime_options(CLI::App& app, RealtimeCliOptions& o);
 
 /// `--duration inf`: true, and loop.duration replaced by a finite placeholder for the
 /// LoopSpec (the real-time run then lasts until SIGINT/SIGTERM). Call before make_spec.
+/// --clock is realtime or virtual; InputError naming the flag otherwise.
+void check_clock(const std::string& clock);
 bool take_duration_inf(LoopOptions& loop, const std::string& clock);
 
 /// Runs `em` with the given clock ("realtime" or "virtual"): checks the flags (InputError

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "choice.hpp"
 #include "hybridsim/errors.hpp"
 #include "hybridsim/frame_rate.hpp"
 #include "hybridsim/units.hpp"
@@ -62,12 +63,8 @@ int require_command(const RequireCommandOptions& o) {
   q.a = parse_loop_frequency(o.freq, o.a);
   q.zeta = parse_number(o.zeta, "--zeta");
   q.max_error = parse_fraction(o.max_error, "--max-error");
-  if (o.damping_error == "relative")
-    q.damping = DampingErrorKind::Relative;
-  else if (o.damping_error == "absolute")
-    q.damping = DampingErrorKind::Absolute;
-  else
-    throw InputError("--damping-error: unknown value '" + o.damping_error + "' (choose relative, absolute)");
+  q.damping = choose<DampingErrorKind>(o.damping_error, "--damping-error",
+                     {{"relative", DampingErrorKind::Relative}, {"absolute", DampingErrorKind::Absolute}});
   q.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
   q.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
   const auto answers = required_frame_rate(q);

@@ -61,8 +61,7 @@ void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r) {
 }  // namespace
 
 int run_command(const RunOptions& o) {
-  if (o.clock != "virtual" && o.clock != "realtime")
-    throw InputError("--clock: unknown value '" + o.clock + "' (choose realtime, virtual)");
+  check_clock(o.clock);
   LoopOptions loop = o.loop;
   const bool forever = take_duration_inf(loop, o.clock);  // --duration inf (realtime_options.hpp)
   if (o.csv == "-" && o.json == "-") throw InputError("--csv: --csv - and --json - cannot both write to stdout");

@@ -16,6 +16,7 @@
 #include <mutex>
 #include <set>
 
+#include "choice.hpp"
 #include "hybridsim/errors.hpp"
 #include "hybridsim/sweep.hpp"
 #include "hybridsim/units.hpp"
@@ -193,12 +194,8 @@ int sweep_command(const SweepCommandOptions& o) {
   so.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
   so.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
   so.a = parse_loop_frequency(o.freq, o.a);
-  if (o.integrator == "exact")
-    so.integrator = SolverSpec::Integrator::Exact;
-  else if (o.integrator == "cvode")
-    so.integrator = SolverSpec::Integrator::Cvode;
-  else
-    throw InputError("--integrator: unknown value '" + o.integrator + "' (choose exact, cvode)");
+  so.integrator = choose<SolverSpec::Integrator>(o.integrator, "--integrator",
+                         {{"exact", SolverSpec::Integrator::Exact}, {"cvode", SolverSpec::Integrator::Cvode}});
   so.measure = !o.no_measure;
   const double threads = parse_number(o.threads, "--threads");
   if (!(threads >= 0) || threads != std::floor(threads) || threads > 4096)
