@@ -6,6 +6,7 @@
 
 #include "hybridsim/errors.hpp"
 #include "hybridsim/lcm_log.hpp"
+#include "json_output.hpp"
 #include "lcm_options.hpp"
 
 namespace hybridsim::cli {
@@ -124,16 +125,7 @@ int analyze_command(const AnalyzeOptions& o) {
     throw InputError(o.log + ": no hybridsim messages on " + o.channel + "_* (see --lcm-channel)");
   const LogAnalysis a = analyze_lcm_log(log);
   if (!o.csv.empty()) write_frames_csv(log, o.csv);
-  if (!o.json.empty()) {
-    if (o.json == "-") {
-      std::cout << a.json.dump(2) << '\n';
-    } else {
-      std::ofstream f(o.json);
-      if (!f) throw InputError("--json: " + o.json + ": cannot open for writing");
-      f << a.json.dump(2) << '\n';
-      if (!f) throw RunError("--json: " + o.json + ": write failed");
-    }
-  }
+  if (!o.json.empty()) write_json_output(o.json, a.json);
   if (!o.quiet) print_report(o.json == "-" || o.csv == "-" ? stderr : stdout, log, a);
   const bool damaged = !log.problems.empty() || log.missing > 0 || !log.last_run || log.last_run->status != "end";
   return damaged ? 1 : 0;

@@ -14,9 +14,11 @@
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <set>
 
 #include "choice.hpp"
+#include "output_file.hpp"
 #include "hybridsim/errors.hpp"
 #include "hybridsim/sweep.hpp"
 #include "hybridsim/units.hpp"
@@ -211,33 +213,23 @@ int sweep_command(const SweepCommandOptions& o) {
   }
   Plotter plotter;
   if (!o.plot.empty()) plotter = check_plotting();
-  auto open_out = [](const std::string& path, const char* flag) {
-    std::ofstream f(path);
-    if (!f) throw InputError(std::string(flag) + ": " + path + ": cannot open for writing");
-    return f;
-  };
   // Open the outputs before the sweep, so a bad path fails at once.
-  std::ofstream csv_file, json_file;
-  if (!o.csv.empty() && o.csv != "-") csv_file = open_out(o.csv, "--csv");
-  if (!o.json.empty() && o.json != "-") json_file = open_out(o.json, "--json");
+  std::optional<OutputFile> csv_out, json_out;
+  if (!o.csv.empty()) csv_out.emplace(o.csv, "--csv");
+  if (!o.json.empty()) json_out.emplace(o.json, "--json");
 
   ProgressBar bar(!o.quiet && isatty(STDERR_FILENO));
   so.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total); };
   const std::vector<SweepPoint> pts = run_sweep(so);
   bar.finish();
 
-  if (o.csv == "-") write_sweep_csv(std::cout, pts);
-  if (csv_file.is_open()) {
-    write_sweep_csv(csv_file, pts);
-    csv_file.close();
-    if (!csv_file) throw RunError("--csv: " + o.csv + ": write failed");
+  if (csv_out) {
+    write_sweep_csv(csv_out->stream(), pts);
+    csv_out->finish();
   }
-  const nlohmann::json j = sweep_json(so, pts);
-  if (o.json == "-") std::cout << j.dump(2) << '\n';
-  if (json_file.is_open()) {
-    json_file << j.dump(2) << '\n';
-    json_file.close();
-    if (!json_file) throw RunError("--json: " + o.json + ": write failed");
+  if (json_out) {
+    json_out->stream() << sweep_json(so, pts).dump(2) << '\n';
+    json_out->finish();
   }
   if (!o.quiet) print_table(o.json == "-" || o.csv == "-" ? stderr : stdout, so, pts);
 
