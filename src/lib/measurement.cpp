@@ -48,6 +48,15 @@ Measurement measure(const std::vector<double>& y, double T, double a, double zet
 
 namespace {
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+/// The figures a measured and a theoretical root share, null where they mean nothing:
+/// all of them without a root (`fig` false), the frequency ones for a real root.
+void put_figures(nlohmann::json& j, const RootFigures& f, bool fig, bool osc) {
+  j["freq_ratio"] = osc ? num(f.freq_ratio) : nlohmann::json();
+  j["zeta_hat"] = fig ? num(f.zeta_hat) : nlohmann::json();
+  j["a_hat_ratio"] = osc ? num(f.a_hat_ratio) : nlohmann::json();
+  j["zeta_std"] = osc ? num(f.zeta_std) : nlohmann::json();
+}
 }  // namespace
 
 nlohmann::json measured_json(const Measurement& m) {
@@ -60,10 +69,7 @@ nlohmann::json measured_json(const Measurement& m) {
   const bool osc = fig && m.oscillatory;
   j["sigma"] = fig ? num(m.sigma) : nlohmann::json();
   j["omega"] = fig ? num(m.omega) : nlohmann::json();
-  j["freq_ratio"] = osc ? num(m.figures.freq_ratio) : nlohmann::json();
-  j["zeta_hat"] = fig ? num(m.figures.zeta_hat) : nlohmann::json();
-  j["a_hat_ratio"] = osc ? num(m.figures.a_hat_ratio) : nlohmann::json();
-  j["zeta_std"] = osc ? num(m.figures.zeta_std) : nlohmann::json();
+  put_figures(j, m.figures, fig, osc);
   j["uncertainty"] = {{"freq_ratio", osc ? num(m.freq_ratio_uncertainty) : nlohmann::json()},
                       {"zeta_hat", fig ? num(m.zeta_hat_uncertainty) : nlohmann::json()}};
   j["samples_used"] = m.samples_used;
@@ -75,10 +81,7 @@ nlohmann::json theory_exact_json(const TheoryResult& t) {
   nlohmann::json j;
   const bool fig = t.principal >= 0;
   const bool osc = fig && t.oscillatory;
-  j["freq_ratio"] = osc ? num(t.figures.freq_ratio) : nlohmann::json();
-  j["zeta_hat"] = fig ? num(t.figures.zeta_hat) : nlohmann::json();
-  j["a_hat_ratio"] = osc ? num(t.figures.a_hat_ratio) : nlohmann::json();
-  j["zeta_std"] = osc ? num(t.figures.zeta_std) : nlohmann::json();
+  put_figures(j, t.figures, fig, osc);
   j["max_abs_root"] = t.max_abs_root;
   j["stable"] = t.stable;
   j["oscillatory"] = t.oscillatory;
