@@ -224,7 +224,7 @@ class CvodeIntegrator final : public AnalogIntegrator {
     // evaluations at every restart, and the order-1 steps carry most of the per-frame
     // error; a fixed tiny first step (1e-7 of the shortest interval between events, grown
     // at most tenfold for the second order-1 step) is cheaper and more accurate
-    // (measured: bench_emulator, NOTES in README).
+    // (measured: bench_emulator; README, "How it works").
     check(CVodeSetInitStep(mem_, h0_), "CVodeSetInitStep");
     ++restarts_;
     last_restart_t_ = t_;
