@@ -81,7 +81,24 @@ TEST_P(FramePaths, RunIsBitIdenticalToStepByStep) {
   EXPECT_EQ(ra.table_out_of_range, rb.table_out_of_range);
 }
 
-// Each case changes the size of z = [x ; u ; generator] or the schedule's shape.
+// F split into two 1-D tables, one per DAC: F1(x) = a^2 x (clamped at its range) and
+// F2(x') = 2 zeta a x', both entering x'' with the built-in sign.
+void two_dacs(LoopSpec& s) {
+  const double a = s.a, z = s.zeta;
+  auto line = [](const char* name, const char* axis, double lo, double hi, double slope, Extrapolation e) {
+    std::vector<double> bp, v;
+    for (int i = 0; i <= 16; ++i) bp.push_back(lo + (hi - lo) * i / 16.0);
+    for (double x : bp) v.push_back(slope * x);
+    return FunctionTable(name, {{axis, bp, false}}, v, e);
+  };
+  s.functions = {FunctionSpec{line("F1", "x", -0.8, 0.8, a * a, Extrapolation::Clamp), {0}},
+                 FunctionSpec{line("F2", "xdot", -20, 20, 2 * z * a, Extrapolation::Linear), {1}}};
+  s.patch.B = Eigen::MatrixXd::Zero(2, 2);
+  s.patch.B(1, 0) = s.patch.B(1, 1) = -1.0;
+}
+
+// Each case changes the size of z = [x ; generator ; u], the digital computer's shape or
+// the schedule's.
 const Case kCases[] = {
     {"paper_no_update", [](LoopSpec&) {}},
     {"analog_update", [](LoopSpec& s) { s.update.enabled = true; }},
@@ -106,6 +123,12 @@ const Case kCases[] = {
        s.dac.bits = 12;
      }},
     {"step_input", [](LoopSpec& s) { s.input.kind = InputSpec::Kind::Step; }},
+    {"two_dacs_1d_tables_clamped", two_dacs},
+    {"two_dacs_step_input_analog_update", [](LoopSpec& s) {
+       two_dacs(s);
+       s.input.kind = InputSpec::Kind::Step;
+       s.update.enabled = true;
+     }},
     {"sine_input_filtered_skewed", [](LoopSpec& s) {
        s.input.kind = InputSpec::Kind::Sine;
        s.input.freq_rad_s = 3.0;
