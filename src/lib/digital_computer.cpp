@@ -77,17 +77,9 @@ void DigitalComputer::compute_single(DigitalComputer& d, std::int64_t n) {
 }
 
 DigitalComputer::ComputeFn DigitalComputer::single_table_compute(std::size_t inputs, bool clamp) {
-  switch (2 * inputs + (clamp ? 1 : 0)) {
-    case 2: return &compute_single<1, false>;
-    case 3: return &compute_single<1, true>;
-    case 4: return &compute_single<2, false>;
-    case 5: return &compute_single<2, true>;
-    case 6: return &compute_single<3, false>;
-    case 7: return &compute_single<3, true>;
-    case 8: return &compute_single<4, false>;
-    case 9: return &compute_single<4, true>;
-    default: return &compute_any;
-  }
+  return detail::with_table_shape(
+      inputs, clamp, []<std::size_t D, bool Clamp>() -> ComputeFn { return &compute_single<D, Clamp>; },
+      []() -> ComputeFn { return &compute_any; });
 }
 
 void DigitalComputer::sample_uncomputed(std::size_t k, double raw, double feed) {

@@ -302,26 +302,9 @@ std::size_t walk_cell(const double* bp, std::size_t i, std::size_t last, double 
 double TableCursor::evaluate(const double* input) {
   // One instantiation per dimension and extrapolation mode: the hot loop has no
   // run-time dimension or mode tests.
-  switch (2 * n_ + (clamp_ ? 1 : 0)) {
-    case 2:
-      return evaluate_n<1, false>(input);
-    case 3:
-      return evaluate_n<1, true>(input);
-    case 4:
-      return evaluate_n<2, false>(input);
-    case 5:
-      return evaluate_n<2, true>(input);
-    case 6:
-      return evaluate_n<3, false>(input);
-    case 7:
-      return evaluate_n<3, true>(input);
-    case 8:
-      return evaluate_n<4, false>(input);
-    case 9:
-      return evaluate_n<4, true>(input);
-    default:
-      return kNaN;  // an empty table
-  }
+  return detail::with_table_shape(
+      n_, clamp_, [&]<std::size_t D, bool Clamp>() { return evaluate_n<D, Clamp>(input); },
+      [] { return kNaN; });  // an empty table
 }
 
 }  // namespace hybridsim

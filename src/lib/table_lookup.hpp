@@ -41,6 +41,24 @@ inline double mlerp(const double* p, const std::size_t* strides, const double* t
 /// Out of line: the common case never gets here.
 [[gnu::noinline]] std::size_t walk_cell(const double* bp, std::size_t i, std::size_t last, double v);
 
+/// f.template operator()<D, Clamp>() for a table of `inputs` (1 to 4) inputs and the given
+/// extrapolation mode, or none() for any other count (an empty table): one switch maps a
+/// table's run-time shape to the lookup instantiated for it.
+template <class F, class None>
+[[gnu::always_inline]] inline auto with_table_shape(std::size_t inputs, bool clamp, F&& f, None&& none) {
+  switch (2 * inputs + (clamp ? 1 : 0)) {
+    case 2: return f.template operator()<1, false>();
+    case 3: return f.template operator()<1, true>();
+    case 4: return f.template operator()<2, false>();
+    case 5: return f.template operator()<2, true>();
+    case 6: return f.template operator()<3, false>();
+    case 7: return f.template operator()<3, true>();
+    case 8: return f.template operator()<4, false>();
+    case 9: return f.template operator()<4, true>();
+    default: return none();
+  }
+}
+
 }  // namespace detail
 
 [[gnu::always_inline]] inline std::size_t TableCursor::locate(std::size_t a, double v) {
