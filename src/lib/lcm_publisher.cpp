@@ -383,10 +383,10 @@ void LcmPublisher::thread_main() {
   if (settings_.publisher_nice != 0 && settings_.clock == "realtime") {
     // Linux: a thread id names one thread of the process; failure (a lower nice without
     // CAP_SYS_NICE) leaves the thread as it was.
+    const auto tid = static_cast<id_t>(syscall(SYS_gettid));
     errno = 0;
-    const int now = getpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)));
-    if (errno == 0)
-      (void)setpriority(PRIO_PROCESS, static_cast<id_t>(syscall(SYS_gettid)), std::clamp(now + settings_.publisher_nice, -20, 19));
+    const int now = getpriority(PRIO_PROCESS, tid);
+    if (errno == 0) (void)setpriority(PRIO_PROCESS, tid, std::clamp(now + settings_.publisher_nice, -20, 19));
   }
   publish_run("start", nullptr);
   auto last_run = clock::now();

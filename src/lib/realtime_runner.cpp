@@ -459,7 +459,7 @@ class DigitalThread {
         sh_.request_futex.bump();
       }
       if (!read_latch(n)) return;
-      for (std::size_t j = 0; j < sh_.S; ++j) dig_.sample(sh_.sample_channel[j], raw_[j], feed_[j]);
+      dig_.sample(sh_.sample_channel.data(), sh_.S, raw_.data(), feed_.data());
       dig_.compute(n);
       if (load_ns > 0) {
         const std::int64_t until = mono_ns() + load_ns;
