@@ -19,23 +19,18 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 include(cmake/Lcm.cmake)
 
-# Every translation unit of the library lives in src/lib; one file, one module.
-file(GLOB HYBRIDSIM_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/lib/*.cpp)
-add_library(hybridsim_lib ${HYBRIDSIM_LIB_SOURCES})
-set_target_properties(hybridsim_lib PROPERTIES OUTPUT_NAME hybridsim)
-target_include_directories(hybridsim_lib PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_compile_options(hybridsim_lib PRIVATE -Wall -Wextra -Wpedantic)
-target_link_libraries(hybridsim_lib
-  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
-  PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
-          SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared
-          SUNDIALS::sunnonlinsolfixedpoint_shared)
-target_link_libraries(hybridsim_lib PUBLIC hybridsim_lcm_types)
+include(cmake/Layers.cmake)
+hybridsim_read_layers(${PROJECT_SOURCE_DIR}/src/layers.txt)
+foreach(layer ${HYBRIDSIM_LAYERS})
+  add_subdirectory(src/${layer})
+endforeach()
 
-file(GLOB HYBRIDSIM_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
-add_executable(hybridsim ${HYBRIDSIM_CLI_SOURCES})
-target_compile_options(hybridsim PRIVATE -Wall -Wextra -Wpedantic)
-target_link_libraries(hybridsim PRIVATE hybridsim_lib CLI11::CLI11)
+# The umbrella: every layer, for the tests, the benches and whoever wants all of it.
+add_library(hybridsim_lib INTERFACE)
+add_library(hybridsim::hybridsim ALIAS hybridsim_lib)
+foreach(layer ${HYBRIDSIM_LIBRARY_LAYERS})
+  target_link_libraries(hybridsim_lib INTERFACE hybridsim_${layer})
+endforeach()
 
 if(HYBRIDSIM_BUILD_TESTS)
   enable_testing()

@@ -1,6 +1,6 @@
 # LCM message types of hybridsim (lcm/*.lcm, package hybridsim), generated at build time:
 #   hybridsim_lcm_types  INTERFACE target: the generated C++ headers (hybridsim/<type>.hpp)
-#                        and liblcm; hybridsim_lib links it.
+#                        and liblcm; the telemetry layer links it (src/layers.txt).
 #   hybridsim_lcm_java   hybridsim-lcm.jar of the generated Java types (for lcm-spy and the
 #                        Java decode test), built when a JDK is found.
 # The generated header hybridsim_lcm_paths.hpp tells the tests where the tools and jars are.

@@ -18,3 +18,13 @@ gtest_discover_tests(hybridsim_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${HYBRID
   PROPERTIES ENVIRONMENT "LCM_DEFAULT_URL=memq://")
 gtest_discover_tests(hybridsim_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${HYBRIDSIM_REALTIME_TESTS}"
   PROPERTIES ENVIRONMENT "LCM_DEFAULT_URL=memq://" RUN_SERIAL TRUE)
+
+# The layering (src/layers.txt): no layer includes one above it; and the checker itself
+# rejects a tree where one does.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME Layers.IncludesFollowTheLayerOrder
+  COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/check-layers ${PROJECT_SOURCE_DIR})
+add_test(NAME Layers.CheckerRejectsAnUpwardInclude
+  COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/check-layers ${CMAKE_CURRENT_SOURCE_DIR}/data/layers/breach)
+set_tests_properties(Layers.CheckerRejectsAnUpwardInclude PROPERTIES
+  PASS_REGULAR_EXPRESSION "src/low/low.cpp:2: includes hybridsim/high/high.hpp: 'low' does not depend on 'high'")

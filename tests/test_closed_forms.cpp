@@ -7,7 +7,7 @@
 // The "damped-frequency ratio" is omega_hat / (a sqrt(1-zeta^2)) (what series
 // 3.3 / 4.1 give), "zeta_hat" is -sigma_hat / a (what 3.4 / 4.2 give).  The
 // principal root is the root nearest exp(s_ideal T), s_ideal = a(-zeta + j sqrt(1-zeta^2)).
-#include "hybridsim/closed_forms.hpp"
+#include "hybridsim/theory/closed_forms.hpp"
 
 #include <gtest/gtest.h>
 

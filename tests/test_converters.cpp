@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "hybridsim/converters.hpp"
+#include "hybridsim/digital/converters.hpp"
 
 using namespace hybridsim;
 

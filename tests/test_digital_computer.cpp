@@ -2,8 +2,8 @@
 // with and without digital rate updating, and in a frame that is sampled but not computed.
 #include <gtest/gtest.h>
 
-#include "hybridsim/builtin_loop.hpp"
-#include "hybridsim/digital_computer.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
+#include "hybridsim/digital/digital_computer.hpp"
 
 using namespace hybridsim;
 

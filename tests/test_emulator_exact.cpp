@@ -7,8 +7,8 @@
 #include <unsupported/Eigen/MatrixFunctions>
 #include <vector>
 
-#include "hybridsim/builtin_loop.hpp"
-#include "hybridsim/emulator.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
+#include "hybridsim/emulator/emulator.hpp"
 
 using namespace hybridsim;
 

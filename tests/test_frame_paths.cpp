@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "hybridsim/builtin_loop.hpp"
-#include "hybridsim/emulator.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
+#include "hybridsim/emulator/emulator.hpp"
 
 using namespace hybridsim;
 

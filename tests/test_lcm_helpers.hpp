@@ -15,9 +15,9 @@
 #include <functional>
 #include <string>
 
-#include "hybridsim/emulator.hpp"
-#include "hybridsim/lcm_publisher.hpp"
-#include "hybridsim/measurement.hpp"
+#include "hybridsim/emulator/emulator.hpp"
+#include "hybridsim/telemetry/lcm_publisher.hpp"
+#include "hybridsim/analysis/measurement.hpp"
 
 extern char** environ;
 
@@ -118,7 +118,9 @@ inline PacedStats paced_run(hybridsim::Emulator& em, hybridsim::FrameSink* sink,
       clock_gettime(CLOCK_MONOTONIC, &now);
       timing.compute_us = (now.tv_sec - started.tv_sec) * 1e6 + (now.tv_nsec - started.tv_nsec) * 1e-3;
       timing.wall_time_ns = 0;
-      if (pub) pub->publish(r, timing);
+      hybridsim::FrameRecord timed = r;
+      timed.timing = &timing;
+      if (pub) pub->on_frame(timed);
       if (compute) {
         clock_gettime(CLOCK_MONOTONIC, &now);
         compute->push_back((now.tv_sec - started.tv_sec) * 1e6 + (now.tv_nsec - started.tv_nsec) * 1e-3);

@@ -10,13 +10,13 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.hpp"
-#include "hybridsim/builtin_loop.hpp"
-#include "hybridsim/errors.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
+#include "hybridsim/spec/errors.hpp"
 #include "hybridsim/frame_batch_t.hpp"
 #include "hybridsim/frame_t.hpp"
-#include "hybridsim/lcm_log.hpp"
-#include "hybridsim/lcm_publisher.hpp"
-#include "hybridsim/report.hpp"
+#include "hybridsim/telemetry/lcm_log.hpp"
+#include "hybridsim/telemetry/lcm_publisher.hpp"
+#include "hybridsim/telemetry/report.hpp"
 #include "hybridsim/run_t.hpp"
 #include "test_lcm_helpers.hpp"
 

@@ -11,7 +11,7 @@
 
 #include "cli_runner.hpp"
 #include "hybridsim_lcm_paths.hpp"
-#include "hybridsim/lcm_log.hpp"
+#include "hybridsim/telemetry/lcm_log.hpp"
 #include "test_lcm_helpers.hpp"
 
 namespace {

@@ -5,11 +5,11 @@
 #include <fstream>
 #include <vector>
 
-#include "hybridsim/builtin_loop.hpp"
-#include "hybridsim/emulator.hpp"
-#include "hybridsim/errors.hpp"
-#include "hybridsim/loop_file.hpp"
-#include "hybridsim/theory.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
+#include "hybridsim/emulator/emulator.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/loop_file.hpp"
+#include "hybridsim/theory/theory.hpp"
 
 using namespace hybridsim;
 

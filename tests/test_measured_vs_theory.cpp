@@ -6,10 +6,10 @@
 #include <string>
 #include <vector>
 
-#include "hybridsim/builtin_loop.hpp"
-#include "hybridsim/emulator.hpp"
-#include "hybridsim/measurement.hpp"
-#include "hybridsim/theory.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
+#include "hybridsim/emulator/emulator.hpp"
+#include "hybridsim/analysis/measurement.hpp"
+#include "hybridsim/theory/theory.hpp"
 
 using namespace hybridsim;
 

@@ -5,7 +5,7 @@
 // independently, by companion-matrix eigenvalues) or chosen by hand up to |z| = 0.95.
 // Conventions: a = 2 pi (1 Hz loop), 10 s records, sigma = ln|z1| / T,
 // omega = arg(z1) / T, zeta_hat = -sigma / a.
-#include "hybridsim/mode_fit.hpp"
+#include "hybridsim/analysis/mode_fit.hpp"
 
 #include <gtest/gtest.h>
 

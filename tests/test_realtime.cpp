@@ -19,12 +19,12 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.hpp"
-#include "hybridsim/builtin_loop.hpp"
-#include "hybridsim/errors.hpp"
-#include "hybridsim/emulator.hpp"
-#include "hybridsim/measurement.hpp"
-#include "hybridsim/realtime_runner.hpp"
-#include "hybridsim/theory.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/emulator/emulator.hpp"
+#include "hybridsim/analysis/measurement.hpp"
+#include "hybridsim/realtime/realtime_runner.hpp"
+#include "hybridsim/theory/theory.hpp"
 
 using namespace hybridsim;
 
@@ -48,7 +48,7 @@ struct Recorder final : FrameSink {
     for (std::size_t j = 0; j < d.functions(); ++j) row.push_back(d.function_value(j));
     for (std::size_t j = 0; j < d.functions(); ++j) row.push_back(r.dac[j]);
     rows.push_back(std::move(row));
-    computed.push_back(r.computed);
+    computed.push_back(r.computed());
   }
 };
 

@@ -10,9 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.hpp"
-#include "hybridsim/errors.hpp"
-#include "hybridsim/frame_rate.hpp"
-#include "hybridsim/theory.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/analysis/frame_rate.hpp"
+#include "hybridsim/theory/theory.hpp"
 
 using namespace hybridsim;
 

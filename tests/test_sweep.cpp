@@ -11,10 +11,10 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.hpp"
-#include "hybridsim/closed_forms.hpp"
-#include "hybridsim/errors.hpp"
-#include "hybridsim/sweep.hpp"
-#include "hybridsim/theory.hpp"
+#include "hybridsim/theory/closed_forms.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/analysis/sweep.hpp"
+#include "hybridsim/theory/theory.hpp"
 
 using namespace hybridsim;
 

@@ -13,8 +13,8 @@
 #include <string>
 #include <vector>
 
-#include "hybridsim/errors.hpp"
-#include "hybridsim/table.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/table.hpp"
 
 namespace hybridsim {
 namespace {

@@ -15,9 +15,9 @@
 #include <string>
 #include <vector>
 
-#include "hybridsim/errors.hpp"
-#include "hybridsim/table.hpp"
-#include "hybridsim/table_io.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/table.hpp"
+#include "hybridsim/spec/table_io.hpp"
 
 namespace hybridsim {
 namespace {

@@ -4,9 +4,9 @@
 #include <cmath>
 #include <complex>
 
-#include "hybridsim/builtin_loop.hpp"
-#include "hybridsim/closed_forms.hpp"
-#include "hybridsim/theory.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
+#include "hybridsim/theory/closed_forms.hpp"
+#include "hybridsim/theory/theory.hpp"
 
 using namespace hybridsim;
 

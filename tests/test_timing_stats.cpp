@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "hybridsim/timing_stats.hpp"
+#include "hybridsim/realtime/timing_stats.hpp"
 
 using namespace hybridsim;
 

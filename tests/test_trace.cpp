@@ -4,8 +4,8 @@
 
 #include <vector>
 
-#include "hybridsim/builtin_loop.hpp"
-#include "hybridsim/emulator.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
+#include "hybridsim/emulator/emulator.hpp"
 
 using namespace hybridsim;
 using K = TraceEvent::Kind;

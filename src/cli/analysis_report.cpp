@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "hybridsim/paper_reference.hpp"
+#include "hybridsim/theory/paper_reference.hpp"
 
 namespace hybridsim::cli {
 

@@ -6,8 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "hybridsim/measurement.hpp"
-#include "hybridsim/theory.hpp"
+#include "hybridsim/analysis/measurement.hpp"
+#include "hybridsim/theory/theory.hpp"
 
 namespace hybridsim::cli {
 

@@ -4,8 +4,8 @@
 #include <fstream>
 #include <iostream>
 
-#include "hybridsim/errors.hpp"
-#include "hybridsim/lcm_log.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/telemetry/lcm_log.hpp"
 #include "json_output.hpp"
 #include "lcm_options.hpp"
 

@@ -4,7 +4,7 @@
 #include <string>
 #include <utility>
 
-#include "hybridsim/errors.hpp"
+#include "hybridsim/spec/errors.hpp"
 
 namespace hybridsim::cli {
 

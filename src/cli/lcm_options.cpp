@@ -2,7 +2,7 @@
 
 #include <cmath>
 
-#include "hybridsim/errors.hpp"
+#include "hybridsim/spec/errors.hpp"
 
 namespace hybridsim::cli {
 

@@ -6,7 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include "hybridsim/lcm_publisher.hpp"
+#include "hybridsim/telemetry/lcm_publisher.hpp"
 
 namespace hybridsim::cli {
 

@@ -4,11 +4,11 @@
 
 #include "choice.hpp"
 
-#include "hybridsim/builtin_loop.hpp"
-#include "hybridsim/errors.hpp"
-#include "hybridsim/loop_file.hpp"
-#include "hybridsim/table_io.hpp"
-#include "hybridsim/units.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/loop_file.hpp"
+#include "hybridsim/spec/table_io.hpp"
+#include "hybridsim/spec/units.hpp"
 
 namespace hybridsim::cli {
 

@@ -5,7 +5,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "hybridsim/loop_spec.hpp"
+#include "hybridsim/spec/loop_spec.hpp"
 
 namespace hybridsim::cli {
 

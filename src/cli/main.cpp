@@ -8,7 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
-#include "hybridsim/errors.hpp"
+#include "hybridsim/spec/errors.hpp"
 
 namespace {
 

@@ -3,7 +3,7 @@
 #include <iostream>
 #include <utility>
 
-#include "hybridsim/errors.hpp"
+#include "hybridsim/spec/errors.hpp"
 
 namespace hybridsim::cli {
 

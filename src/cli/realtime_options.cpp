@@ -5,9 +5,9 @@
 #include <atomic>
 
 #include "choice.hpp"
-#include "hybridsim/errors.hpp"
-#include "hybridsim/realtime_runner.hpp"
-#include "hybridsim/units.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/realtime/realtime_runner.hpp"
+#include "hybridsim/spec/units.hpp"
 
 namespace hybridsim::cli {
 

@@ -4,7 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
-#include "hybridsim/emulator.hpp"
+#include "hybridsim/emulator/emulator.hpp"
 #include "loop_options.hpp"
 
 namespace hybridsim::cli {

@@ -5,9 +5,9 @@
 #include <iostream>
 
 #include "choice.hpp"
-#include "hybridsim/errors.hpp"
-#include "hybridsim/frame_rate.hpp"
-#include "hybridsim/units.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/analysis/frame_rate.hpp"
+#include "hybridsim/spec/units.hpp"
 #include "json_output.hpp"
 #include "sweep_options.hpp"
 

@@ -19,9 +19,9 @@
 
 #include "choice.hpp"
 #include "output_file.hpp"
-#include "hybridsim/errors.hpp"
-#include "hybridsim/sweep.hpp"
-#include "hybridsim/units.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/analysis/sweep.hpp"
+#include "hybridsim/spec/units.hpp"
 #include "sweep_options.hpp"
 
 extern char** environ;

@@ -4,9 +4,9 @@
 #include "analysis_report.hpp"
 #include "commands.hpp"
 #include "json_output.hpp"
-#include "hybridsim/errors.hpp"
-#include "hybridsim/report.hpp"
-#include "hybridsim/units.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/telemetry/report.hpp"
+#include "hybridsim/spec/units.hpp"
 
 namespace hybridsim::cli {
 

@@ -1,7 +1,11 @@
 find_package(benchmark REQUIRED)
-file(GLOB HYBRIDSIM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
-foreach(src ${HYBRIDSIM_BENCH_SOURCES})
-  get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE hybridsim_lib benchmark::benchmark)
+# Each bench links the lowest layer it needs: the core ones (spec to analysis) build and
+# link without LCM, which these links show.
+set(HYBRIDSIM_BENCH_LAYER_bench_table hybridsim_spec)
+set(HYBRIDSIM_BENCH_LAYER_bench_emulator hybridsim_emulator)
+set(HYBRIDSIM_BENCH_LAYER_bench_theory hybridsim_analysis)
+set(HYBRIDSIM_BENCH_LAYER_bench_lcm hybridsim_lib)
+foreach(name bench_table bench_emulator bench_theory bench_lcm)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${HYBRIDSIM_BENCH_LAYER_${name}} benchmark::benchmark)
 endforeach()

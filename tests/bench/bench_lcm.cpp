@@ -37,11 +37,11 @@
 
 #include <lcm/lcm-cpp.hpp>
 
-#include "hybridsim/builtin_loop.hpp"
-#include "hybridsim/emulator.hpp"
-#include "hybridsim/lcm_publisher.hpp"
-#include "hybridsim/realtime_runner.hpp"
-#include "hybridsim/report.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
+#include "hybridsim/emulator/emulator.hpp"
+#include "hybridsim/telemetry/lcm_publisher.hpp"
+#include "hybridsim/realtime/realtime_runner.hpp"
+#include "hybridsim/telemetry/report.hpp"
 
 using namespace hybridsim;
 
@@ -267,7 +267,7 @@ void BM_Realtime10kHzCompute(benchmark::State& state, bool udpm) {
 
 // ---- the digital thread's own cost of LCM: one LcmPublisher::publish() call ----------
 
-/// Nanoseconds of each publish() call of a 10 kHz frame stream (10 frames, then 1 ms of
+/// Nanoseconds of each on_frame() call of a 10 kHz frame stream (10 frames, then 1 ms of
 /// sleep, so that the publisher thread runs alongside as in a real-time run), LCM with the
 /// real-time settings (tuned, or untuned as before).
 void BM_PublishHandOff(benchmark::State& state, bool untuned) {
@@ -287,12 +287,13 @@ void BM_PublishHandOff(benchmark::State& state, bool untuned) {
       std::vector<double>* ns = nullptr;
       void on_frame(const FrameRecord& r) override {
         FrameTiming t;
-        t.realtime = true;
         t.wall_time_ns = wall_time_now_ns();
         t.wake_latency_us = 1;
         t.compute_us = 1;
+        FrameRecord timed = r;
+        timed.timing = &t;
         const auto t0 = std::chrono::steady_clock::now();
-        pub->publish(r, t);
+        pub->on_frame(timed);
         ns->push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count());
       }
     } timed;

@@ -6,7 +6,7 @@
 #include <random>
 #include <vector>
 
-#include "hybridsim/table.hpp"
+#include "hybridsim/spec/table.hpp"
 
 using namespace hybridsim;
 

@@ -8,9 +8,9 @@
 #include <cmath>
 #include <vector>
 
-#include "hybridsim/frame_rate.hpp"
-#include "hybridsim/sweep.hpp"
-#include "hybridsim/theory.hpp"
+#include "hybridsim/analysis/frame_rate.hpp"
+#include "hybridsim/analysis/sweep.hpp"
+#include "hybridsim/theory/theory.hpp"
 
 using namespace hybridsim;
 

@@ -1,0 +1,92 @@
+#pragma once
+// Reading back a recorded run: an LCM log (lcm-logger, or --lcm-url file://...) scanned
+// event by event with byte offsets (corrupt or truncated regions are reported and
+// skipped), its hybridsim frames reconstructed and checked by sequence number, and the
+// run measured again exactly as the live run measured itself.
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "hybridsim/telemetry/lcm_publisher.hpp"
+#include "hybridsim/analysis/measurement.hpp"
+#include "hybridsim/run_t.hpp"
+
+namespace hybridsim {
+
+/// Something wrong in a log, where it is.
+struct LogProblem {
+  std::uint64_t offset = 0;   ///< byte offset in the file
+  std::int64_t event = -1;    ///< index of the event among those read (-1: between events)
+  std::string what;
+};
+
+/// A gap in the published frames' sequence numbers.
+struct SeqGap {
+  std::int64_t after_seq = 0, missing = 0;
+  std::int64_t frame_before = 0, frame_after = 0;
+};
+
+/// The frames found in a log, ordered by sequence number, duplicates removed.
+struct LoggedFrames {
+  std::size_t nstates = 0, nchannels = 0, nfunctions = 0;
+  std::vector<std::int64_t> seq, frame;
+  std::vector<double> t;
+  std::vector<FrameTiming> timing;
+  /// width() doubles per frame: state[nstates], raw, adc, updated [nchannels each],
+  /// function_value, dac [nfunctions each].
+  std::vector<double> values;
+
+  std::size_t size() const { return seq.size(); }
+  std::size_t width() const { return nstates + 3 * nchannels + 2 * nfunctions; }
+  const double* row(std::size_t i) const { return values.data() + i * width(); }
+  double raw(std::size_t i, std::size_t k) const { return row(i)[nstates + k]; }
+};
+
+/// Everything read from a log.
+struct LcmLog {
+  std::string path;
+  std::uint64_t bytes = 0;
+  std::int64_t events = 0;         ///< whole events read
+  std::int64_t frame_messages = 0; ///< frame_t and frame_batch_t messages decoded
+  std::int64_t other_events = 0;   ///< events on channels other than PREFIX_*
+  std::vector<LogProblem> problems;
+  std::optional<run_t> first_run, last_run;  ///< first and last run_t (last: "end" when whole)
+  LoggedFrames frames;
+  std::vector<SeqGap> gaps;
+  std::int64_t missing = 0;        ///< frames missing by sequence number (sum of gaps)
+  std::int64_t duplicates = 0;
+  bool mixed_shapes = false;       ///< frames of different sizes (several runs in one log?)
+};
+
+/// Reads `path`. Throws InputError when it cannot be opened; everything wrong inside the
+/// file is reported in problems and the rest is read.
+LcmLog read_lcm_log(const std::string& path, const std::string& channel_prefix = "HYBRIDSIM");
+
+/// The analysis of a log, the run's own numbers beside it.
+struct LogAnalysis {
+  /// {log, config, run, measured, measured_segment, theory, timing, live_measured,
+  /// live_timing, agreement, lcm}. timing is computed like the live run's (timing_stats.hpp
+  /// histograms over the computed frames after the startup grace), so with every frame
+  /// logged it equals the live summary's timing figures.
+  nlohmann::json json;
+  Measurement measured;
+  bool measured_whole = false;  ///< measured from every frame of the run (so it must match the live run)
+  std::int64_t segment_first_frame = -1, segment_frames = 0;  ///< the frames measured
+};
+
+/// Measures the log's frames the way the live run did: channel 0's raw value, sampled every
+/// publish_every * T, measure() against the run's ideal a and zeta (run_t a, zeta), with
+/// the same handling of runs that stopped early. With gaps, the longest stretch without
+/// one is measured.
+LogAnalysis analyze_lcm_log(const LcmLog& log);
+
+/// Writes the frames as CSV: the same columns as `hybridsim run --csv` (names from the run
+/// message's config), then seq, wall_time_ns, wake_latency_us, compute_us, overrun.
+/// Throws InputError when it cannot write.
+void write_frames_csv(const LcmLog& log, const std::string& path);
+
+}  // namespace hybridsim

@@ -1,0 +1,73 @@
+#pragma once
+// The Z-transform theory of a hybrid loop, exact for the linear(ised) loop: the one-frame
+// transition matrix built from the same LoopSpec, AnalogModel and FrameSchedule the
+// emulator runs, its eigenvalues (the loop's z-roots) and their equivalent s-roots.
+#include <complex>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "hybridsim/spec/loop_spec.hpp"
+
+namespace hybridsim {
+
+/// One z-root and its equivalent continuous root (eq. A.2): sigma = ln|z|/T,
+/// omega = arg(z)/T (atan2).
+struct ZRoot {
+  std::complex<double> z;
+  double abs = 0;
+  double sigma = 0;  ///< 1/s
+  double omega = 0;  ///< rad/s
+};
+
+/// A root's figures in both conventions, relative to the ideal (analog, delay-free)
+/// root with natural frequency a and damping zeta.
+struct RootFigures {
+  double freq_ratio = 0;   ///< paper: omega_hat / (a sqrt(1 - zeta^2)) (damped frequency)
+  double zeta_hat = 0;     ///< paper: -sigma_hat / a
+  double a_hat_ratio = 0;  ///< standard: |s_hat| / a
+  double zeta_std = 0;     ///< standard: -sigma_hat / |s_hat|
+};
+
+/// Options of the analysis.
+struct TheoryOptions {
+  /// Channel values at which the function tables are linearised (their Jacobian);
+  /// empty: all zero. Exact for the built-in loop (F is linear).
+  std::vector<double> operating_point;
+};
+
+/// What the theory predicts for a loop.
+struct TheoryResult {
+  Eigen::MatrixXd transition;      ///< one-frame transition matrix (homogeneous part)
+  std::vector<std::string> state_names;
+  std::vector<ZRoot> roots;        ///< every nonzero eigenvalue, by decreasing |z|
+  int delay_roots = 0;             ///< eigenvalues at z = 0 (pure delays), not listed
+  double max_abs_root = 0;         ///< stability margin: stable when < 1
+  bool stable = false;
+  /// The ideal loop: the patch with the linearised tables and no sampling.
+  std::vector<std::complex<double>> ideal_roots;
+  double a = 0, zeta = 0;          ///< of the ideal dominant pair (a = |s|, zeta = -Re s/|s|)
+  bool oscillatory = false;        ///< the ideal dominant pair is complex (zeta < 1)
+  int principal = -1;              ///< index in roots of the principal root (Im z >= 0)
+  RootFigures figures;             ///< of the principal root (when oscillatory)
+  std::vector<int> extraneous;     ///< indices in roots of the other roots
+  std::string message;             ///< e.g. "unstable (max|z| = 1.03)", "zeta >= 1: ..."
+};
+
+/// Analyses `spec` exactly (matrix exponentials of the patch over the schedule's
+/// intervals). Quantization, noise and saturation are not part of the linear theory.
+TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt = {});
+
+/// Characteristic polynomial of the transition matrix, monic, highest power first, with
+/// the factor z^delay_roots removed (computed from the Hessenberg form, not from the
+/// roots, so that it is accurate where roots cluster near z = 1).
+std::vector<double> characteristic_polynomial(const TheoryResult& r);
+
+/// The figures of an s-root against the ideal a and zeta.
+RootFigures figures_of(double sigma, double omega, double a, double zeta);
+
+/// Map z to s by A.2.
+ZRoot z_to_s(std::complex<double> z, double T);
+
+}  // namespace hybridsim

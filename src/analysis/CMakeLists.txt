@@ -1,0 +1,1 @@
+hybridsim_layer(analysis SOURCES frame_rate.cpp measurement.cpp mode_fit.cpp sweep.cpp)

@@ -1,0 +1,1 @@
+hybridsim_layer(digital SOURCES converters.cpp digital_computer.cpp)

@@ -1,0 +1,1 @@
+hybridsim_layer(emulator SOURCES emulator.cpp)

@@ -1,0 +1,225 @@
+#include "hybridsim/emulator/emulator.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <utility>
+
+#include "hybridsim/analog/exact_integrator.hpp"
+#include "hybridsim/spec/errors.hpp"
+
+namespace hybridsim {
+
+namespace {
+const LoopSpec& validated(const LoopSpec& s) {
+  validate(s);
+  return s;
+}
+
+/// Any integrator, through its virtual interface.
+struct AnyIntegrator {
+  AnalogIntegrator& i;
+  /// Reads the channels into raw/feed and latches them in the digital computer.
+  void latch(const std::size_t* ch, std::size_t n, double* raw, double* feed, DigitalComputer& dig) {
+    i.read_channels(ch, n, raw, feed);
+    dig.sample(ch, n, raw, feed);
+  }
+  void set_dac(const double* u) { i.set_dac(u); }
+  void advance(double t, std::size_t segment) { i.advance(t, segment); }
+  const double* state() const { return i.state(); }
+};
+
+/// The exact integrator with the size of its state (Z) and of its moving part (R) known
+/// at compile time: the same arithmetic as through AnyIntegrator, inlined and unrolled.
+template <std::size_t Z, std::size_t R>
+struct FixedExact {
+  ExactIntegrator& e;
+  /// The same, each channel's values going to the digital computer without a round trip
+  /// through memory (they are on the loop's feedback path).
+  void latch(const std::size_t* ch, std::size_t n, double* raw, double* feed, DigitalComputer& dig) {
+    e.read_channels_fixed<Z>(ch, n, raw, feed, [&](std::size_t i, double r, double f) { dig.sample(ch[i], r, f); });
+  }
+  void set_dac(const double* u) { e.set_dac_fixed<Z, R>(u); }
+  void advance(double t, std::size_t segment) { e.advance_fixed<Z, R>(t, segment); }
+  const double* state() const { return e.state(); }
+};
+}  // namespace
+
+Emulator::Emulator(LoopSpec spec) : spec_(std::move(spec)), model_(validated(spec_)), schedule_(spec_) {
+  x_frame_.assign(model_.states(), 0.0);
+  std::size_t widest = 0;
+  for (const FrameInstant& in : schedule_.instants()) {
+    InstantPlan p;
+    p.first = plan_channels_.size();
+    for (const FrameEvent& ev : in.events) {
+      if (ev.kind == FrameEvent::Kind::Sample) plan_channels_.push_back(ev.channel);
+      if (ev.kind == FrameEvent::Kind::Dac) p.dac = true;
+    }
+    p.count = plan_channels_.size() - p.first;
+    p.compute_after = in.compute_after;
+    widest = std::max(widest, p.count);
+    plan_.push_back(std::move(p));
+  }
+  raw_.assign(widest, 0.0);
+  feed_.assign(widest, 0.0);
+}
+
+Emulator::~Emulator() = default;
+
+void Emulator::start() {
+  digital_ = std::make_unique<DigitalComputer>(spec_);
+  exact_ = nullptr;
+  if (spec_.solver.integrator == SolverSpec::Integrator::Exact) {
+    auto e = std::make_unique<ExactIntegrator>(model_, spec_, schedule_);
+    exact_ = e.get();
+    integrator_ = std::move(e);
+  } else {
+    integrator_ = make_cvode_integrator(model_, spec_.solver, schedule_);
+  }
+  integrator_->start(0.0, model_.initial_state().data(), digital_->outputs(-1));
+  frame_ = 0;
+}
+
+void Emulator::analog_sample(const std::vector<FrameEvent>& events, double* raw, double* feed) {
+  std::size_t channels[64];
+  std::vector<std::size_t> many;
+  std::size_t* ch = channels;
+  std::size_t count = 0;
+  for (const FrameEvent& ev : events) count += ev.kind == FrameEvent::Kind::Sample;
+  if (count > 64) {
+    many.resize(count);
+    ch = many.data();
+  }
+  std::size_t i = 0;
+  for (const FrameEvent& ev : events)
+    if (ev.kind == FrameEvent::Kind::Sample) ch[i++] = ev.channel;
+  integrator_->read_channels(ch, count, raw, feed);
+}
+
+/// What the frame body touches, taken once per run into locals: the compiler can keep
+/// them in registers across the digital computer's calls (members would be reloaded).
+struct Emulator::FrameLoop {
+  const InstantPlan* plan;
+  std::size_t instants;
+  const std::size_t* channels;  ///< plan_channels_
+  bool tracing;
+  DigitalComputer* digital;
+  double* raw;
+  double* feed;
+  double* x_frame;
+  std::size_t state_bytes;
+  int dac_lag;
+};
+
+Emulator::FrameLoop Emulator::frame_loop(const TraceFn& trace) {
+  return {plan_.data(), plan_.size(), plan_channels_.data(), static_cast<bool>(trace), digital_.get(), raw_.data(), feed_.data(),
+          x_frame_.data(), model_.states() * sizeof(double), schedule_.dac_lag()};
+}
+
+template <class Integ>
+[[gnu::always_inline]] inline void Emulator::step_with(const FrameLoop& L, Integ& integ, FrameSink* sink,
+                                                       const TraceFn& trace) {
+  const std::int64_t n = frame_;
+  DigitalComputer& dig = *L.digital;
+  for (std::size_t i = 0; i < L.instants; ++i) {
+    const InstantPlan& p = L.plan[i];
+    if (i == 0 && sink) std::memcpy(L.x_frame, integ.state(), L.state_bytes);
+    // Samples come before the DAC event at the same instant (FrameSchedule's order).
+    const std::size_t count = p.count;
+    if (count) {
+      const std::size_t* ch = L.channels + p.first;
+      integ.latch(ch, count, L.raw, L.feed, dig);
+      if (L.tracing)
+        for (std::size_t k = 0; k < count; ++k)
+          trace({TraceEvent::Kind::Sample, schedule_.time(n, i), n, ch[k], L.feed[k]});
+    }
+    if (p.dac) {
+      const double* u = dig.outputs(n - L.dac_lag);
+      integ.set_dac(u);
+      if (L.tracing) {
+        trace({TraceEvent::Kind::Dac, schedule_.time(n, i), n, 0, u[0]});
+        trace({TraceEvent::Kind::Restart, integrator_->stats().last_restart_t, n, 0, 0});
+      }
+    }
+    if (p.compute_after) dig.compute(n);
+    integ.advance(schedule_.time(n, i + 1), i);
+  }
+  frame_ = n + 1;
+  if (sink) {
+    FrameRecord r;
+    r.frame = n;
+    r.t = schedule_.frame_start(n);
+    r.state = L.x_frame;
+    r.digital = &dig;
+    r.dac = dig.outputs(n - L.dac_lag);
+    sink->on_frame(r);
+  }
+}
+
+void Emulator::step(FrameSink* sink, const TraceFn& trace) {
+  AnyIntegrator integ{*integrator_};
+  step_with(frame_loop(trace), integ, sink, trace);
+}
+
+template <class Integ>
+void Emulator::run_frames(Integ& integ, FrameSink* sink, const TraceFn& trace) {
+  const FrameLoop L = frame_loop(trace);
+  const std::int64_t frames = spec_.frames();
+  while (frame_ < frames) step_with(L, integ, sink, trace);
+}
+
+void Emulator::run_exact_frames(FrameSink* sink, const TraceFn& trace) {
+  // The common small loops at a fixed size: one or two DACs, z of up to 8 entries (the
+  // paper's loop has z = [x, x', u], R = 2).
+  const std::size_t size = exact_->size(), moving = exact_->moving();
+  auto fixed = [&]<std::size_t Z, std::size_t R>() {
+    if (size != Z || moving != R) return false;
+    FixedExact<Z, R> integ{*exact_};
+    run_frames(integ, sink, trace);
+    return true;
+  };
+  const bool done = [&]<std::size_t... I>(std::index_sequence<I...>) {
+    return (fixed.template operator()<I + 2, I + 1>() || ...) ||
+           (fixed.template operator()<I + 3, I + 1>() || ...);
+  }(std::make_index_sequence<6>{}) || fixed.template operator()<8, 7>();
+  if (!done) {
+    AnyIntegrator integ{*integrator_};
+    run_frames(integ, sink, trace);
+  }
+}
+
+RunStats Emulator::stats() const {
+  RunStats s;
+  s.frames = frame_;
+  if (integrator_) s.integrator = integrator_->stats();
+  if (digital_) {
+    s.adc_saturations = digital_->adc_saturations();
+    s.dac_saturations = digital_->dac_saturations();
+    s.table_out_of_range = digital_->table_out_of_range();
+  }
+  return s;
+}
+
+RunStats Emulator::run(FrameSink* sink, const TraceFn& trace) {
+  const auto t0 = std::chrono::steady_clock::now();
+  start();
+  std::string error;
+  try {
+    if (exact_) {
+      run_exact_frames(sink, trace);
+    } else {
+      AnyIntegrator integ{*integrator_};
+      run_frames(integ, sink, trace);
+    }
+  } catch (const RunError& e) {
+    error = e.what();
+  }
+  RunStats s = stats();
+  s.completed = error.empty();
+  s.error = error;
+  s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  s.frames_per_s = s.wall_s > 0 ? static_cast<double>(s.frames) / s.wall_s : 0;
+  return s;
+}
+
+}  // namespace hybridsim

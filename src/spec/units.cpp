@@ -1,0 +1,76 @@
+#include "hybridsim/spec/units.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "hybridsim/spec/errors.hpp"
+
+namespace hybridsim {
+
+namespace {
+
+// Splits "1.6ms" into 1.6 and "ms"; throws when the number part is missing or bad.
+std::pair<double, std::string> split(const std::string& text, const std::string& flag) {
+  const std::string t = trim_blanks(text);
+  if (t.empty()) throw InputError(flag + ": empty value");
+  double v = 0;
+  const char* b = t.data();
+  const char* e = t.data() + t.size();
+  auto r = std::from_chars(b, e, v);
+  if (r.ec != std::errc() || r.ptr == b) throw InputError(flag + ": '" + text + "' is not a number with a unit");
+  if (!std::isfinite(v)) throw InputError(flag + ": '" + text + "' is not finite");
+  return {v, trim_blanks(std::string(r.ptr, e))};
+}
+
+}  // namespace
+
+double parse_number(const std::string& text, const std::string& flag) {
+  auto [v, unit] = split(text, flag);
+  if (!unit.empty()) throw InputError(flag + ": '" + text + "' is not a plain number");
+  return v;
+}
+
+double parse_duration(const std::string& text, const std::string& flag, bool allow_inf) {
+  const std::string t = trim_blanks(text);
+  if (allow_inf && (t == "inf" || t == "infinity")) return std::numeric_limits<double>::infinity();
+  auto [v, unit] = split(text, flag);
+  static const std::vector<std::pair<std::string, double>> units = {
+      {"", 1.0}, {"s", 1.0}, {"ms", 1e-3}, {"us", 1e-6}, {"\xC2\xB5s", 1e-6}, {"ns", 1e-9}, {"min", 60.0}};
+  for (const auto& [name, scale] : units)
+    if (unit == name) return v * scale;
+  throw InputError(flag + ": unknown unit '" + unit + "' in '" + text + "' (use s, ms, us, ns or min)");
+}
+
+double parse_frequency(const std::string& text, const std::string& flag) {
+  auto [v, unit] = split(text, flag);
+  const double two_pi = 2 * 3.14159265358979323846;
+  static const std::vector<std::pair<std::string, double>> units = {
+      {"Hz", two_pi}, {"hz", two_pi}, {"kHz", two_pi * 1e3}, {"rad/s", 1.0}};
+  if (unit.empty()) throw InputError(flag + ": '" + text + "' needs a unit: Hz, kHz or rad/s");
+  for (const auto& [name, scale] : units)
+    if (unit == name) return v * scale;
+  throw InputError(flag + ": unknown unit '" + unit + "' in '" + text + "' (use Hz, kHz or rad/s)");
+}
+
+std::string trim_blanks(const std::string& s) {
+  const auto b = s.find_first_not_of(" \t");
+  if (b == std::string::npos) return "";
+  return s.substr(b, s.find_last_not_of(" \t") - b + 1);
+}
+
+std::string format_decimal(double v) {
+  std::string s = format_double(v);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+std::string format_double(double v) {
+  char buf[32];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+}  // namespace hybridsim

@@ -1,0 +1,2 @@
+// A lower layer reaching up: tools/check-layers must reject it.
+#include "hybridsim/high/high.hpp"
