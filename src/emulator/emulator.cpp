@@ -45,23 +45,11 @@ struct FixedExact {
 };
 }  // namespace
 
-Emulator::Emulator(LoopSpec spec) : spec_(std::move(spec)), model_(validated(spec_)), schedule_(spec_) {
+Emulator::Emulator(LoopSpec spec)
+    : spec_(std::move(spec)), model_(validated(spec_)), schedule_(spec_), plan_(schedule_) {
   x_frame_.assign(model_.states(), 0.0);
-  std::size_t widest = 0;
-  for (const FrameInstant& in : schedule_.instants()) {
-    InstantPlan p;
-    p.first = plan_channels_.size();
-    for (const FrameEvent& ev : in.events) {
-      if (ev.kind == FrameEvent::Kind::Sample) plan_channels_.push_back(ev.channel);
-      if (ev.kind == FrameEvent::Kind::Dac) p.dac = true;
-    }
-    p.count = plan_channels_.size() - p.first;
-    p.compute_after = in.compute_after;
-    widest = std::max(widest, p.count);
-    plan_.push_back(std::move(p));
-  }
-  raw_.assign(widest, 0.0);
-  feed_.assign(widest, 0.0);
+  raw_.assign(plan_.widest(), 0.0);
+  feed_.assign(plan_.widest(), 0.0);
 }
 
 Emulator::~Emulator() = default;
@@ -80,28 +68,10 @@ void Emulator::start() {
   frame_ = 0;
 }
 
-void Emulator::analog_sample(const std::vector<FrameEvent>& events, double* raw, double* feed) {
-  std::size_t channels[64];
-  std::vector<std::size_t> many;
-  std::size_t* ch = channels;
-  std::size_t count = 0;
-  for (const FrameEvent& ev : events) count += ev.kind == FrameEvent::Kind::Sample;
-  if (count > 64) {
-    many.resize(count);
-    ch = many.data();
-  }
-  std::size_t i = 0;
-  for (const FrameEvent& ev : events)
-    if (ev.kind == FrameEvent::Kind::Sample) ch[i++] = ev.channel;
-  integrator_->read_channels(ch, count, raw, feed);
-}
-
 /// What the frame body touches, taken once per run into locals: the compiler can keep
 /// them in registers across the digital computer's calls (members would be reloaded).
 struct Emulator::FrameLoop {
-  const InstantPlan* plan;
-  std::size_t instants;
-  const std::size_t* channels;  ///< plan_channels_
+  FramePlan::View plan;
   bool tracing;
   DigitalComputer* digital;
   double* raw;
@@ -112,7 +82,7 @@ struct Emulator::FrameLoop {
 };
 
 Emulator::FrameLoop Emulator::frame_loop(const TraceFn& trace) {
-  return {plan_.data(), plan_.size(), plan_channels_.data(), static_cast<bool>(trace), digital_.get(), raw_.data(), feed_.data(),
+  return {plan_.view(), static_cast<bool>(trace), digital_.get(), raw_.data(), feed_.data(),
           x_frame_.data(), model_.states() * sizeof(double), schedule_.dac_lag()};
 }
 
@@ -121,29 +91,41 @@ template <class Integ>
                                                        const TraceFn& trace) {
   const std::int64_t n = frame_;
   DigitalComputer& dig = *L.digital;
-  for (std::size_t i = 0; i < L.instants; ++i) {
-    const InstantPlan& p = L.plan[i];
-    if (i == 0 && sink) std::memcpy(L.x_frame, integ.state(), L.state_bytes);
-    // Samples come before the DAC event at the same instant (FrameSchedule's order).
-    const std::size_t count = p.count;
-    if (count) {
-      const std::size_t* ch = L.channels + p.first;
+  if (sink) std::memcpy(L.x_frame, integ.state(), L.state_bytes);
+  // The virtual run's operations of one frame, on one thread.
+  struct Ops {
+    Emulator& em;
+    const FrameLoop& L;
+    Integ& integ;
+    DigitalComputer& dig;
+    const TraceFn& trace;
+    const std::int64_t n;
+    bool sample(std::size_t i, const std::size_t* ch, std::size_t count) {
       integ.latch(ch, count, L.raw, L.feed, dig);
       if (L.tracing)
         for (std::size_t k = 0; k < count; ++k)
-          trace({TraceEvent::Kind::Sample, schedule_.time(n, i), n, ch[k], L.feed[k]});
+          trace({TraceEvent::Kind::Sample, em.schedule_.time(n, i), n, ch[k], L.feed[k]});
+      return true;
     }
-    if (p.dac) {
+    bool dac(std::size_t i) {
       const double* u = dig.outputs(n - L.dac_lag);
       integ.set_dac(u);
       if (L.tracing) {
-        trace({TraceEvent::Kind::Dac, schedule_.time(n, i), n, 0, u[0]});
-        trace({TraceEvent::Kind::Restart, integrator_->stats().last_restart_t, n, 0, 0});
+        trace({TraceEvent::Kind::Dac, em.schedule_.time(n, i), n, 0, u[0]});
+        trace({TraceEvent::Kind::Restart, em.integrator_->stats().last_restart_t, n, 0, 0});
       }
+      return true;
     }
-    if (p.compute_after) dig.compute(n);
-    integ.advance(schedule_.time(n, i + 1), i);
-  }
+    bool compute(std::size_t) {
+      dig.compute(n);
+      return true;
+    }
+    bool advance(std::size_t i) {
+      integ.advance(em.schedule_.time(n, i + 1), i);
+      return true;
+    }
+  } ops{*this, L, integ, dig, trace, n};
+  for_each_instant(L.plan, ops);
   frame_ = n + 1;
   if (sink) {
     FrameRecord r;

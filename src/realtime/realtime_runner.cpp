@@ -246,62 +246,80 @@ class AnalogThread {
     sh_.applied_futex.bump();
   }
 
+  /// The analog half of frame m in the frame plan's order (--sample-at frame): what a
+  /// virtual step does, the DAC event waiting for its value and the computation handed
+  /// to the digital thread through the latch.
+  struct FrameOps {
+    AnalogThread& a;
+    const std::int64_t m;
+    const std::int64_t sample_ns;
+    std::size_t off = 0;
+    bool sample(std::size_t, const std::size_t* ch, std::size_t count) {
+      a.integ_.read_channels(ch, count, a.raw_.data() + off, a.feed_.data() + off);
+      off += count;
+      return true;
+    }
+    bool dac(std::size_t) { return a.dac_event(m); }
+    bool compute(std::size_t) {
+      a.publish_latch(m, true, sample_ns);
+      return true;
+    }
+    bool advance(std::size_t i) {
+      a.integ_.advance(a.sh_.sched.time(m, i + 1), i);
+      return true;
+    }
+  };
+
   void loop() {
-    const auto& instants = sh_.sched.instants();
-    const std::size_t zero_seg = 0;
+    const FramePlan::View plan = sh_.em.plan().view();
     for (std::int64_t m = 0; m < sh_.frames_total; ++m) {
       if (sh_.analog_should_end(m)) return;
       std::copy(integ_.state(), integ_.state() + sh_.N, x_.begin());
       std::copy(integ_.dac(), integ_.dac() + sh_.M, u_.begin());
-      std::size_t off = 0;
-      bool sampled = !sh_.wake_mode;
-      std::int64_t sample_ns = sh_.wall_of(sh_.sched.time(m, sh_.compute_instant));
-      for (std::size_t i = 0; i < instants.size(); ++i) {
-        const double t = sh_.sched.time(m, i);
-        const auto& evs = instants[i].events;
-        const bool has_dac = std::any_of(evs.begin(), evs.end(), [](const FrameEvent& e) { return e.kind == FrameEvent::Kind::Dac; });
-        const auto nsamp = static_cast<std::size_t>(
-            std::count_if(evs.begin(), evs.end(), [](const FrameEvent& e) { return e.kind == FrameEvent::Kind::Sample; }));
-        if (!sh_.wake_mode) {
-          if (nsamp) {
-            em_.analog_sample(evs, raw_.data() + off, feed_.data() + off);
-            off += nsamp;
-          }
-          if (has_dac && !dac_event(m)) return;
-          if (instants[i].compute_after) publish_latch(m, sampled, sample_ns);
-          integ_.advance(sh_.sched.time(m, i + 1), i);
-          continue;
-        }
-        // Wake mode (all samples at instant 0): the DAC event at the frame clock first,
-        // then the samples when the digital thread actually woke.
-        if (has_dac && !dac_event(m)) return;
-        if (nsamp == 0) {
-          integ_.advance(sh_.sched.time(m, i + 1), i);
-          continue;
-        }
-        std::int64_t req;
-        for (;;) {
-          const auto seen = sh_.request_futex.read();
-          req = sh_.request.load(acquire);
-          if (req >= 2 * m + 1) break;
-          if (sh_.analog_should_end(m)) return;
-          sh_.request_futex.wait(seen, mono_ns() + 2000000);
-        }
-        const double t_end = sh_.sched.time(m, i + 1);
-        if (req == 2 * m + 1) {
-          sample_ns = sh_.request_ns.load(relaxed);
-          const double s = std::clamp(static_cast<double>(sample_ns - sh_.t0) * 1e-9, t, t_end);
-          integ_.advance(s, kAnySegment);
-          em_.analog_sample(evs, raw_.data(), feed_.data());
-          sampled = true;
-          publish_latch(m, sampled, sample_ns);
-          integ_.advance(t_end, kAnySegment);
-        } else {
-          publish_latch(m, false, sample_ns);  // the digital computer skipped frame m
-          integ_.advance(t_end, zero_seg + i);
-        }
+      const std::int64_t sample_ns = sh_.wall_of(sh_.sched.time(m, sh_.compute_instant));
+      if (!sh_.wake_mode) {
+        FrameOps ops{*this, m, sample_ns};
+        if (!for_each_instant(plan, ops)) return;
+      } else if (!wake_frame(plan, m, sample_ns)) {
+        return;
       }
     }
+  }
+
+  /// Wake mode (all samples at instant 0, FramePlan::samples_together): the DAC event at
+  /// the frame clock first, then the samples when the digital thread actually woke.
+  /// false: the run ends.
+  bool wake_frame(const FramePlan::View& plan, std::int64_t m, std::int64_t sample_ns) {
+    for (std::size_t i = 0; i < plan.size; ++i) {
+      const FramePlan::Instant& p = plan.instants[i];
+      const double t = sh_.sched.time(m, i);
+      if (p.dac && !dac_event(m)) return false;
+      if (p.count == 0) {
+        integ_.advance(sh_.sched.time(m, i + 1), i);
+        continue;
+      }
+      std::int64_t req;
+      for (;;) {
+        const auto seen = sh_.request_futex.read();
+        req = sh_.request.load(acquire);
+        if (req >= 2 * m + 1) break;
+        if (sh_.analog_should_end(m)) return false;
+        sh_.request_futex.wait(seen, mono_ns() + 2000000);
+      }
+      const double t_end = sh_.sched.time(m, i + 1);
+      if (req == 2 * m + 1) {
+        sample_ns = sh_.request_ns.load(relaxed);
+        const double s = std::clamp(static_cast<double>(sample_ns - sh_.t0) * 1e-9, t, t_end);
+        integ_.advance(s, kAnySegment);
+        integ_.read_channels(plan.channels + p.first, p.count, raw_.data(), feed_.data());
+        publish_latch(m, true, sample_ns);
+        integ_.advance(t_end, kAnySegment);
+      } else {
+        publish_latch(m, false, sample_ns);  // the digital computer skipped frame m
+        integ_.advance(t_end, i);
+      }
+    }
+    return true;
   }
 
   void publish_latch(std::int64_t m, bool sampled, std::int64_t sample_ns) {
@@ -627,18 +645,12 @@ RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt)
   sh.frames_total = opt.frames < 0 ? spec.frames() : opt.frames;
   sh.lag = sched.dac_lag();
   sh.wake_mode = opt.sample_at == RealtimeOptions::SampleAt::Wake;
-  const auto& instants = sched.instants();
-  for (std::size_t i = 0; i < instants.size(); ++i) {
-    for (const auto& e : instants[i].events) {
-      if (e.kind == FrameEvent::Kind::Dac) sh.dac_instant = i;
-      if (e.kind == FrameEvent::Kind::Sample) {
-        sh.sample_channel.push_back(e.channel);
-        if (sh.wake_mode && i != 0)
-          throw InputError("--sample-at: wake needs every channel latched together (sample-hold)");
-      }
-    }
-    if (instants[i].compute_after) sh.compute_instant = i;
-  }
+  const FramePlan& plan = em.plan();
+  sh.sample_channel = plan.channels();
+  sh.dac_instant = plan.dac_instant();
+  sh.compute_instant = plan.compute_instant();
+  if (sh.wake_mode && !plan.samples_together())
+    throw InputError("--sample-at: wake needs every channel latched together (sample-hold)");
   em.start();
   sh.N = em.model().states();
   sh.M = em.model().dacs();

@@ -13,6 +13,7 @@
 #include "hybridsim/spec/frame_schedule.hpp"
 #include "hybridsim/analog/integrator.hpp"
 #include "hybridsim/spec/loop_spec.hpp"
+#include "hybridsim/emulator/frame_plan.hpp"
 #include "hybridsim/emulator/frame_timing.hpp"
 
 namespace hybridsim {
@@ -79,6 +80,8 @@ class Emulator {
   const AnalogModel& model() const { return model_; }
   const FrameSchedule& schedule() const { return schedule_; }
   const DigitalComputer& digital() const { return *digital_; }
+  /// The frame's operations in order (frame_plan.hpp), which every path executes.
+  const FramePlan& plan() const { return plan_; }
 
   /// Runs all frames (spec.frames()), handing each to `sink` (may be null); a RunError
   /// mid-run ends the run with completed = false and the frames so far delivered.
@@ -93,11 +96,8 @@ class Emulator {
 
   // --- The two halves of a frame. step() runs them in order on one thread; the real-time
   // runner (realtime_runner.hpp) runs the analog half on one thread and the digital half
-  // on another, in the same order of operations, so both give the same numbers.
-  /// Analog half: the ADC feeds of `events`' Sample events at the integrator's current
-  /// time, just before any DAC change there: raw[i], feed[i] for the i-th Sample event
-  /// (in order).
-  void analog_sample(const std::vector<FrameEvent>& events, double* raw, double* feed);
+  // on another, both walking plan() (for_each_instant), so both give the same numbers.
+  /// Analog half: the integrator (read its channels, set its DACs, advance it).
   AnalogIntegrator& integrator() { return *integrator_; }
   /// Digital half: the digital computer (sample() the latched values, then compute()).
   DigitalComputer& digital_computer() { return *digital_; }
@@ -110,14 +110,7 @@ class Emulator {
   std::unique_ptr<AnalogIntegrator> integrator_;
   ExactIntegrator* exact_ = nullptr;  ///< integrator_ when it is the exact one
 
-  /// The schedule's instants flattened once for the frame loop.
-  struct InstantPlan {
-    std::size_t first = 0, count = 0;  ///< channels latched here: plan_channels_[first, +count)
-    bool dac = false;                  ///< the DACs change here (after the samples)
-    bool compute_after = false;
-  };
-  std::vector<InstantPlan> plan_;
-  std::vector<std::size_t> plan_channels_;
+  FramePlan plan_;
   /// One frame, generic over how the integrator is called (virtually, or the exact
   /// integrator inlined at a fixed size): one body, so every path does the same thing.
   struct FrameLoop;
