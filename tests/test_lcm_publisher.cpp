@@ -199,7 +199,7 @@ TEST(LcmUrl, ChecksTheFormBeforeOpening) {
 
 TEST(LcmPublisher, WakesEveryFewMessagesAndRunsBelowTheLoopsPriorityInRealTime) {
   LcmSettings rt;
-  rt.clock = "realtime";
+  rt.clock = Clock::Realtime;
   EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 100e-6, 10), 5e-3);   // 10 kHz, batch 10
   EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 1e-3, 1), 5e-3);      // 1 kHz, one per message
   EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 50e-6, 1), 0.5e-3);   // never busier than 2 kHz
@@ -212,7 +212,7 @@ TEST(LcmPublisher, WakesEveryFewMessagesAndRunsBelowTheLoopsPriorityInRealTime) 
   Emulator em(small_loop(1e-3, 0.05));
   auto bus = std::make_shared<lcm::LCM>("memq://");
   LcmSettings s;
-  s.clock = "realtime";
+  s.clock = Clock::Realtime;
   LcmPublisher pub(s, em, config_json(em.spec()), bus);
   const auto j = pub.finish(nlohmann::json());
   EXPECT_EQ(j["publisher_period_s"], 5e-3);

@@ -111,7 +111,7 @@ void expect_identical_to_virtual(const LoopSpec& spec, const char* name) {
   Emulator& rt = *best_em;
   Recorder& r = *best_rec;
   const TimingReport& t = *rs.timing;
-  EXPECT_EQ(rs.clock, "realtime");
+  EXPECT_EQ(rs.clock, Clock::Realtime);
   ASSERT_EQ(rs.frames, vs.frames);
   ASSERT_EQ(r.rows.size(), v.rows.size());  // every frame, computed or slipped, in order
   EXPECT_EQ(t.frames_computed + t.slips + t.grace_slips, t.frames);

@@ -6,9 +6,18 @@ Commands::Commands(CLI::App& app) {
   run_ = app.add_subcommand("run", "Run the loop (the default subcommand)");
   add_loop_options(*run_, run_opts_.loop);
   const char* out = "Output";
-  run_->add_option("--clock", run_opts_.clock,
-                   "realtime: the frames at the wall-clock rate, timing reported | virtual: deterministic, as fast as "
-                   "possible (default realtime)")->group(out);
+  // The clock's text (clock.hpp) becomes the enum here, at the edge.
+  run_->add_option_function<std::string>(
+          "--clock",
+          [this](const std::string& v) {
+            const auto c = parse_clock(v);
+            if (!c) throw CLI::ValidationError("--clock", "unknown value '" + v + "' (choose realtime, virtual)");
+            run_opts_.clock = *c;
+          },
+          "realtime: the frames at the wall-clock rate, timing reported | virtual: deterministic, as fast as "
+          "possible (default realtime)")
+      ->type_name("CLOCK")
+      ->group(out);
   add_realtime_options(*run_, run_opts_.rt);
   run_->add_option("--csv", run_opts_.csv, "Write one row per frame to FILE ('-' for stdout)")->group(out);
   run_->add_option("--json", run_opts_.json, "Write the summary JSON to FILE ('-' for stdout)")->group(out);

@@ -12,7 +12,7 @@ namespace hybridsim::cli {
 /// Options of `hybridsim run`.
 struct RunOptions {
   LoopOptions loop;
-  std::string clock = "realtime";
+  Clock clock = Clock::Realtime;
   RealtimeCliOptions rt;
   std::string csv, json;
   bool quiet = false;

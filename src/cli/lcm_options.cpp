@@ -34,12 +34,12 @@ void add_lcm_options(CLI::App& app, LcmOptions& o) {
       ->check(CLI::Range(std::size_t{16}, std::size_t{1} << 24));
 }
 
-bool lcm_enabled(const LcmOptions& o, const std::string& clock) {
+bool lcm_enabled(const LcmOptions& o, Clock clock) {
   if (o.no_lcm) return false;
-  return o.url_given || clock == "realtime";
+  return o.url_given || clock == Clock::Realtime;
 }
 
-LcmSettings make_lcm_settings(const LcmOptions& o, const std::string& clock) {
+LcmSettings make_lcm_settings(const LcmOptions& o, Clock clock) {
   LcmSettings s;
   s.url = o.url;
   s.channel_prefix = o.channel;
@@ -47,7 +47,7 @@ LcmSettings make_lcm_settings(const LcmOptions& o, const std::string& clock) {
   s.batch = o.batch;
   s.queue_frames = o.queue;
   s.clock = clock;
-  s.block_when_full = clock != "realtime";
+  s.block_when_full = clock != Clock::Realtime;
   for (char c : o.channel)
     if (static_cast<unsigned char>(c) <= ' ' || c == 127)
       throw InputError("--lcm-channel: '" + o.channel + "' contains a space or control character");

@@ -26,11 +26,11 @@ void add_lcm_options(CLI::App& app, LcmOptions& o);
 
 /// Whether a run publishes: never with --no-lcm; always with --lcm-url; otherwise only in
 /// real-time runs (--clock realtime), on LCM's default URL.
-bool lcm_enabled(const LcmOptions& o, const std::string& clock);
+bool lcm_enabled(const LcmOptions& o, Clock clock);
 
 /// The publisher settings of a run (virtual runs wait for the publisher instead of dropping
 /// frames, so that a log is complete; real-time runs never block on LCM).
-LcmSettings make_lcm_settings(const LcmOptions& o, const std::string& clock);
+LcmSettings make_lcm_settings(const LcmOptions& o, Clock clock);
 
 /// One line about what was published, from LcmPublisher::lcm_json().
 void print_lcm_summary(std::FILE* out, const nlohmann::json& lcm);

@@ -65,26 +65,23 @@ void add_realtime_options(CLI::App& app, RealtimeCliOptions& o) {
   app.add_option("--compute-load", o.compute_load, "Busy work added to every frame, with unit: 500us (default 0)")->group(rt);
 }
 
-void check_clock(const std::string& clock) { choose<bool>(clock, "--clock", {{"realtime", true}, {"virtual", false}}); }
-
-bool take_duration_inf(LoopOptions& loop, const std::string& clock) {
+bool take_duration_inf(LoopOptions& loop, Clock clock) {
   if (loop.duration != "inf") return false;
-  if (clock != "realtime") throw InputError("--duration: inf needs --clock realtime");
+  if (clock != Clock::Realtime) throw InputError("--duration: inf needs --clock realtime");
   loop.duration = "10s";  // the LoopSpec's nominal duration; the run goes on until stopped
   return true;
 }
 
-RunStats run_with_clock(Emulator& em, FrameSink* sink, const std::string& clock, const RealtimeCliOptions& rt,
+RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt,
                         bool quiet, bool forever) {
   const bool defaults = rt.sample_at == "frame" && rt.overrun == "hold" && rt.compute_load == "0" &&
                         rt.startup_grace == 0 && rt.rt_priority == 0 && rt.cpu == -1 && rt.analog_cpu == -1 && !rt.no_mlock;
-  if (clock == "virtual") {
+  if (clock == Clock::Virtual) {
     if (!defaults)
       throw InputError("--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --analog-cpu, --no-mlock and "
                        "--compute-load need --clock realtime");
     return em.run(sink);
   }
-  check_clock(clock);
   RealtimeOptions o;
   using SampleAt = RealtimeOptions::SampleAt;
   using Overrun = RealtimeOptions::Overrun;

@@ -27,14 +27,12 @@ void add_realtime_options(CLI::App& app, RealtimeCliOptions& o);
 
 /// `--duration inf`: true, and loop.duration replaced by a finite placeholder for the
 /// LoopSpec (the real-time run then lasts until SIGINT/SIGTERM). Call before make_spec.
-/// --clock is realtime or virtual; InputError naming the flag otherwise.
-void check_clock(const std::string& clock);
-bool take_duration_inf(LoopOptions& loop, const std::string& clock);
+bool take_duration_inf(LoopOptions& loop, Clock clock);
 
-/// Runs `em` with the given clock ("realtime" or "virtual"): checks the flags (InputError
+/// Runs `em` with the given clock: checks the flags (InputError
 /// naming the flag), stops at a frame boundary on SIGINT/SIGTERM, shows the live status
 /// line on stderr for long runs unless quiet.
-RunStats run_with_clock(Emulator& em, FrameSink* sink, const std::string& clock, const RealtimeCliOptions& rt,
+RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt,
                         bool quiet, bool forever);
 
 }  // namespace hybridsim::cli

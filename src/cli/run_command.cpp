@@ -21,19 +21,6 @@ namespace hybridsim::cli {
 
 namespace {
 
-// Hands every frame to several sinks (response recorder, CSV, ...).
-class FanOut final : public FrameSink {
- public:
-  void add(FrameSink* s) { sinks_.push_back(s); }
-  void on_frame(const FrameRecord& r) override {
-    for (FrameSink* s : sinks_) s->on_frame(r);
-  }
-
- private:
-  std::vector<FrameSink*> sinks_;
-};
-
-
 void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r) {
   std::fprintf(out, "hybridsim: loop %s", s.name.c_str());
   if (std::isfinite(s.a)) std::fprintf(out, ", a = %.6g rad/s (%.6g Hz), zeta = %.6g", s.a, s.a / (2 * M_PI), s.zeta);
@@ -61,13 +48,12 @@ void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r) {
 }  // namespace
 
 int run_command(const RunOptions& o) {
-  check_clock(o.clock);
   LoopOptions loop = o.loop;
   const bool forever = take_duration_inf(loop, o.clock);  // --duration inf (realtime_options.hpp)
   if (o.csv == "-" && o.json == "-") throw InputError("--csv: --csv - and --json - cannot both write to stdout");
   Emulator em(make_spec(loop));
   const TheoryResult theory = analyse(em.spec());
-  FanOut sinks;
+  TeeSink sinks;
   ResponseRecorder response(em.spec());
   sinks.add(&response);
   std::unique_ptr<CsvFrameWriter> csv;

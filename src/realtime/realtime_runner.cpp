@@ -752,7 +752,7 @@ RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt)
   if (locked) munlockall();
 
   RunStats s = em.stats();
-  s.clock = "realtime";
+  s.clock = Clock::Realtime;
   s.frames = sh.end_frame.load(relaxed);
   s.error = !sh.analog_error.empty() ? sh.analog_error : sh.digital_error;
   s.completed = s.error.empty();

@@ -83,7 +83,7 @@ nlohmann::json latency_json(const LatencySummary& s) {
 }
 
 nlohmann::json timing_json(const TimingReport& t) {
-  return {{"clock", t.clock},
+  return {{"clock", clock_name(t.clock)},
           {"sample_at", t.sample_at},
           {"overrun_policy", t.overrun_policy},
           {"frame_s", t.frame_s},

@@ -148,6 +148,7 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
         continue;
       }
       if (!log.first_run) log.first_run = m;
+      log.clock = parse_clock(m.clock);
       log.last_run = std::move(m);
     } else {
       ++log.other_events;
@@ -254,7 +255,7 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
   // Timing of the logged frames, counted as the real-time runner counts (timing_stats.hpp):
   // computed frames from the startup grace on, in frame order.
   const nlohmann::json live_timing = summary.is_object() && summary.contains("timing") ? summary["timing"] : nlohmann::json();
-  if (run && run->clock == "realtime") {
+  if (run && log.clock == Clock::Realtime) {
     std::int64_t grace = 0;
     if (live_timing.is_object() && live_timing.contains("startup_grace") && live_timing["startup_grace"].is_number())
       grace = live_timing["startup_grace"].get<std::int64_t>();

@@ -137,7 +137,7 @@ LcmPublisher::LcmPublisher(const LcmSettings& settings, const Emulator& em, cons
   if (settings_.channel_prefix.size() > 50) throw InputError("--lcm-channel: the channel prefix is longer than 50 characters");
   width_ = nstates_ + 3 * nchannels_ + 2 * nfunctions_;
   batch_ = settings_.batch > 0 ? settings_.batch
-                               : lcm_auto_batch(settings_.clock == "realtime" ? 1.0 / (frame_s_ * settings_.publish_every) : 0.0);
+                               : lcm_auto_batch(settings_.clock == Clock::Realtime ? 1.0 / (frame_s_ * settings_.publish_every) : 0.0);
   if (!lcm_) {
     check_lcm_url(settings_.url);
     lcm_ = std::make_shared<lcm::LCM>(url_);
@@ -302,7 +302,7 @@ void LcmPublisher::publish_run(const char* status, const nlohmann::json* summary
   m.wall_time_ns = wall_time_now_ns();
   m.status = status;
   m.loop = loop_name_;
-  m.clock = settings_.clock;
+  m.clock = clock_name(settings_.clock);
   m.frame_s = frame_s_;
   m.a = a_;
   m.zeta = zeta_;
@@ -352,7 +352,7 @@ nlohmann::json LcmPublisher::lcm_json_now() const {
           {"queue_frames", capacity_},
           {"blocking", settings_.block_when_full},
           {"publisher_period_s", lcm_publisher_period_s(settings_, frame_s_, batch_)},
-          {"publisher_nice", settings_.clock == "realtime" ? settings_.publisher_nice : 0},
+          {"publisher_nice", settings_.clock == Clock::Realtime ? settings_.publisher_nice : 0},
           {"frames_offered", offered_.load(std::memory_order_relaxed)},
           {"frames_published", published_},
           {"frames_dropped", dropped_.load(std::memory_order_relaxed)},
@@ -364,7 +364,7 @@ nlohmann::json LcmPublisher::lcm_json_now() const {
 
 double lcm_publisher_period_s(const LcmSettings& s, double frame_s, int batch) {
   if (s.publisher_period_s > 0) return s.publisher_period_s;
-  if (s.clock != "realtime") return 100e-6;
+  if (s.clock != Clock::Realtime) return 100e-6;
   // About 5 messages' worth of frames per wake-up, 0.5 to 5 ms: few wake-ups of a thread that
   // competes with the loop's on a small machine, and bursts of a few messages only (a stock
   // lcm-logger's subscription queue holds 30).
@@ -373,7 +373,7 @@ double lcm_publisher_period_s(const LcmSettings& s, double frame_s, int batch) {
 
 void LcmPublisher::thread_main() {
   using clock = std::chrono::steady_clock;
-  if (settings_.publisher_nice != 0 && settings_.clock == "realtime") {
+  if (settings_.publisher_nice != 0 && settings_.clock == Clock::Realtime) {
     // Linux: a thread id names one thread of the process; failure (a lower nice without
     // CAP_SYS_NICE) leaves the thread as it was.
     const auto tid = static_cast<id_t>(syscall(SYS_gettid));

@@ -39,7 +39,7 @@ nlohmann::json config_json(const LoopSpec& s) {
   c["solver"] = to_string(s.solver.method);
   c["rtol"] = s.solver.effective_rtol();
   c["atol"] = s.solver.effective_atol();
-  c["clock"] = "virtual";
+  c["clock"] = clock_name(Clock::Virtual);
   nlohmann::json states = nlohmann::json::array(), channels = nlohmann::json::array(), functions = nlohmann::json::array();
   for (const auto& st : s.patch.states) states.push_back({{"name", st.name}, {"initial", st.initial}});
   for (const auto& ch : s.channels) channels.push_back(ch.name);
@@ -74,7 +74,7 @@ nlohmann::json summary_json(const LoopSpec& spec, const RunStats& stats) {
   j["run"] = run_json(stats);
   j["measured"] = nullptr;
   j["theory"] = nullptr;
-  j["config"]["clock"] = stats.clock;
+  j["config"]["clock"] = clock_name(stats.clock);
   j["timing"] = stats.timing ? timing_json(*stats.timing) : nlohmann::json();
   j["lcm"] = nullptr;
   return j;

@@ -103,7 +103,7 @@ double timed_virtual_run(const LoopSpec& spec, const std::string& url, LcmStats*
   }
   LcmSettings ls;  // what `hybridsim run --clock virtual --lcm-url URL` uses
   ls.url = url;
-  ls.clock = "virtual";
+  ls.clock = Clock::Virtual;
   ls.block_when_full = true;
   auto bus = std::make_shared<lcm::LCM>(effective_lcm_url(url));
   if (!bus->good()) throw std::runtime_error("LCM cannot open " + url);
@@ -180,7 +180,7 @@ RtFigures realtime_run(const LoopSpec& spec, const std::string& url, RtLcm mode)
   } else {
     LcmSettings ls;  // what `hybridsim run --clock realtime --lcm-url URL` uses
     ls.url = url;
-    ls.clock = "realtime";
+    ls.clock = Clock::Realtime;
     ls.block_when_full = false;
     if (mode == RtLcm::Untuned) {
       ls.publisher_nice = 0;
@@ -278,7 +278,7 @@ void BM_PublishHandOff(benchmark::State& state, bool untuned) {
     Emulator em(spec);
     LcmSettings ls;
     ls.url = "memq://";
-    ls.clock = "realtime";
+    ls.clock = Clock::Realtime;
     if (untuned) ls.publisher_nice = 0, ls.publisher_period_s = 500e-6;
     auto bus = std::make_shared<lcm::LCM>("memq://");
     LcmPublisher pub(ls, em, config_json(spec), bus);

@@ -13,6 +13,7 @@
 #include "hybridsim/spec/frame_schedule.hpp"
 #include "hybridsim/analog/integrator.hpp"
 #include "hybridsim/spec/loop_spec.hpp"
+#include "hybridsim/emulator/clock.hpp"
 #include "hybridsim/emulator/frame_plan.hpp"
 #include "hybridsim/emulator/frame_timing.hpp"
 
@@ -44,6 +45,21 @@ class FrameSink {
   virtual void on_frame(const FrameRecord& r) = 0;
 };
 
+/// Hands every frame to several sinks, in the order added (null ones are skipped).
+class TeeSink final : public FrameSink {
+ public:
+  void add(FrameSink* s) {
+    if (s) sinks_.push_back(s);
+  }
+  bool empty() const { return sinks_.empty(); }
+  void on_frame(const FrameRecord& r) override {
+    for (FrameSink* s : sinks_) s->on_frame(r);
+  }
+
+ private:
+  std::vector<FrameSink*> sinks_;
+};
+
 /// One instant the emulator acted at, for tracing and tests.
 struct TraceEvent {
   enum class Kind { Sample, Dac, Restart };
@@ -66,7 +82,7 @@ struct RunStats {
   std::uint64_t adc_saturations = 0;
   std::uint64_t dac_saturations = 0;
   std::uint64_t table_out_of_range = 0;
-  std::string clock = "virtual";  ///< virtual | realtime
+  Clock clock = Clock::Virtual;
   std::shared_ptr<const TimingReport> timing;  ///< real-time runs only
 };
 

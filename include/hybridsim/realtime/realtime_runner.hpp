@@ -62,7 +62,7 @@ struct RealtimeOptions {
 
 /// Runs `em` in real time, handing every frame (computed or slipped, in order) to `sink`
 /// from the digital thread once its DAC value is known. Returns the run's totals with
-/// clock "realtime" and the timing report. RunError inside the loop ends the run with
+/// Clock::Realtime and the timing report. RunError inside the loop ends the run with
 /// completed = false; InputError for settings the loop cannot honour.
 RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt = {});
 

@@ -11,6 +11,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hybridsim/emulator/clock.hpp"
+
 namespace hybridsim {
 
 /// Summary of one latency distribution, in microseconds.
@@ -59,7 +61,7 @@ struct FrameTimingLog {
 
 /// The timing part of a real-time run's summary.
 struct TimingReport {
-  std::string clock = "realtime";
+  Clock clock = Clock::Realtime;
   std::string sample_at = "frame";  ///< frame | wake
   std::string overrun_policy = "hold";
   double frame_s = 0;

@@ -55,6 +55,7 @@ struct LcmLog {
   std::int64_t other_events = 0;   ///< events on channels other than PREFIX_*
   std::vector<LogProblem> problems;
   std::optional<run_t> first_run, last_run;  ///< first and last run_t (last: "end" when whole)
+  std::optional<Clock> clock;      ///< the last run_t's clock; nullopt: no run_t, or a clock not known here
   LoggedFrames frames;
   std::vector<SeqGap> gaps;
   std::int64_t missing = 0;        ///< frames missing by sequence number (sum of gaps)

@@ -45,7 +45,7 @@ struct LcmSettings {
   /// threads (which keep theirs, or run SCHED_FIFO with --rt-priority); 0: the same as the
   /// loop's. Virtual runs wait for the publisher, so it keeps their priority.
   int publisher_nice = 10;
-  std::string clock = "virtual";    ///< reported in run_t
+  Clock clock = Clock::Virtual;     ///< reported in run_t
   /// The ideal a and zeta the measurement is expressed against (TheoryResult::a, ::zeta),
   /// carried in run_t so that `hybridsim analyze` measures the same way; NaN: spec.a, spec.zeta.
   double ref_a = std::numeric_limits<double>::quiet_NaN();
@@ -166,21 +166,6 @@ class LcmPublisher final : public FrameSink {
   std::thread thread_;
   bool finished_ = false;
   nlohmann::json lcm_json_;
-};
-
-/// Hands every frame to several sinks, in order.
-class TeeSink final : public FrameSink {
- public:
-  void add(FrameSink* s) {
-    if (s) sinks_.push_back(s);
-  }
-  bool empty() const { return sinks_.empty(); }
-  void on_frame(const FrameRecord& r) override {
-    for (auto* s : sinks_) s->on_frame(r);
-  }
-
- private:
-  std::vector<FrameSink*> sinks_;
 };
 
 }  // namespace hybridsim
