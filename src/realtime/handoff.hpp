@@ -1,0 +1,99 @@
+#pragma once
+// What the real-time threads share: the seqlock rings of the sample-hold latch (analog ->
+// digital), the DAC register (digital -> analog) and the applied DAC values (analog ->
+// digital), their futexes, and the run's live counters. Internal to the realtime layer.
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hybridsim/realtime/realtime_runner.hpp"
+#include "hybridsim/realtime/timing_stats.hpp"
+#include "rt_clock.hpp"
+
+namespace hybridsim::rt {
+
+using AtomicArray = std::unique_ptr<std::atomic<double>[]>;
+inline AtomicArray atomic_array(std::size_t n) {
+  AtomicArray a(new std::atomic<double>[n == 0 ? 1 : n]);
+  for (std::size_t i = 0; i < n; ++i) a[i].store(0.0, relaxed);
+  return a;
+}
+
+constexpr std::size_t kRing = 256;  // frames of slack between the threads
+constexpr std::int64_t kWriting = -2;
+
+/// Sample-hold latch of one frame (analog -> digital), a seqlock over atomics.
+struct LatchSlot {
+  std::atomic<std::int64_t> frame{-1};
+  AtomicArray raw, feed, x, u;
+  std::atomic<bool> sampled{true};
+  std::atomic<std::int64_t> sample_ns{0};  // wall time the samples stand for
+  std::atomic<std::int64_t> wall_ns{0};    // when the analog latched them
+};
+
+/// DAC register of one result (digital -> analog): state 4n + {1 in time, 2 closed, 3 late}.
+struct ResultSlot {
+  std::atomic<std::int64_t> state{-1};
+  std::atomic<std::int64_t> ready_ns{0};  // when the digital thread finished it
+  AtomicArray u;
+};
+constexpr std::int64_t kInTime = 1, kClosed = 2, kLate = 3;
+
+/// The DAC value applied at one DAC event (analog -> digital).
+struct AppliedSlot {
+  std::atomic<std::int64_t> event{-1};
+  std::atomic<std::int64_t> result{-1};
+  AtomicArray u;
+};
+
+struct Shared {
+  const RealtimeOptions& opt;
+  Emulator& em;
+  const FrameSchedule& sched;
+  std::size_t N, M, S;  // states, DACs, sample events per frame
+  std::vector<std::size_t> sample_channel;  // channel of the j-th sample event of a frame
+  std::int64_t frames_total;
+  std::int64_t t0 = 0;  // CLOCK_MONOTONIC ns of t = 0
+  int lag;
+  std::size_t dac_instant = 0, compute_instant = 0;
+  bool wake_mode;
+
+  std::vector<LatchSlot> latch{kRing};
+  std::vector<ResultSlot> result{kRing};
+  std::vector<AppliedSlot> applied{kRing};
+  Futex latch_futex, result_futex, applied_futex, request_futex, start_futex, done_futex;
+  // Wake mode: 2m (the digital's next frame is m), 2m + 1 (it woke for m at request_ns).
+  std::atomic<std::int64_t> request{0};
+  std::atomic<std::int64_t> request_ns{0};
+
+  std::atomic<int> ready{0};
+  std::atomic<bool> go{false};
+  std::atomic<bool> digital_done{false};
+  std::atomic<std::int64_t> end_frame{std::numeric_limits<std::int64_t>::max()};
+  std::atomic<bool> analog_failed{false};
+  std::atomic<bool> stop_overrun{false};  // --overrun stop: set by the analog at a missed deadline
+  std::string analog_error, digital_error;  // each written by its thread, read after join
+  std::vector<std::string> analog_warnings, digital_warnings;
+
+  // Live counters (digital thread writes; the status line reads).
+  std::atomic<std::int64_t> frames_done{0}, overruns{0}, slips{0};
+  LatencyHistogram wake, compute, s2d, lag_hist;
+  std::atomic<std::int64_t> dac_holds{0};  // analog thread
+  std::int64_t grace_overruns = 0, grace_slips = 0, computed = 0;  // digital thread
+  double max_overrun_us = 0;                                       // digital thread
+  bool stopped_by_signal = false, stopped_by_overrun = false;      // digital thread
+  std::vector<FrameTimingLog> log;                                 // digital thread
+
+  Shared(const RealtimeOptions& o, Emulator& e) : opt(o), em(e), sched(e.schedule()) {}
+
+  std::int64_t wall_of(double t) const { return t0 + static_cast<std::int64_t>(std::llround(t * 1e9)); }
+  bool analog_should_end(std::int64_t m) const {
+    return analog_failed.load(relaxed) || (digital_done.load(acquire) && m >= end_frame.load(relaxed));
+  }
+};
+
+}  // namespace hybridsim::rt
