@@ -37,7 +37,7 @@ struct RawFrame {
   std::int64_t seq, frame;
   double t;
   FrameTiming timing;
-  std::size_t nstates, nchannels, nfunctions;
+  FrameLayout layout;
   std::size_t first;  // index into the value pool
 };
 
@@ -59,9 +59,9 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
   std::vector<double> pool;
 
   auto add_frame = [&](std::int64_t seq, std::int64_t frame, double t, const FrameTiming& tm, std::size_t ns, std::size_t nc,
-                       std::size_t nf, const std::vector<double>* parts[6]) {
-    RawFrame r{seq, frame, t, tm, ns, nc, nf, pool.size()};
-    for (int p = 0; p < 6; ++p) pool.insert(pool.end(), parts[p]->begin(), parts[p]->end());
+                       std::size_t nf, const std::vector<double>* parts[FrameLayout::kParts]) {
+    RawFrame r{seq, frame, t, tm, {ns, nc, nf}, pool.size()};
+    for (int p = 0; p < FrameLayout::kParts; ++p) pool.insert(pool.end(), parts[p]->begin(), parts[p]->end());
     raw.push_back(r);
   };
 
@@ -123,7 +123,7 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
         continue;
       }
       ++log.frame_messages;
-      const std::vector<double>* parts[6] = {&m.state, &m.raw, &m.adc, &m.updated, &m.function_value, &m.dac};
+      const std::vector<double>* parts[FrameLayout::kParts] = {&m.state, &m.raw, &m.adc, &m.updated, &m.function_value, &m.dac};
       add_frame(m.seq, m.frame, m.t, FrameTiming{.wall_time_ns = m.wall_time_ns, .wake_latency_us = m.wake_latency_us, .compute_us = m.compute_us, .overrun = m.overrun != 0, .computed = m.computed != 0},
                 static_cast<std::size_t>(m.nstates), static_cast<std::size_t>(m.nchannels), static_cast<std::size_t>(m.nfunctions),
                 parts);
@@ -135,7 +135,7 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
       }
       ++log.frame_messages;
       for (std::int32_t i = 0; i < m.count; ++i) {
-        const std::vector<double>* parts[6] = {&m.state[i], &m.raw[i], &m.adc[i], &m.updated[i], &m.function_value[i], &m.dac[i]};
+        const std::vector<double>* parts[FrameLayout::kParts] = {&m.state[i], &m.raw[i], &m.adc[i], &m.updated[i], &m.function_value[i], &m.dac[i]};
         add_frame(m.seq[i], m.frame[i], m.t[i],
                   FrameTiming{.wall_time_ns = m.wall_time_ns[i], .wake_latency_us = m.wake_latency_us[i], .compute_us = m.compute_us[i], .overrun = m.overrun[i] != 0, .computed = m.computed[i] != 0},
                   static_cast<std::size_t>(m.nstates), static_cast<std::size_t>(m.nchannels),
@@ -161,14 +161,12 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return raw[a].seq < raw[b].seq; });
   auto& F = log.frames;
   if (!raw.empty()) {
-    F.nstates = raw[order[0]].nstates;
-    F.nchannels = raw[order[0]].nchannels;
-    F.nfunctions = raw[order[0]].nfunctions;
+    static_cast<FrameLayout&>(F) = raw[order[0]].layout;
   }
   const std::size_t w = F.width();
   for (std::size_t idx : order) {
     const RawFrame& r = raw[idx];
-    if (r.nstates != F.nstates || r.nchannels != F.nchannels || r.nfunctions != F.nfunctions) {
+    if (!r.layout.same_shape(F)) {
       log.mixed_shapes = true;
       continue;
     }
@@ -370,30 +368,18 @@ void write_frames_csv(const LcmLog& log, const std::string& path) {
   nlohmann::json config;
   if (log.last_run) config = nlohmann::json::parse(log.last_run->config_json, nullptr, false);
   if (!config.is_object()) config = nlohmann::json::object();
-  std::vector<std::string> states, channels, functions;
+  FrameNames names;
   if (config.contains("states"))
-    for (const auto& s : config["states"]) states.push_back(s.value("name", ""));
+    for (const auto& s : config["states"]) names.states.push_back(s.value("name", ""));
   if (config.contains("channels"))
-    for (const auto& c : config["channels"]) channels.push_back(c.is_string() ? c.get<std::string>() : "");
+    for (const auto& c : config["channels"]) names.channels.push_back(c.is_string() ? c.get<std::string>() : "");
   if (config.contains("functions"))
-    for (const auto& fn : config["functions"]) functions.push_back(fn.value("name", ""));
-  std::string header = "frame,t";
-  for (std::size_t i = 0; i < F.nstates; ++i) {
-    if (i < states.size())
-      header += "," + states[i];
-    else if (i - states.size() < channels.size())
-      header += ",w_" + channels[i - states.size()];  // filtered-differentiator states
-    else
-      header += ",x" + std::to_string(i);
-  }
-  auto chname = [&](std::size_t k) { return k < channels.size() ? channels[k] : "ch" + std::to_string(k); };
-  auto fnname = [&](std::size_t k) { return k < functions.size() ? functions[k] : "F" + std::to_string(k); };
-  for (std::size_t k = 0; k < F.nchannels; ++k) header += "," + chname(k) + "_raw," + chname(k) + "_adc," + chname(k) + "_upd";
-  for (std::size_t k = 0; k < F.nfunctions; ++k) header += "," + fnname(k);
-  if (F.nfunctions == 1)
-    header += ",dac";
-  else
-    for (std::size_t k = 0; k < F.nfunctions; ++k) header += ",dac_" + fnname(k);
+    for (const auto& fn : config["functions"]) names.functions.push_back(fn.value("name", ""));
+  // The filtered differentiators' states follow the patch's, one per channel.
+  for (std::size_t i = names.states.size(), k = 0; i < F.nstates && k < names.channels.size(); ++i, ++k)
+    names.states.push_back("w_" + names.channels[k]);
+  std::string header;
+  for (const auto& c : csv_columns(F, names)) header += (header.empty() ? "" : ",") + c;
   header += ",seq,wall_time_ns,wake_latency_us,compute_us,overrun\n";
   std::fputs(header.c_str(), f);
   std::vector<char> line(64 * (F.width() + 8));
@@ -408,16 +394,9 @@ void write_frames_csv(const LcmLog& log, const std::string& path) {
       p = std::to_chars(p, end, v).ptr;
       *p++ = ',';
     };
-    const double* r = F.row(i);
     puti(F.frame[i]);
     put(F.t[i]);
-    for (std::size_t k = 0; k < F.nstates; ++k) put(r[k]);
-    const double* raw = r + F.nstates;
-    const double* adc = raw + F.nchannels;
-    const double* upd = adc + F.nchannels;
-    for (std::size_t k = 0; k < F.nchannels; ++k) put(raw[k]), put(adc[k]), put(upd[k]);
-    const double* fn = upd + F.nchannels;
-    for (std::size_t k = 0; k < 2 * F.nfunctions; ++k) put(fn[k]);
+    p = put_csv_fields(F, F.row(i), p, end);
     puti(F.seq[i]);
     puti(F.timing[i].wall_time_ns);
     put(F.timing[i].wake_latency_us);

@@ -128,14 +128,12 @@ LcmPublisher::LcmPublisher(const LcmSettings& settings, const Emulator& em, cons
       zeta_(std::isnan(settings.ref_zeta) ? em.spec().zeta : settings.ref_zeta),
       frames_total_(em.spec().frames()),
       loop_name_(em.spec().name),
-      nstates_(em.model().states()),
-      nchannels_(em.spec().channels.size()),
-      nfunctions_(em.spec().functions.size()) {
+      layout_(FrameLayout::of(em)) {
   if (settings_.publish_every < 1) throw InputError("--publish-every: must be at least 1");
   if (settings_.batch < 0) throw InputError("--lcm-batch: must be 0 (automatic) or more");
   if (settings_.channel_prefix.empty()) throw InputError("--lcm-channel: the channel prefix cannot be empty");
   if (settings_.channel_prefix.size() > 50) throw InputError("--lcm-channel: the channel prefix is longer than 50 characters");
-  width_ = nstates_ + 3 * nchannels_ + 2 * nfunctions_;
+  width_ = layout_.width();
   batch_ = settings_.batch > 0 ? settings_.batch
                                : lcm_auto_batch(settings_.clock == Clock::Realtime ? 1.0 / (frame_s_ * settings_.publish_every) : 0.0);
   if (!lcm_) {
@@ -189,14 +187,7 @@ void LcmPublisher::on_frame(const FrameRecord& r) {
     s.timing.wake_latency_us = s.timing.compute_us = 0;
   }
   if (s.timing.wall_time_ns == 0) s.timing.wall_time_ns = wall_time_now_ns();
-  double* v = values_.data() + i * width_;
-  for (std::size_t k = 0; k < nstates_; ++k) *v++ = r.state[k];
-  const DigitalComputer& d = *r.digital;
-  for (std::size_t k = 0; k < nchannels_; ++k) *v++ = d.raw(k);
-  for (std::size_t k = 0; k < nchannels_; ++k) *v++ = d.adc(k);
-  for (std::size_t k = 0; k < nchannels_; ++k) *v++ = d.updated(k);
-  for (std::size_t j = 0; j < nfunctions_; ++j) *v++ = d.function_value(j);
-  for (std::size_t j = 0; j < nfunctions_; ++j) *v++ = r.dac[j];
+  layout_.pack(r, values_.data() + i * width_);
   head_.store(h + 1, std::memory_order_release);
   frames_done_.store(r.frame + 1, std::memory_order_relaxed);
 }
@@ -217,7 +208,6 @@ std::size_t LcmPublisher::drain(std::size_t max_frames, bool partial) {
     if (b == 1) {
       const std::size_t i = t % capacity_;
       const Slot& s = slots_[i];
-      const double* v = values_.data() + i * width_;
       one.seq = s.seq;
       one.frame = s.frame;
       one.t = s.t;
@@ -226,26 +216,18 @@ std::size_t LcmPublisher::drain(std::size_t max_frames, bool partial) {
       one.compute_us = s.timing.compute_us;
       one.overrun = s.timing.overrun;
       one.computed = s.timing.computed;
-      one.nstates = static_cast<int16_t>(nstates_);
-      one.nchannels = static_cast<int16_t>(nchannels_);
-      one.nfunctions = static_cast<int16_t>(nfunctions_);
-      auto take = [&](std::vector<double>& dst, std::size_t n) {
-        dst.assign(v, v + n);
-        v += n;
-      };
-      take(one.state, nstates_);
-      take(one.raw, nchannels_);
-      take(one.adc, nchannels_);
-      take(one.updated, nchannels_);
-      take(one.function_value, nfunctions_);
-      take(one.dac, nfunctions_);
+      one.nstates = static_cast<int16_t>(layout_.nstates);
+      one.nchannels = static_cast<int16_t>(layout_.nchannels);
+      one.nfunctions = static_cast<int16_t>(layout_.nfunctions);
+      layout_.unpack(values_.data() + i * width_,
+                     {&one.state, &one.raw, &one.adc, &one.updated, &one.function_value, &one.dac});
       rc = lcm_->publish(channels_.frame, &one);
     } else {
       many.batch_seq = batch_seq_;
       many.count = static_cast<int32_t>(k);
-      many.nstates = static_cast<int16_t>(nstates_);
-      many.nchannels = static_cast<int16_t>(nchannels_);
-      many.nfunctions = static_cast<int16_t>(nfunctions_);
+      many.nstates = static_cast<int16_t>(layout_.nstates);
+      many.nchannels = static_cast<int16_t>(layout_.nchannels);
+      many.nfunctions = static_cast<int16_t>(layout_.nfunctions);
       for (auto* a : {&many.seq, &many.frame, &many.wall_time_ns}) a->resize(k);
       for (auto* a : {&many.t, &many.wake_latency_us, &many.compute_us}) a->resize(k);
       many.overrun.resize(k);
@@ -254,7 +236,6 @@ std::size_t LcmPublisher::drain(std::size_t max_frames, bool partial) {
       for (std::size_t m = 0; m < k; ++m) {
         const std::size_t i = (t + m) % capacity_;
         const Slot& s = slots_[i];
-        const double* v = values_.data() + i * width_;
         many.seq[m] = s.seq;
         many.frame[m] = s.frame;
         many.t[m] = s.t;
@@ -263,16 +244,8 @@ std::size_t LcmPublisher::drain(std::size_t max_frames, bool partial) {
         many.compute_us[m] = s.timing.compute_us;
         many.overrun[m] = s.timing.overrun;
         many.computed[m] = s.timing.computed;
-        auto take = [&](std::vector<double>& dst, std::size_t n) {
-          dst.assign(v, v + n);
-          v += n;
-        };
-        take(many.state[m], nstates_);
-        take(many.raw[m], nchannels_);
-        take(many.adc[m], nchannels_);
-        take(many.updated[m], nchannels_);
-        take(many.function_value[m], nfunctions_);
-        take(many.dac[m], nfunctions_);
+        layout_.unpack(values_.data() + i * width_, {&many.state[m], &many.raw[m], &many.adc[m], &many.updated[m],
+                                                    &many.function_value[m], &many.dac[m]});
       }
       ++batch_seq_;
       rc = lcm_->publish(channels_.frames, &many);

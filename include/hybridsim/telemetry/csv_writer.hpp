@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "hybridsim/emulator/emulator.hpp"
+#include "hybridsim/telemetry/frame_layout.hpp"
 
 namespace hybridsim {
 
@@ -31,7 +32,8 @@ class CsvFrameWriter final : public FrameSink {
   std::FILE* f_ = nullptr;
   bool owned_ = false;
   std::string path_;
-  std::size_t states_ = 0;
+  FrameLayout layout_;
+  std::vector<double> row_;  ///< the frame packed in the layout's order
   std::vector<char> line_;
 };
 

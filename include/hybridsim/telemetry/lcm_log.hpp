@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hybridsim/telemetry/frame_layout.hpp"
 #include "hybridsim/telemetry/lcm_publisher.hpp"
 #include "hybridsim/analysis/measurement.hpp"
 #include "hybridsim/run_t.hpp"
@@ -30,20 +31,17 @@ struct SeqGap {
   std::int64_t frame_before = 0, frame_after = 0;
 };
 
-/// The frames found in a log, ordered by sequence number, duplicates removed.
-struct LoggedFrames {
-  std::size_t nstates = 0, nchannels = 0, nfunctions = 0;
+/// The frames found in a log, ordered by sequence number, duplicates removed; their
+/// values packed in the frame layout (frame_layout.hpp), width() doubles per frame.
+struct LoggedFrames : FrameLayout {
   std::vector<std::int64_t> seq, frame;
   std::vector<double> t;
   std::vector<FrameTiming> timing;
-  /// width() doubles per frame: state[nstates], raw, adc, updated [nchannels each],
-  /// function_value, dac [nfunctions each].
   std::vector<double> values;
 
   std::size_t size() const { return seq.size(); }
-  std::size_t width() const { return nstates + 3 * nchannels + 2 * nfunctions; }
   const double* row(std::size_t i) const { return values.data() + i * width(); }
-  double raw(std::size_t i, std::size_t k) const { return row(i)[nstates + k]; }
+  double raw(std::size_t i, std::size_t k) const { return row(i)[offset(Raw) + k]; }
 };
 
 /// Everything read from a log.

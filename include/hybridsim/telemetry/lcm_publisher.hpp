@@ -18,6 +18,7 @@
 
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/emulator/frame_timing.hpp"
+#include "hybridsim/telemetry/frame_layout.hpp"
 #include "hybridsim/realtime/timing_stats.hpp"
 
 namespace lcm {
@@ -138,7 +139,8 @@ class LcmPublisher final : public FrameSink {
   double frame_s_, a_, zeta_;
   std::int64_t frames_total_;
   std::string loop_name_;
-  std::size_t nstates_, nchannels_, nfunctions_, width_;
+  FrameLayout layout_;
+  std::size_t width_;
   int batch_ = 1;
 
   // The queue: slots_ and values_ (width_ doubles per slot), head_ written by the
