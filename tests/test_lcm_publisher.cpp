@@ -86,8 +86,13 @@ Received publish_over_memq(const LcmSettings& settings, Emulator& em, std::vecto
     const RunStats r = em.run(&tee);
     EXPECT_TRUE(r.completed);
     nlohmann::json summary = summary_json(em.spec(), r);
-    summary["measured"] = {{"ok", true}, {"zeta_hat", 0.25}, {"freq_ratio", 0.99}};
-    pub.finish(summary);
+    RunOutcome outcome;
+    outcome.completed = r.completed;
+    outcome.frames = r.frames;
+    outcome.measured_ok = true;
+    outcome.zeta_hat = 0.25;
+    outcome.freq_ratio = 0.99;
+    pub.finish(summary, outcome);
   }
   while (bus->handleTimeout(0) > 0) {
   }

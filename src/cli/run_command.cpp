@@ -81,7 +81,7 @@ int run_command(const RunOptions& o) {
   summary["measured"] = measured_json(measured);
   summary["theory"] = theory_json(em.spec(), theory);
   if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
-  summary["lcm"] = lcm ? lcm->finish(summary) : nlohmann::json{{"enabled", false}};
+  summary["lcm"] = lcm ? lcm->finish(summary, RunOutcome::of(r, measured, theory)) : nlohmann::json{{"enabled", false}};
   if (!o.json.empty()) write_json_output(o.json, summary);
   if (!o.quiet) {
     std::FILE* out = o.json == "-" || o.csv == "-" ? stderr : stdout;

@@ -26,16 +26,22 @@ namespace {
 constexpr const char* kLcmBuiltinDefault = "udpm://239.255.76.67:7667?ttl=0";
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-double json_number(const nlohmann::json& j, std::initializer_list<const char*> path) {
-  const nlohmann::json* p = &j;
-  for (const char* k : path) {
-    if (!p->is_object() || !p->contains(k)) return kNaN;
-    p = &(*p)[k];
-  }
-  return p->is_number() ? p->get<double>() : kNaN;
-}
-
 }  // namespace
+
+RunOutcome RunOutcome::of(const RunStats& stats, const Measurement& m, const TheoryResult& t) {
+  // The same figures, and the same NaN where the summary JSON has null (measured_json,
+  // theory_exact_json).
+  auto finite = [](double v) { return std::isfinite(v) ? v : kNaN; };
+  RunOutcome o;
+  o.completed = stats.completed;
+  o.frames = stats.frames;
+  o.measured_ok = m.ok;
+  if (m.ok) o.zeta_hat = finite(m.figures.zeta_hat);
+  if (m.ok && m.oscillatory) o.freq_ratio = finite(m.figures.freq_ratio);
+  if (t.principal >= 0) o.theory_zeta_hat = finite(t.figures.zeta_hat);
+  if (t.principal >= 0 && t.oscillatory) o.theory_freq_ratio = finite(t.figures.freq_ratio);
+  return o;
+}
 
 std::int64_t wall_time_now_ns() {
   timespec ts{};
@@ -269,7 +275,7 @@ std::size_t LcmPublisher::drain(std::size_t max_frames, bool partial) {
   return total;
 }
 
-void LcmPublisher::publish_run(const char* status, const nlohmann::json* summary) {
+void LcmPublisher::publish_run(const char* status, const nlohmann::json* summary, const RunOutcome* outcome) {
   run_t m;
   m.seq = run_messages_;
   m.wall_time_ns = wall_time_now_ns();
@@ -299,17 +305,18 @@ void LcmPublisher::publish_run(const char* status, const nlohmann::json* summary
   m.compute_max_us = fig(*compute_hist_, 1);
   m.overruns = overruns_;
   m.config_json = config_text_;
+  if (outcome) {
+    m.completed = outcome->completed;
+    m.frames_done = outcome->frames;
+    m.measured_ok = outcome->measured_ok;
+    m.zeta_hat = outcome->zeta_hat;
+    m.freq_ratio = outcome->freq_ratio;
+    m.theory_zeta_hat = outcome->theory_zeta_hat;
+    m.theory_freq_ratio = outcome->theory_freq_ratio;
+  }
   if (summary && summary->is_object()) {
     nlohmann::json s = *summary;
     s["lcm"] = lcm_json_now();
-    const auto& run = s.contains("run") ? s["run"] : nlohmann::json();
-    m.completed = run.is_object() && run.value("completed", false);
-    if (run.is_object() && run.contains("frames") && run["frames"].is_number()) m.frames_done = run["frames"].get<std::int64_t>();
-    m.measured_ok = s.contains("measured") && s["measured"].is_object() && s["measured"].value("ok", false);
-    m.zeta_hat = json_number(s, {"measured", "zeta_hat"});
-    m.freq_ratio = json_number(s, {"measured", "freq_ratio"});
-    m.theory_zeta_hat = json_number(s, {"theory", "exact", "zeta_hat"});
-    m.theory_freq_ratio = json_number(s, {"theory", "exact", "freq_ratio"});
     m.summary_json = s.dump();
   }
   if (lcm_->publish(channels_.run, &m) < 0) ++errors_;
@@ -354,26 +361,27 @@ void LcmPublisher::thread_main() {
     const int now = getpriority(PRIO_PROCESS, tid);
     if (errno == 0) (void)setpriority(PRIO_PROCESS, tid, std::clamp(now + settings_.publisher_nice, -20, 19));
   }
-  publish_run("start", nullptr);
+  publish_run("start", nullptr, nullptr);
   auto last_run = clock::now();
   const auto idle = std::chrono::nanoseconds(static_cast<long>(lcm_publisher_period_s(settings_, frame_s_, batch_) * 1e9));
   for (;;) {
     const bool stopping = stop_.load(std::memory_order_acquire);
     const std::size_t n = drain(static_cast<std::size_t>(batch_) * 64, stopping);
     if (clock::now() - last_run >= std::chrono::seconds(1)) {
-      publish_run("running", nullptr);
+      publish_run("running", nullptr, nullptr);
       last_run = clock::now();
     }
     if (stopping && head_.load(std::memory_order_acquire) == tail_.load(std::memory_order_relaxed)) break;
     if (n == 0) std::this_thread::sleep_for(idle);
   }
-  publish_run("end", have_summary_ ? &final_summary_ : nullptr);
+  publish_run("end", have_summary_ ? &final_summary_ : nullptr, final_outcome_ ? &*final_outcome_ : nullptr);
 }
 
-nlohmann::json LcmPublisher::finish(const nlohmann::json& summary) {
+nlohmann::json LcmPublisher::finish(const nlohmann::json& summary, const std::optional<RunOutcome>& outcome) {
   if (finished_) return lcm_json_;
   finished_ = true;
   final_summary_ = summary;
+  final_outcome_ = outcome;
   have_summary_ = summary.is_object();
   stop_.store(true, std::memory_order_release);
   if (thread_.joinable()) thread_.join();

@@ -10,12 +10,14 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "hybridsim/analysis/measurement.hpp"
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/emulator/frame_timing.hpp"
 #include "hybridsim/telemetry/frame_layout.hpp"
@@ -88,6 +90,21 @@ struct LcmStats {
   std::size_t queue_high_water = 0;   ///< most frames ever waiting
 };
 
+/// What the "end" run message reports of a run, taken from its typed results.
+struct RunOutcome {
+  bool completed = false;
+  std::int64_t frames = 0;  ///< frames run
+  bool measured_ok = false;
+  /// Measured and predicted (theory, exact) figures; NaN where they mean nothing (no
+  /// mode identified; the frequency of a real root), as null in the summary JSON.
+  double zeta_hat = std::numeric_limits<double>::quiet_NaN();
+  double freq_ratio = std::numeric_limits<double>::quiet_NaN();
+  double theory_zeta_hat = std::numeric_limits<double>::quiet_NaN();
+  double theory_freq_ratio = std::numeric_limits<double>::quiet_NaN();
+
+  static RunOutcome of(const RunStats& stats, const Measurement& measured, const TheoryResult& theory);
+};
+
 /// Publishes a run's frames and run messages. Construction opens LCM (InputError when
 /// the URL is malformed or LCM cannot open it) and starts the publisher thread, which
 /// sends the "start" run message first.
@@ -106,9 +123,9 @@ class LcmPublisher final : public FrameSink {
   void on_frame(const FrameRecord& r) override;
 
   /// Drains the queue, publishes the "end" run message with `summary` (the run's summary
-  /// JSON: measured, theory, run.completed are read from it) and stops the thread.
-  /// Returns lcm_json(). Idempotent.
-  nlohmann::json finish(const nlohmann::json& summary);
+  /// JSON, carried as text) and `outcome`'s figures (none: not completed, figures NaN),
+  /// and stops the thread. Returns lcm_json(). Idempotent.
+  nlohmann::json finish(const nlohmann::json& summary, const std::optional<RunOutcome>& outcome = std::nullopt);
 
   /// The summary's "lcm" part: url, channels, publish_every, batch, queue_frames, and the
   /// counters of LcmStats. Both are exact after finish() (before it, publisher-thread
@@ -127,7 +144,7 @@ class LcmPublisher final : public FrameSink {
   };
   void thread_main();
   std::size_t drain(std::size_t max_frames, bool partial);
-  void publish_run(const char* status, const nlohmann::json* summary);
+  void publish_run(const char* status, const nlohmann::json* summary, const RunOutcome* outcome);
   nlohmann::json lcm_json_now() const;
 
   LcmSettings settings_;
@@ -164,6 +181,7 @@ class LcmPublisher final : public FrameSink {
   std::int64_t overruns_ = 0;
   nlohmann::json final_summary_;
   bool have_summary_ = false;
+  std::optional<RunOutcome> final_outcome_;
 
   std::thread thread_;
   bool finished_ = false;
