@@ -21,6 +21,7 @@
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/emulator/frame_timing.hpp"
 #include "hybridsim/telemetry/frame_layout.hpp"
+#include "hybridsim/telemetry/lcm_url.hpp"
 #include "hybridsim/realtime/timing_stats.hpp"
 
 namespace lcm {
@@ -28,6 +29,9 @@ class LCM;
 }
 
 namespace hybridsim {
+
+class frame_t;        // the generated LCM types (lcm/*.lcm)
+class frame_batch_t;
 
 /// CLOCK_REALTIME now, ns since the epoch.
 std::int64_t wall_time_now_ns();
@@ -55,13 +59,6 @@ struct LcmSettings {
   double ref_zeta = std::numeric_limits<double>::quiet_NaN();
 };
 
-/// The URL LCM will use for `url` ("" -> LCM_DEFAULT_URL or LCM's built-in default);
-/// file:// URLs without a mode get mode=w (a run writes its log).
-std::string effective_lcm_url(const std::string& url);
-
-/// Checks an LCM URL's form (provider, address, port, options) without opening it;
-/// throws InputError "--lcm-url: URL: ..." (or "LCM_DEFAULT_URL: ...") in one line.
-void check_lcm_url(const std::string& url);
 
 /// Frames per message for a published rate of `frames_per_s`: 1 up to 1000 messages/s
 /// (which a stock lcm-logger records completely), else enough to stay at or below
@@ -144,6 +141,9 @@ class LcmPublisher final : public FrameSink {
   };
   void thread_main();
   std::size_t drain(std::size_t max_frames, bool partial);
+  /// The queued frame in slot i; the k queued frames from position first (lcm_encode.cpp).
+  void encode(frame_t& one, std::size_t i) const;
+  void encode(frame_batch_t& many, std::size_t first, std::size_t k) const;
   void publish_run(const char* status, const nlohmann::json* summary, const RunOutcome* outcome);
   nlohmann::json lcm_json_now() const;
 
