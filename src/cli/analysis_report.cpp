@@ -45,9 +45,10 @@ void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t,
   if (m) {
     if (m->ok && m->oscillatory) {
       row(out, "measured", m->figures.freq_ratio, m->figures.zeta_hat, m->figures.a_hat_ratio, m->figures.zeta_std);
-      row(out, "  +/- (1 sigma)", m->freq_ratio_uncertainty, m->zeta_hat_uncertainty, nan, nan, "", " %14.2e");
+      row(out, "  +/- (fit)", m->freq_ratio_uncertainty, m->zeta_hat_uncertainty, nan, nan, "", " %14.2e");
     } else if (m->ok) {
-      row(out, "measured", nan, m->figures.zeta_hat, nan, nan, "(real dominant mode)");
+      row(out, "measured", nan, m->figures.zeta_hat, nan, nan,
+          m->real_roots.size() > 1 ? "(real dominant mode: split pair, slower root)" : "(real dominant mode)");
     } else {
       std::fprintf(out, "  %-16s %s\n", "measured", m->divergent ? "unstable: the response diverged" : m->message.c_str());
       if (m->divergent && m->diverged_frame >= 0)
@@ -55,6 +56,8 @@ void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t,
                      static_cast<long long>(m->diverged_frame));
     }
   }
+  if (m && m->ok && m->ambiguous) std::fprintf(out, "  %-16s note: %s\n", "", m->message.c_str());
+  if (m && !m->nonlinear_note.empty()) std::fprintf(out, "  %-16s note: %s\n", "", m->nonlinear_note.c_str());
   if (t.principal >= 0 && t.oscillatory)
     row(out, "theory (exact)", t.figures.freq_ratio, t.figures.zeta_hat, t.figures.a_hat_ratio, t.figures.zeta_std);
   else if (t.principal >= 0)

@@ -69,7 +69,6 @@ int run_command(const RunOptions& o) {
   const TheoryResult theory = analyse(em.spec());
   FanOut sinks;
   ResponseRecorder response(em.spec());
-  sinks.add(&response);
   std::unique_ptr<CsvFrameWriter> csv;
   if (!o.csv.empty()) sinks.add((csv = std::make_unique<CsvFrameWriter>(o.csv, em)).get());
   std::unique_ptr<LcmPublisher> lcm;  // LCM telemetry (lcm_options.hpp decides when)
@@ -86,12 +85,22 @@ int run_command(const RunOptions& o) {
       std::fprintf(stderr, "hybridsim: warning: %s; running without LCM\n", e.what());
     }
   }
+  // Last: it stops a diverging run by throwing, after the CSV and LCM got that frame.
+  sinks.add(&response);
   const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt, o.quiet, forever);
   if (csv) csv->close();
-  Measurement measured = measure(response.samples(), em.spec().frame(), theory.a, theory.zeta);
+  Measurement measured = measure(response, em.spec().frame(), theory.a, theory.zeta);
   if (measured.diverged_frame < 0 && (measured.divergent || !r.completed)) measured.diverged_frame = response.left_adc_range_at();
   if (!r.completed) measured.divergent = true;
+  // A response that grows without reaching the divergence bound is diverging too (README:
+  // divergence exits 1): the fitted mode is outside the unit circle.
+  std::string diverged;
+  if (r.completed && measured.divergent) {
+    const std::int64_t at = measured.diverged_frame >= 0 ? measured.diverged_frame : r.frames - 1;
+    diverged = "diverged at frame " + std::to_string(at) + ": " + measured.message;
+  }
   auto summary = summary_json(em.spec(), r);
+  if (!diverged.empty()) summary["run"]["error"] = diverged;
   summary["measured"] = measured_json(measured);
   summary["theory"] = theory_json(em.spec(), theory);
   if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
@@ -106,6 +115,10 @@ int run_command(const RunOptions& o) {
   }
   if (!r.completed) {
     std::fprintf(stderr, "hybridsim: error: %s\n", r.error.c_str());
+    return 1;
+  }
+  if (!diverged.empty()) {
+    std::fprintf(stderr, "hybridsim: error: %s\n", diverged.c_str());
     return 1;
   }
   return 0;

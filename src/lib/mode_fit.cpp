@@ -235,18 +235,69 @@ cd root_to_s(cd w, double kT) {
 struct Pick {
   int idx = -1;
   bool complex = false;
+  int partner = -1;  // the other real root of a split pair (real pick only)
+  int alt = -1;      // a near-equal candidate (ambiguous choice)
 };
 
-/// The dominant mode: the complex pair of largest energy (or nearest omega_hint), else
-/// the slowest-decaying significant positive real mode.
-Pick select_mode(const Pencil& p, double kT, double omega_hint) {
+double mode_energy(const Pencil& p, std::size_t i) {
+  return p.w[i].imag() != 0 ? 2 * p.energy[i] : p.energy[i];
+}
+
+/// Nearest e^{s_ideal dt} in the z plane among the significant modes (Im w >= 0): the
+/// rule that defines the principal root, on measured roots. A real pick (a split pair)
+/// gets its partner, the next-nearest real root; the next-nearest other mode within
+/// kAmbiguity of the distance is reported as the alternative.
+Pick select_by_ideal(const Pencil& p, double kT, double dt, cd s_ideal, double emax) {
+  Pick pick;
+  const cd zi = std::exp(s_ideal * dt);
+  struct Cand {
+    int i;
+    double d;
+    cd s;
+  };
+  std::vector<Cand> c;
+  for (std::size_t i = 0; i < p.w.size(); ++i) {
+    if (p.w[i].imag() < 0 || std::abs(p.w[i]) < 1e-300) continue;
+    if (mode_energy(p, i) < kSignificant * emax) continue;
+    const cd s = root_to_s(p.w[i], kT);
+    if (!std::isfinite(s.real())) continue;
+    c.push_back({static_cast<int>(i), std::abs(std::exp(s * dt) - zi), s});
+  }
+  if (c.empty()) return pick;
+  std::sort(c.begin(), c.end(), [](const Cand& a, const Cand& b) { return a.d < b.d; });
+  pick.idx = c[0].i;
+  pick.complex = p.w[static_cast<std::size_t>(c[0].i)].imag() > 0;
+  // Roots within 1e-5 of each other are one (double) root split by round-off.
+  auto same = [&](const Cand& a, const Cand& b) {
+    return std::abs(a.s - b.s) <= 1e-5 * std::max(std::abs(a.s), std::abs(b.s));
+  };
+  std::size_t next = 1;
+  if (!pick.complex) {
+    for (std::size_t j = 1; j < c.size(); ++j) {
+      if (p.w[static_cast<std::size_t>(c[j].i)].imag() != 0 || same(c[0], c[j])) continue;
+      pick.partner = c[j].i;
+      break;
+    }
+  }
+  for (; next < c.size(); ++next) {
+    if (c[next].i == pick.partner || same(c[0], c[next])) continue;
+    if (c[next].d <= kAmbiguity * c[0].d) pick.alt = c[next].i;
+    break;
+  }
+  return pick;
+}
+
+/// The dominant mode: nearest the ideal root (s_ideal given), else the complex pair of
+/// largest energy (or nearest omega_hint), else the slowest-decaying significant
+/// positive real mode.
+Pick select_mode(const Pencil& p, double kT, double dt, const ModeFitOptions& opt) {
   Pick pick;
   double emax = 0;
-  for (std::size_t i = 0; i < p.w.size(); ++i) {
-    const double e = p.w[i].imag() != 0 ? 2 * p.energy[i] : p.energy[i];
-    if (std::abs(p.w[i]) > 1e-300) emax = std::max(emax, e);
-  }
+  for (std::size_t i = 0; i < p.w.size(); ++i)
+    if (std::abs(p.w[i]) > 1e-300) emax = std::max(emax, mode_energy(p, i));
   if (!(emax > 0)) return pick;
+  if (opt.s_ideal != 0.0) return select_by_ideal(p, kT, dt, opt.s_ideal, emax);
+  const double omega_hint = opt.omega_hint;
   double best = -1;
   for (std::size_t i = 0; i < p.w.size(); ++i) {
     if (!(p.w[i].imag() > 0)) continue;
@@ -335,11 +386,15 @@ Analysis analyze(const Sampler& y, const Layout& lay, double dt, const ModeFitOp
     an.message = "the pencil fit failed (too few samples for the model order)";
     return an;
   }
-  an.pick = select_mode(an.p, kT, opt.omega_hint);
+  an.pick = select_mode(an.p, kT, dt, opt);
   if (an.pick.idx < 0) {
     an.message = "no decaying or oscillating mode found in the samples";
     return an;
   }
+  // A split pair is reported by its slower root: the one that dominates the response.
+  if (an.pick.partner >= 0 &&
+      an.p.w[static_cast<std::size_t>(an.pick.partner)].real() > an.p.w[static_cast<std::size_t>(an.pick.idx)].real())
+    std::swap(an.pick.idx, an.pick.partner);
   an.w = an.p.w[static_cast<std::size_t>(an.pick.idx)];
   an.s = mode_s(an.p, static_cast<std::size_t>(an.pick.idx), kT);
   const int M = an.p.M;
@@ -574,6 +629,20 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt,
   res.sigma_uncertainty = an.sig_unc;
   res.omega_uncertainty = an.pick.complex ? an.om_unc : 0.0;
   res.oscillatory = an.pick.complex;
+  const double kTr = static_cast<double>(lay.k) * dt;
+  if (!an.pick.complex) {
+    for (int i : {an.pick.idx, an.pick.partner}) {
+      if (i < 0) continue;
+      const double sr = root_to_s(an.p.w[static_cast<std::size_t>(i)], kTr).real();
+      res.real_roots.push_back({std::exp(sr * dt), sr});
+    }
+  }
+  if (an.pick.alt >= 0) {
+    const cd sa = root_to_s(an.p.w[static_cast<std::size_t>(an.pick.alt)], kTr);
+    res.ambiguous = true;
+    res.alt_sigma = sa.real();
+    res.alt_omega = std::abs(sa.imag());
+  }
   if (res.oscillatory &&
       (res.omega <= 2 * res.omega_uncertainty || res.omega < 1e-3 * std::abs(res.sigma))) {
     // A pair split only by noise or round-off (a double real root): not oscillatory;
@@ -587,6 +656,7 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt,
     return;
   }
   res.ok = true;
+  if (!res.oscillatory && res.real_roots.empty()) res.real_roots.push_back({std::exp(res.sigma * dt), res.sigma});
 
   // Growing envelope: the dominant mode, or any significant mode, grows over the record.
   const double kT = static_cast<double>(lay.k) * dt;
