@@ -296,7 +296,14 @@ Pick select_mode(const Pencil& p, double kT, double dt, const ModeFitOptions& op
   for (std::size_t i = 0; i < p.w.size(); ++i)
     if (std::abs(p.w[i]) > 1e-300) emax = std::max(emax, mode_energy(p, i));
   if (!(emax > 0)) return pick;
-  if (opt.s_ideal != 0.0) return select_by_ideal(p, kT, dt, opt.s_ideal, emax);
+  if (opt.s_ideal != 0.0) {
+    // Significance against the modes that do not grow when there are any: a growing mode
+    // fitted to a glitch at the record's end (real-time jitter) can carry a huge energy.
+    double edec = 0;
+    for (std::size_t i = 0; i < p.w.size(); ++i)
+      if (std::abs(p.w[i]) <= 1 && std::abs(p.w[i]) > 1e-300) edec = std::max(edec, mode_energy(p, i));
+    return select_by_ideal(p, kT, dt, opt.s_ideal, edec > 0 ? edec : emax);
+  }
   const double omega_hint = opt.omega_hint;
   double best = -1;
   for (std::size_t i = 0; i < p.w.size(); ++i) {
@@ -675,6 +682,26 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt,
     if (s.real() * trec > std::log(1.05) && s.real() > grow_rate) {
       grow = static_cast<int>(i);
       grow_rate = s.real();
+    }
+  }
+  if (grow >= 0) {
+    // The samples must show the growth: the peak of the last tenth of the record above
+    // the first tenth's. Otherwise the growing mode fits a glitch, not the loop.
+    const std::size_t w = std::max<std::size_t>(kMinSamples, (lay.n1 - lay.n0) / 10);
+    double early = 0, late = 0;
+    for (std::size_t n = lay.n0; n < std::min(lay.n1, lay.n0 + w); ++n) early = std::max(early, std::abs(y[n]));
+    for (std::size_t n = lay.n1 > w ? lay.n1 - w : 0; n < lay.n1; ++n) late = std::max(late, std::abs(y[n]));
+    if (!(late > early)) {
+      const cd s = root_to_s(an.p.w[static_cast<std::size_t>(grow)], kT);
+      std::ostringstream os;
+      os << "a growing mode (sigma = " << s.real() << " 1/s) fits the record, but the response does not grow: "
+         << "taken for a glitch, not the loop";
+      res.message = os.str();
+      if (grow == an.pick.idx) {
+        res.ok = false;
+        res.message += "; no reliable decaying mode";
+      }
+      grow = -1;
     }
   }
   if (grow >= 0) {
