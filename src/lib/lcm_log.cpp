@@ -8,7 +8,9 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <new>
 #include <numeric>
+#include <stdexcept>
 
 #include "hybridsim/errors.hpp"
 #include "hybridsim/frame_batch_t.hpp"
@@ -116,9 +118,20 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
       log.problems.push_back({at, ev, offset_text(at) + ": event " + std::to_string(ev) + " on " + channel +
                                           " does not decode as hybridsim." + type + " (corrupt or another type), skipped"});
     };
+    // A corrupt length field makes the generated decode resize a vector past max_size
+    // (std::length_error) or run out of memory: that is an undecodable event too.
+    auto decodes = [&](auto& m) {
+      try {
+        return m.decode(data, 0, static_cast<int>(dlen)) >= 0;
+      } catch (const std::length_error&) {
+        return false;
+      } catch (const std::bad_alloc&) {
+        return false;
+      }
+    };
     if (channel == ch.frame) {
       frame_t m;
-      if (m.decode(data, 0, static_cast<int>(dlen)) < 0) {
+      if (!decodes(m)) {
         undecodable("frame_t");
         continue;
       }
@@ -129,7 +142,7 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
                 parts);
     } else if (channel == ch.frames) {
       frame_batch_t m;
-      if (m.decode(data, 0, static_cast<int>(dlen)) < 0 || m.count < 0) {
+      if (!decodes(m) || m.count < 0) {
         undecodable("frame_batch_t");
         continue;
       }
@@ -143,7 +156,7 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
       }
     } else if (channel == ch.run) {
       run_t m;
-      if (m.decode(data, 0, static_cast<int>(dlen)) < 0) {
+      if (!decodes(m)) {
         undecodable("run_t");
         continue;
       }
