@@ -318,6 +318,58 @@ TEST(ModeFitStride, OmegaHintSelectsThePrincipalPair) {
   EXPECT_NEAR(hinted.sigma, s.real(), 1e-8 * kA);
 }
 
+TEST(ModeFitIdeal, NearestTheIdealRootWinsOverALargerExtraneousPair) {
+  // The principal pair weak and far from the ideal frequency (as near the stability
+  // limit), an extraneous pair strong and at a frequency nearer the ideal one: the
+  // z-plane distance to e^{s_ideal T} still picks the principal pair.
+  const double T = 0.08, zeta = 0.2;
+  const cplx si(-zeta * kA, kA * std::sqrt(1 - zeta * zeta));
+  const cplx zp = std::exp(cplx(-0.38, 10.6) * T), zx = std::exp(cplx(-9.2, 4.1) * T);
+  const std::vector<double> y = synth({{zp, 0.2}, {zx, 1.0}}, 800);
+  ModeFitOptions opt;
+  opt.s_ideal = si;
+  const ModeFit f = fit_dominant_mode(y, T, opt);
+  ASSERT_TRUE(f.ok) << describe(f);
+  EXPECT_NEAR(f.omega, 10.6, 1e-8);
+  EXPECT_NEAR(f.sigma, -0.38, 1e-8);
+  EXPECT_FALSE(f.ambiguous) << describe(f);
+  ModeFitOptions by_freq;
+  by_freq.omega_hint = si.imag();
+  EXPECT_NEAR(fit_dominant_mode(y, T, by_freq).omega, 4.1, 1e-8);  // the old rule's pick
+}
+
+TEST(ModeFitIdeal, TwoNearEqualCandidatesAreBothNamed) {
+  // Two pairs at nearly the same z-plane distance from the ideal root.
+  const double T = 0.01;
+  const cplx si(-0.2 * kA, kA * std::sqrt(1 - 0.04));
+  const cplx zi = std::exp(si * T);
+  const cplx z1 = zi * std::polar(1.0, 0.02), z2 = zi * std::polar(1.0, -0.021);
+  const std::vector<double> y = synth({{z1, 1.0}, {z2, 1.0}}, 3000);
+  ModeFitOptions opt;
+  opt.s_ideal = si;
+  const ModeFit f = fit_dominant_mode(y, T, opt);
+  ASSERT_TRUE(f.ok) << describe(f);
+  EXPECT_TRUE(f.ambiguous);
+  EXPECT_NEAR(f.omega, std::arg(z1) / T, 1e-6);
+  EXPECT_NEAR(f.alt_omega, std::arg(z2) / T, 1e-6);
+  EXPECT_NEAR(f.alt_sigma, std::log(std::abs(z2)) / T, 1e-6);
+}
+
+TEST(ModeFitIdeal, SplitPairIsReportedByBothRealRootsSlowerFirst) {
+  const double T = 0.05;
+  const cplx si(-0.9 * kA, kA * std::sqrt(1 - 0.81));
+  const std::vector<double> y = synth({{0.93, 1.0}, {0.75, -0.6}}, 600);
+  ModeFitOptions opt;
+  opt.s_ideal = si;
+  const ModeFit f = fit_dominant_mode(y, T, opt);
+  ASSERT_TRUE(f.ok) << describe(f);
+  EXPECT_FALSE(f.oscillatory);
+  ASSERT_EQ(f.real_roots.size(), 2u);
+  EXPECT_NEAR(f.real_roots[0].z, 0.93, 1e-9);
+  EXPECT_NEAR(f.real_roots[1].z, 0.75, 1e-9);
+  EXPECT_NEAR(f.sigma, std::log(0.93) / T, 1e-8);
+}
+
 // ---------------------------------------------------------------------------------
 // Quantization and noise
 
