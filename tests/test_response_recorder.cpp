@@ -73,6 +73,23 @@ TEST(ResponseRecorder, LongRunKeepsABoundedRecordOfTheWholeSpanWithoutReallocati
   EXPECT_NEAR(m.figures.freq_ratio, t.figures.freq_ratio, 1e-6);
 }
 
+TEST(ResponseRecorder, ARunEndingWhileTheRecordIsThinnedStillGivesEveryOtherFrame) {
+  // The thinning after a halving is spread over the next frames: stop the run midway.
+  LoopSpec s = paper_loop(0.05, 1e-4);
+  const std::size_t frames = ResponseRecorder::kCapacity + 5000;
+  s.timing.duration_s = static_cast<double>(frames) * s.frame();
+  Emulator em(s);
+  ResponseRecorder rec(em.spec());
+  EveryFrame all;
+  Both both(all, rec);
+  ASSERT_TRUE(em.run(&both).completed);
+  ASSERT_EQ(all.y.size(), frames);
+  ASSERT_EQ(rec.stride(), 2u);
+  const std::vector<double>& y = rec.samples();
+  ASSERT_EQ(y.size(), (frames + 1) / 2);
+  for (std::size_t i = 0; i < y.size(); ++i) ASSERT_EQ(y[i], all.y[2 * i]) << i;
+}
+
 TEST(ResponseRecorder, DivergenceStopsTheRunAtTheFrameThatCrossedTheBound) {
   // issue 10: digital-derivative updating at zeta 0.9, max|z| = 1.08.
   LoopSpec s = paper_loop(0.9, 0.0477464829275686);

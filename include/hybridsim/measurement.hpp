@@ -45,7 +45,10 @@ struct Measurement {
 ///
 /// Memory is bounded: at most kCapacity samples, reserved up front. When the buffer is
 /// full it keeps every other sample and records every other frame from then on, so the
-/// record always spans the whole run at a sample interval of stride() frames.
+/// record always spans the whole run at a sample interval of stride() frames. The
+/// thinning is spread over the following frames (kCompactPerFrame moves each, new
+/// samples parked in a small reserved side buffer meanwhile): a real-time frame never
+/// pays for moving the whole record at once.
 ///
 /// Divergence: a channel feed that is not finite or whose magnitude exceeds its
 /// divergence_bound() (kDivergenceFactor times the widest breakpoint of the table axes
@@ -56,11 +59,13 @@ class ResponseRecorder final : public FrameSink {
  public:
   static constexpr std::size_t kCapacity = std::size_t{1} << 21;
   static constexpr double kDivergenceFactor = 1e3;
+  static constexpr std::size_t kCompactPerFrame = 64;
 
   explicit ResponseRecorder(const LoopSpec& spec);
   void on_frame(const FrameRecord& r) override;
-  /// Channel 0's samples, one every stride() frames from frame 0.
-  const std::vector<double>& samples() const { return y_; }
+  /// Channel 0's samples, one every stride() frames from frame 0 (call after the run:
+  /// it completes a thinning still under way).
+  const std::vector<double>& samples() const;
   std::size_t stride() const { return stride_; }
   std::int64_t left_adc_range_at() const { return left_range_; }
   /// The frame that crossed divergence_bound() (the run stopped there), or -1.
@@ -77,7 +82,12 @@ class ResponseRecorder final : public FrameSink {
   std::vector<double> bounds_;
   double nonlinear_rel_ = 0;
   std::string nonlinear_note_;
-  std::vector<double> y_;
+  void compact_step() const;
+
+  // Mutable: samples() completes a pending thinning (the record's value is unchanged).
+  mutable std::vector<double> y_;
+  mutable std::vector<double> side_;    // samples that arrive while y_ is thinned
+  mutable std::size_t compact_at_ = 0;  // next slot of y_ to fill; 0: no thinning under way
   std::size_t stride_ = 1;
   std::int64_t seen_ = 0;
   std::int64_t left_range_ = -1;

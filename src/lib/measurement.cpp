@@ -59,6 +59,9 @@ ResponseRecorder::ResponseRecorder(const LoopSpec& spec) : range_(spec.adc.range
   }
   // Reserved once: the real-time path never allocates here.
   y_.reserve(static_cast<std::size_t>(std::clamp<std::int64_t>(spec.frames(), 1, static_cast<std::int64_t>(kCapacity))));
+  // Samples arriving during one thinning: (kCapacity / 2) / kCompactPerFrame frames at
+  // stride >= 2.
+  if (spec.frames() > static_cast<std::int64_t>(kCapacity)) side_.reserve(kCapacity / (4 * kCompactPerFrame) + 2);
 }
 
 void ResponseRecorder::on_frame(const FrameRecord& r) {
@@ -74,16 +77,39 @@ void ResponseRecorder::on_frame(const FrameRecord& r) {
       throw RunError(os.str());
     }
   }
+  compact_step();
   if (seen_++ % static_cast<std::int64_t>(stride_) != 0) return;
-  if (y_.size() == kCapacity) {
-    // Full: keep the even samples, record every other frame from now on.
-    for (std::size_t i = 1; i < kCapacity / 2; ++i) y_[i] = y_[2 * i];
-    y_.resize(kCapacity / 2);
+  const double v = d.raw(0);
+  if (compact_at_ == 0 && y_.size() == kCapacity) {
+    // Full: keep the even samples (moved over the next frames), every other frame from now.
     stride_ *= 2;
+    compact_at_ = 1;
     if ((seen_ - 1) % static_cast<std::int64_t>(stride_) != 0) return;
   }
+  if (compact_at_ != 0) {
+    side_.push_back(v);
+    return;
+  }
   if (y_.size() == y_.capacity()) y_.reserve(std::min(kCapacity, 2 * y_.capacity()));  // spec.frames() was short
-  y_.push_back(d.raw(0));
+  y_.push_back(v);
+}
+
+void ResponseRecorder::compact_step() const {
+  if (compact_at_ == 0) return;
+  const std::size_t half = kCapacity / 2;
+  const std::size_t end = std::min(half, compact_at_ + kCompactPerFrame);
+  for (std::size_t i = compact_at_; i < end; ++i) y_[i] = y_[2 * i];
+  compact_at_ = end;
+  if (end < half) return;
+  y_.resize(half);  // shrinks within the reserved capacity
+  y_.insert(y_.end(), side_.begin(), side_.end());
+  side_.clear();
+  compact_at_ = 0;
+}
+
+const std::vector<double>& ResponseRecorder::samples() const {
+  while (compact_at_ != 0) compact_step();
+  return y_;
 }
 
 Measurement measure(const std::vector<double>& y, double T, double a, double zeta, const ModeFitOptions& opt) {
