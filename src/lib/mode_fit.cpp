@@ -21,15 +21,23 @@
 //     L + 1 <= 21 columns, at most 12000 rows; block Householder QR, then SVD of R;
 //     model order M = singular values above the noise floor (3..8x the median of the
 //     smallest quarter); w = eig(pinv(V1) V2) from the right singular vectors.
-//  6. The dominant mode: the complex pair of largest energy in the fit (the energy of
-//     its least-squares amplitudes over the rows) or the one nearest omega_hint; else
-//     the slowest significant positive real mode (a real double root is averaged).
+//  6. The dominant mode: with s_ideal (the caller's ideal root, from a and zeta), the
+//     significant mode whose frame root is nearest e^{s_ideal T} (significance against
+//     the modes that do not grow); a real pick takes the next-nearest real root as its
+//     split partner and is reported by the slower; a runner-up within kAmbiguity of the
+//     distance is named. Without it, the complex pair of largest energy in the fit (the
+//     energy of its least-squares amplitudes over the rows) or the one nearest
+//     omega_hint; else the slowest significant positive real mode (a real double root
+//     is averaged).
 //  7. Uncertainty: the largest of (a) the RMS change over 8 (16 on small problems)
 //     refits with white noise of the level left in the discarded singular values
 //     (parametric bootstrap), (b) the standard error over 8 fits on disjoint
 //     interleaved sample groups (k >= 4; catches correlated noise such as
 //     quantization), (c) the change with model order M + 2.
-//  8. Noise-limited tail: trailing blocks whose RMS is below 3x that noise level are
+//  8. Growth: a significant mode that grows over the record makes the result
+//     divergent, provided the samples show it (the last tenth's peak above the
+//     first tenth's); otherwise it is taken for a glitch at the record's end.
+//  9. Noise-limited tail: trailing blocks whose RMS is below 3x that noise level are
 //     dropped and the fit repeated once.
 #include "hybridsim/mode_fit.hpp"
 
