@@ -112,6 +112,9 @@ struct SolverSpec {
   double rtol = std::numeric_limits<double>::quiet_NaN();
   /// NaN: rtol / 100.
   double atol = std::numeric_limits<double>::quiet_NaN();
+  /// CVODE with SUNDIALS' own serial vector kernels instead of the project's optimised
+  /// copies (which must give bit-identical trajectories; tests compare the two).
+  bool sundials_vector_ops = false;
 
   double effective_rtol() const {
     if (!std::isnan(rtol)) return rtol;

@@ -1,6 +1,9 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <cvode/cvode.h>
@@ -103,6 +106,53 @@ void install(N_Vector v) {
 
 }  // namespace kernels
 
+// CVODE's return flag as its name ("CV_TOO_MUCH_WORK"); the library mallocs the string.
+std::string flag_name(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);
+  if (!name) return std::to_string(flag);
+  std::string s(name);
+  std::free(name);
+  return s;
+}
+
+void check(int flag, const char* what) {
+  if (flag < 0) throw RunError(std::string("cvode: ") + what + " failed (" + flag_name(flag) + ")");
+}
+
+// A SUNDIALS constructor's result: null means it could not allocate.
+template <class T>
+T checked(T handle, const char* what) {
+  if (!handle) throw RunError(std::string("cvode: ") + what + " failed (out of memory)");
+  return handle;
+}
+
+// Owners of the SUNDIALS handles, so that a throw part-way through the constructor
+// frees what was already made.
+struct ContextFree {
+  void operator()(SUNContext c) const { SUNContext_Free(&c); }
+};
+struct VectorFree {
+  void operator()(N_Vector v) const { N_VDestroy(v); }
+};
+struct CvodeMemFree {
+  void operator()(void* m) const { CVodeFree(&m); }
+};
+struct MatrixFree {
+  void operator()(SUNMatrix m) const { SUNMatDestroy(m); }
+};
+struct LinSolFree {
+  void operator()(SUNLinearSolver s) const { SUNLinSolFree(s); }
+};
+struct NonlinSolFree {
+  void operator()(SUNNonlinearSolver s) const { SUNNonlinSolFree(s); }
+};
+using ContextPtr = std::unique_ptr<std::remove_pointer_t<SUNContext>, ContextFree>;
+using VectorPtr = std::unique_ptr<std::remove_pointer_t<N_Vector>, VectorFree>;
+using CvodeMemPtr = std::unique_ptr<void, CvodeMemFree>;
+using MatrixPtr = std::unique_ptr<std::remove_pointer_t<SUNMatrix>, MatrixFree>;
+using LinSolPtr = std::unique_ptr<std::remove_pointer_t<SUNLinearSolver>, LinSolFree>;
+using NonlinSolPtr = std::unique_ptr<std::remove_pointer_t<SUNNonlinearSolver>, NonlinSolFree>;
+
 class CvodeIntegrator final : public AnalogIntegrator {
  public:
   CvodeIntegrator(const AnalogModel& model, const SolverSpec& solver, double shortest_interval)
@@ -110,23 +160,27 @@ class CvodeIntegrator final : public AnalogIntegrator {
         solver_(solver),
         h0_(1e-7 * shortest_interval),
         rtol_(solver.effective_rtol()),
-        atol_(solver.effective_atol()) {
-    check(SUNContext_Create(nullptr, &ctx_), "SUNContext_Create");
-    n_ = model.states();
-    y_ = N_VNew_Serial(static_cast<sunindextype>(n_), ctx_);
+        atol_(solver.effective_atol()),
+        n_(model.states()) {
+    SUNContext ctx = nullptr;
+    check(SUNContext_Create(nullptr, &ctx), "SUNContext_Create");
+    ctx_.reset(checked(ctx, "SUNContext_Create"));
+    y_.reset(checked(N_VNew_Serial(static_cast<sunindextype>(n_), ctx_.get()), "N_VNew_Serial"));
     u_.assign(model.dacs(), 0.0);
     xdot_.assign(n_, 0.0);
     const bool adams = solver.method == SolverSpec::Method::Adams;
-    mem_ = CVodeCreate(adams ? CV_ADAMS : CV_BDF, ctx_);
-    if (!mem_ || !y_) throw RunError("cvode: out of memory");
-    kernels::install(y_);
-    N_VConst(0.0, y_);
-    check(CVodeInit(mem_, &CvodeIntegrator::rhs, 0.0, y_), "CVodeInit");
-    check(CVodeSetUserData(mem_, this), "CVodeSetUserData");
+    mem_.reset(checked(CVodeCreate(adams ? CV_ADAMS : CV_BDF, ctx_.get()), "CVodeCreate"));
+    void* mem = mem_.get();
+    // Every vector CVODE and the nonlinear solver use is cloned from y_ (a clone copies
+    // the ops table), so installing the kernels here reaches all of them.
+    if (!solver.sundials_vector_ops) kernels::install(y_.get());
+    N_VConst(0.0, y_.get());
+    check(CVodeInit(mem, &CvodeIntegrator::rhs, 0.0, y_.get()), "CVodeInit");
+    check(CVodeSetUserData(mem, this), "CVodeSetUserData");
     // The scalar tolerances, weighted here: CVODE's own weight function is five unoptimised
     // vector calls at every step (see kernels).
-    check(CVodeWFtolerances(mem_, &CvodeIntegrator::ewt), "CVodeWFtolerances");
-    check(CVodeSetMaxNumSteps(mem_, 1000000), "CVodeSetMaxNumSteps");
+    check(CVodeWFtolerances(mem, &CvodeIntegrator::ewt), "CVodeWFtolerances");
+    check(CVodeSetMaxNumSteps(mem, 1000000), "CVodeSetMaxNumSteps");
     // Each restart climbs from h0 to the end of the interval. With the DAC held, a linear
     // patch's solution there is close to a quadratic, so from the second order-2 step on
     // the error estimate is at rounding level and only the growth cap bounds the step:
@@ -135,31 +189,26 @@ class CvodeIntegrator final : public AnalogIntegrator {
     // at 1e3 that stays under rtol 1e-10 (error-test failures in 12 of 20000 frames, 833
     // at 3e3). The first growth stays at 10: the second step is still order 1, and its
     // error, h^2 |x''| / 2, is most of the frame's.
-    check(CVodeSetEtaMaxFirstStep(mem_, 10.0), "CVodeSetEtaMaxFirstStep");
-    check(CVodeSetEtaMaxEarlyStep(mem_, 1e3), "CVodeSetEtaMaxEarlyStep");
+    check(CVodeSetEtaMaxFirstStep(mem, 10.0), "CVodeSetEtaMaxFirstStep");
+    check(CVodeSetEtaMaxEarlyStep(mem, 1e3), "CVodeSetEtaMaxEarlyStep");
     if (adams) {
       // Non-stiff loops: functional iteration needs no Jacobian and no linear solve.
-      nls_ = SUNNonlinSol_FixedPoint(y_, 0, ctx_);
-      check(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver");
+      nls_.reset(checked(SUNNonlinSol_FixedPoint(y_.get(), 0, ctx_.get()), "SUNNonlinSol_FixedPoint"));
+      check(CVodeSetNonlinearSolver(mem, nls_.get()), "CVodeSetNonlinearSolver");
     } else {
-      A_ = SUNDenseMatrix(static_cast<sunindextype>(n_), static_cast<sunindextype>(n_), ctx_);
-      ls_ = SUNLinSol_Dense(y_, A_, ctx_);
-      check(CVodeSetLinearSolver(mem_, ls_, A_), "CVodeSetLinearSolver");
-      if (model.linear()) check(CVodeSetJacFn(mem_, &CvodeIntegrator::jac), "CVodeSetJacFn");
+      const auto n = static_cast<sunindextype>(n_);
+      A_.reset(checked(SUNDenseMatrix(n, n, ctx_.get()), "SUNDenseMatrix"));
+      ls_.reset(checked(SUNLinSol_Dense(y_.get(), A_.get(), ctx_.get()), "SUNLinSol_Dense"));
+      check(CVodeSetLinearSolver(mem, ls_.get(), A_.get()), "CVodeSetLinearSolver");
+      if (model.linear()) check(CVodeSetJacFn(mem, &CvodeIntegrator::jac), "CVodeSetJacFn");
     }
   }
 
-  ~CvodeIntegrator() override {
-    CVodeFree(&mem_);
-    if (nls_) SUNNonlinSolFree(nls_);
-    if (ls_) SUNLinSolFree(ls_);
-    if (A_) SUNMatDestroy(A_);
-    N_VDestroy(y_);
-    SUNContext_Free(&ctx_);
-  }
+  CvodeIntegrator(const CvodeIntegrator&) = delete;
+  CvodeIntegrator& operator=(const CvodeIntegrator&) = delete;
 
   void start(double t0, const double* x0, const double* u) override {
-    for (std::size_t i = 0; i < n_; ++i) NV_Ith_S(y_, i) = x0[i];
+    for (std::size_t i = 0; i < n_; ++i) NV_Ith_S(y_.get(), i) = x0[i];
     for (std::size_t j = 0; j < u_.size(); ++j) u_[j] = u[j];
     t_ = t0;
     reinit();
@@ -167,11 +216,11 @@ class CvodeIntegrator final : public AnalogIntegrator {
 
   void advance(double t, std::size_t /*segment*/) override {
     if (t <= t_) return;
-    check(CVodeSetStopTime(mem_, t), "CVodeSetStopTime");
+    check(CVodeSetStopTime(mem_.get(), t), "CVodeSetStopTime");
     double tret = t_;
-    const int flag = CVode(mem_, t, y_, &tret, CV_NORMAL);
+    const int flag = CVode(mem_.get(), t, y_.get(), &tret, CV_NORMAL);
     if (flag < 0)
-      throw RunError("cvode: integration failed at t = " + std::to_string(tret) + " s (" + CVodeGetReturnFlagName(flag) +
+      throw RunError("cvode: integration failed at t = " + std::to_string(tret) + " s (" + flag_name(flag) +
                      "); try --solver bdf or looser --rtol/--atol");
     t_ = t;
   }
@@ -193,7 +242,7 @@ class CvodeIntegrator final : public AnalogIntegrator {
     }
   }
 
-  const double* state() const override { return N_VGetArrayPointer(y_); }
+  const double* state() const override { return NV_DATA_S(y_.get()); }
   const double* dac() const override { return u_.data(); }
   double time() const override { return t_; }
 
@@ -202,8 +251,8 @@ class CvodeIntegrator final : public AnalogIntegrator {
     s.steps = steps_done_;
     s.rhs_evals = rhs_done_;
     long steps = 0, rhs = 0;
-    CVodeGetNumSteps(mem_, &steps);
-    CVodeGetNumRhsEvals(mem_, &rhs);
+    CVodeGetNumSteps(mem_.get(), &steps);
+    CVodeGetNumRhsEvals(mem_.get(), &rhs);
     s.steps += static_cast<std::uint64_t>(steps);
     s.rhs_evals += static_cast<std::uint64_t>(rhs);
     s.restarts = restarts_;
@@ -215,17 +264,17 @@ class CvodeIntegrator final : public AnalogIntegrator {
   // Counters are reset by CVodeReInit, so they are banked first.
   void reinit() {
     long steps = 0, rhs = 0;
-    CVodeGetNumSteps(mem_, &steps);
-    CVodeGetNumRhsEvals(mem_, &rhs);
+    CVodeGetNumSteps(mem_.get(), &steps);
+    CVodeGetNumRhsEvals(mem_.get(), &rhs);
     steps_done_ += static_cast<std::uint64_t>(steps);
     rhs_done_ += static_cast<std::uint64_t>(rhs);
-    check(CVodeReInit(mem_, t_, y_), "CVodeReInit");
+    check(CVodeReInit(mem_.get(), t_, y_.get()), "CVodeReInit");
     // CVODE restarts at order 1. Its own first-step estimate costs right-hand-side
     // evaluations at every restart, and the order-1 steps carry most of the per-frame
     // error; a fixed tiny first step (1e-7 of the shortest interval between events, grown
     // at most tenfold for the second order-1 step) is cheaper and more accurate
     // (measured: bench_emulator; README, "How it works").
-    check(CVodeSetInitStep(mem_, h0_), "CVodeSetInitStep");
+    check(CVodeSetInitStep(mem_.get(), h0_), "CVodeSetInitStep");
     ++restarts_;
     last_restart_t_ = t_;
   }
@@ -253,21 +302,19 @@ class CvodeIntegrator final : public AnalogIntegrator {
     return 0;
   }
 
-  static void check(int flag, const char* what) {
-    if (flag < 0) throw RunError(std::string("cvode: ") + what + " failed (" + std::to_string(flag) + ")");
-  }
-
   const AnalogModel& model_;
   SolverSpec solver_;
   double h0_;
   double rtol_, atol_;
-  SUNContext ctx_ = nullptr;
-  void* mem_ = nullptr;
-  N_Vector y_ = nullptr;
-  SUNNonlinearSolver nls_ = nullptr;
-  SUNLinearSolver ls_ = nullptr;
-  SUNMatrix A_ = nullptr;
-  std::size_t n_ = 0;
+  std::size_t n_;
+  // Declared in the order of creation: destroyed in reverse, CVODE's memory first and the
+  // context last.
+  ContextPtr ctx_;
+  VectorPtr y_;
+  MatrixPtr A_;
+  LinSolPtr ls_;
+  NonlinSolPtr nls_;
+  CvodeMemPtr mem_;
   std::vector<double> u_, xdot_;
   double t_ = 0;
   std::uint64_t steps_done_ = 0, rhs_done_ = 0, restarts_ = 0;
