@@ -176,6 +176,9 @@ class CvodeIntegrator final : public AnalogIntegrator {
     if (!solver.sundials_vector_ops) kernels::install(y_.get());
     N_VConst(0.0, y_.get());
     check(CVodeInit(mem, &CvodeIntegrator::rhs, 0.0, y_.get()), "CVodeInit");
+    // A failure reaches the user once, as the RunError naming the flag, not also as
+    // CVODE's own multi-line report on stderr.
+    check(CVodeSetErrFile(mem, nullptr), "CVodeSetErrFile");
     check(CVodeSetUserData(mem, this), "CVodeSetUserData");
     // The scalar tolerances, weighted here: CVODE's own weight function is five unoptimised
     // vector calls at every step (see kernels).
