@@ -34,6 +34,7 @@ target_link_libraries(hybridsim_lib PUBLIC hybridsim_lcm_types)
 
 file(GLOB HYBRIDSIM_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(hybridsim ${HYBRIDSIM_CLI_SOURCES})
+target_compile_definitions(hybridsim PRIVATE HYBRIDSIM_VERSION="${PROJECT_VERSION}")
 target_compile_options(hybridsim PRIVATE -Wall -Wextra -Wpedantic)
 target_link_libraries(hybridsim PRIVATE hybridsim_lib CLI11::CLI11)
 

@@ -8,6 +8,7 @@
 #include "hybridsim/lcm_log.hpp"
 #include "json_output.hpp"
 #include "lcm_options.hpp"
+#include "value_types.hpp"
 
 namespace hybridsim::cli {
 
@@ -103,10 +104,11 @@ void print_report(std::FILE* out, const LcmLog& log, const LogAnalysis& a) {
 
 CLI::App* add_analyze_command(CLI::App& app, AnalyzeOptions& o) {
   auto* a = app.add_subcommand("analyze", "Read back a run recorded in an LCM log (lcm-logger or --lcm-url file://LOG) and measure it");
-  a->add_option("LOG", o.log, "The LCM log file")->required();
-  a->add_option("--lcm-channel", o.channel, "Channel prefix of the run (default HYBRIDSIM)");
-  a->add_option("--json", o.json, "Write the analysis JSON to FILE ('-' for stdout)");
-  a->add_option("--csv", o.csv, "Export the frames as CSV to FILE ('-' for stdout): the columns of run --csv, then seq and timing");
+  a->add_option("LOG", o.log, "The LCM log file")->required()->type_name(kFile);
+  a->add_option("--lcm-channel", o.channel, "Channel prefix of the run (default HYBRIDSIM)")->type_name("PREFIX");
+  a->add_option("--json", o.json, "Write the analysis JSON to FILE ('-' for stdout)")->type_name(kFile);
+  a->add_option("--csv", o.csv, "Export the frames as CSV to FILE ('-' for stdout): the columns of run --csv, then seq and timing")
+      ->type_name(kFile);
   a->add_flag("--quiet,-q", o.quiet, "No human-readable report");
   a->footer(
       "Examples:\n"

@@ -1,5 +1,10 @@
 #include "commands.hpp"
 
+#include <algorithm>
+#include <string>
+
+#include "value_types.hpp"
+
 namespace hybridsim::cli {
 
 Commands::Commands(CLI::App& app) {
@@ -10,25 +15,25 @@ Commands::Commands(CLI::App& app) {
                    "realtime: the frames at the wall-clock rate, timing reported | virtual: deterministic, as fast as "
                    "possible (default realtime)")->group(out);
   add_realtime_options(*run_, run_opts_.rt);
-  run_->add_option("--csv", run_opts_.csv, "Write one row per frame to FILE ('-' for stdout)")->group(out);
-  run_->add_option("--json", run_opts_.json, "Write the summary JSON to FILE ('-' for stdout)")->group(out);
+  run_->add_option("--csv", run_opts_.csv, "Write one row per frame to FILE ('-' for stdout)")->group(out)->type_name(kFile);
+  run_->add_option("--json", run_opts_.json, "Write the summary JSON to FILE ('-' for stdout)")->group(out)->type_name(kFile);
   run_->add_flag("--quiet,-q", run_opts_.quiet, "No human-readable summary")->group(out);
   add_lcm_options(*run_, run_opts_.lcm);
-  run_->footer(
+  std::string run_footer =
       "Examples:\n"
       "  hybridsim --frame 1.6ms --update                 the paper's loop, 1 Hz, zeta 0.2, rate updating\n"
       "  hybridsim --freq 2Hz --zeta 0.5 --frame 10ms --csv frames.csv\n"
       "  hybridsim --update --derivative filtered --tf 0.8ms --json -\n"
       "  hybridsim --no-sample-hold --conversion-time 100us --adc-bits 12 --adc-range 10\n"
       "  hybridsim --loop docs/examples/soft-spring.json --integrator exact\n"
-      "Other subcommands: theory (prediction only), require (frame rate needed), sweep (error curves),\n"
-      "analyze (a recorded LCM log). hybridsim SUBCOMMAND --help for each.\n"
-      "Exit codes: 0 ok, 1 the run failed (diverged, solver failure), 2 bad input.");
+      "Exit codes: 0 ok, 1 the run failed (diverged, solver failure), 2 bad input.\n";
 
   theory_ = app.add_subcommand("theory", "Predict the loop's damping and frequency (Z-transform theory, no run)");
   add_loop_options(*theory_, theory_opts_.loop);
-  theory_->add_option("--op", theory_opts_.op, "Operating point for linearising the tables: x=0.5,xdot=0 (default all 0)")->group("Output");
-  theory_->add_option("--json", theory_opts_.json, "Write the prediction JSON to FILE ('-' for stdout)")->group("Output");
+  theory_->add_option("--op", theory_opts_.op, "Operating point for linearising the tables: x=0.5,xdot=0 (default all 0)")
+      ->group("Output")
+      ->type_name("NAME=VALUE,...");
+  theory_->add_option("--json", theory_opts_.json, "Write the prediction JSON to FILE ('-' for stdout)")->group("Output")->type_name(kFile);
   theory_->add_flag("--quiet,-q", theory_opts_.quiet, "No human-readable output")->group("Output");
   theory_->footer(
       "Examples:\n"
@@ -39,6 +44,16 @@ Commands::Commands(CLI::App& app) {
   analyze_ = add_analyze_command(app, analyze_opts_);
   sweep_ = add_sweep_command(app, sweep_opts_);
   require_ = add_require_command(app, require_opts_);
+
+  // run's help is also the top-level help (`hybridsim --help`): it lists every subcommand.
+  run_footer += "Subcommands (hybridsim SUBCOMMAND --help for each):\n";
+  for (const CLI::App* s : app.get_subcommands([](const CLI::App*) { return true; })) {
+    std::string name = s->get_name();
+    name.resize(std::max<std::size_t>(name.size(), 9), ' ');
+    run_footer += "  " + name + " " + s->get_description() + "\n";
+  }
+  run_footer.pop_back();
+  run_->footer(run_footer);
 }
 
 int Commands::execute() {

@@ -17,10 +17,12 @@ void add_lcm_options(CLI::App& app, LcmOptions& o) {
                      "Publish frames and run messages over LCM at URL (udpm://GROUP:PORT?ttl=N, file://LOG, ...); "
                      "default LCM's own (LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0). "
                      "On by default in real-time runs; virtual runs publish only when this is given")
-                 ->group(g);
+                 ->group(g)
+                 ->type_name("URL");
   app.add_flag("--no-lcm", o.no_lcm, "Do not publish over LCM")->group(g)->excludes(url);
   app.add_option("--lcm-channel", o.channel, "Channel prefix: PREFIX_FRAME, PREFIX_FRAMES, PREFIX_RUN (default HYBRIDSIM)")
-      ->group(g);
+      ->group(g)
+      ->type_name("PREFIX");
   app.add_option("--publish-every", o.publish_every, "Publish every N-th frame (default 1: all)")
       ->group(g)
       ->check(CLI::PositiveNumber);

@@ -9,23 +9,29 @@
 
 namespace hybridsim::cli {
 
-/// Raw flag values (strings where units are parsed by hybridsim, so errors name the flag).
+/// Flag values: enums checked by the parser, strings where hybridsim parses units (so
+/// errors name the flag).
 struct LoopOptions {
   std::string loop_file, table_file;
   std::string freq, a, zeta = "0.2";
   std::string frame, aT, duration = "10s";
   bool update = false;
-  std::string derivative = "analog", tf, horizon, dac_delay;
+  Derivative derivative = Derivative::Analog;
+  std::string tf, horizon, dac_delay;
   bool no_sample_hold = false;
   std::string conversion_time = "0";
   int adc_bits = 0, dac_bits = 0;
   std::string adc_range = "10", dac_range = "100", noise = "0";
   std::uint64_t seed = 1;
-  std::string input = "initial", amplitude = "1", input_freq, x0, xdot0 = "0";
-  std::string integrator = "cvode", solver = "adams", rtol, atol;
+  InputSpec::Kind input = InputSpec::Kind::Initial;
+  std::string amplitude = "1", input_freq, x0, xdot0 = "0";
+  SolverSpec::Integrator integrator = SolverSpec::Integrator::Cvode;
+  SolverSpec::Method solver = SolverSpec::Method::Adams;
+  std::string rtol, atol;
 };
 
-/// Registers the loop flags on `app`.
+/// Registers the loop flags on `app`, with their relations (--freq or --a, --frame or
+/// --aT, --loop excludes the built-in loop's flags, the updating flags need --update).
 void add_loop_options(CLI::App& app, LoopOptions& o);
 
 /// Builds and validates the LoopSpec; throws InputError naming the flag.

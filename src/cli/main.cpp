@@ -1,7 +1,6 @@
 // hybridsim: the command-line front end. Subcommands live in their own files; this file
 // only dispatches and maps errors to exit codes (2: bad input, 1: the run failed).
 #include <cstdio>
-#include <cstring>
 #include <string>
 #include <vector>
 
@@ -12,29 +11,34 @@
 
 namespace {
 
-bool is_subcommand(const char* a) {
-  for (const char* s : {"run", "theory", "analyze", "sweep", "require", "help"})
-    if (std::strcmp(a, s) == 0) return true;
+bool is_subcommand(const CLI::App& app, const std::string& name) {
+  for (const CLI::App* s : app.get_subcommands([](const CLI::App*) { return true; }))
+    if (s->get_name() == name) return true;
   return false;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  // `hybridsim --frame 1.6ms` means `hybridsim run --frame 1.6ms`.
-  std::vector<char*> args(argv, argv + argc);
-  static char run_name[] = "run";
-  if (argc < 2 || !is_subcommand(argv[1])) args.insert(args.begin() + 1, run_name);
-  if (std::strcmp(args[1], "help") == 0) args[1] = run_name, args.push_back(const_cast<char*>("--help"));
-
   CLI::App app{"hybridsim: real-time hybrid-loop emulator (analog CVODE plant, fixed-frame digital computer)"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("hybridsim ") + HYBRIDSIM_VERSION);
   hybridsim::cli::Commands commands(app);
+
+  // `hybridsim --frame 1.6ms` means `hybridsim run --frame 1.6ms`; `hybridsim help [NAME]`
+  // means `hybridsim NAME --help` (run's help, the default, lists the subcommands).
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (!args.empty() && args[0] == "help") {
+    const bool named = args.size() > 1 && is_subcommand(app, args[1]);
+    args = {named ? args[1] : "run", "--help"};
+  }
+  if (args.empty() || (!is_subcommand(app, args[0]) && args[0] != "--version")) args.insert(args.begin(), "run");
+  std::vector<char*> cargs{argv[0]};
+  for (auto& a : args) cargs.push_back(a.data());
+
   try {
-    app.parse(static_cast<int>(args.size()), args.data());
-  } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
-  } catch (const CLI::CallForAllHelp& e) {
+    app.parse(static_cast<int>(cargs.size()), cargs.data());
+  } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "hybridsim: error: %s (see hybridsim --help)\n", e.what());

@@ -5,6 +5,7 @@
 #include <atomic>
 
 #include "choice.hpp"
+#include "value_types.hpp"
 #include "hybridsim/errors.hpp"
 #include "hybridsim/realtime_runner.hpp"
 #include "hybridsim/units.hpp"
@@ -44,13 +45,15 @@ class StopSignals {
 
 void add_realtime_options(CLI::App& app, RealtimeCliOptions& o) {
   const char* rt = "Real time";
-  app.add_option("--sample-at", o.sample_at,
-                 "frame: latch the analog state at the frame instant (a run without overruns equals --clock virtual "
-                 "bit for bit) | wake: at the measured wake-up time (default frame)")
+  using SampleAt = RealtimeOptions::SampleAt;
+  using Overrun = RealtimeOptions::Overrun;
+  add_choice<SampleAt>(app, "--sample-at", o.sample_at, {{"frame", SampleAt::Frame}, {"wake", SampleAt::Wake}},
+                       "frame: latch the analog state at the frame instant (a run without overruns equals --clock virtual "
+                       "bit for bit) | wake: at the measured wake-up time (default frame)")
       ->group(rt);
-  app.add_option("--overrun", o.overrun,
-                 "hold: a late result is a frame slip, the DAC keeps its value and takes the late one at the next "
-                 "frame clock | stop: end the run at the first overrun (default hold)")
+  add_choice<Overrun>(app, "--overrun", o.overrun, {{"hold", Overrun::Hold}, {"stop", Overrun::Stop}},
+                      "hold: a late result is a frame slip, the DAC keeps its value and takes the late one at the next "
+                      "frame clock | stop: end the run at the first overrun (default hold)")
       ->group(rt);
   app.add_option("--startup-grace", o.startup_grace, "First N frames whose overruns are not counted (default 0)")->group(rt);
   app.add_option("--rt-priority", o.rt_priority,
@@ -62,7 +65,9 @@ void add_realtime_options(CLI::App& app, RealtimeCliOptions& o) {
                  "one CPU, which on a virtual machine saves the cross-CPU wake-ups")
       ->group(rt);
   app.add_flag("--no-mlock", o.no_mlock, "Do not lock memory (mlockall)")->group(rt);
-  app.add_option("--compute-load", o.compute_load, "Busy work added to every frame, with unit: 500us (default 0)")->group(rt);
+  app.add_option("--compute-load", o.compute_load, "Busy work added to every frame, with unit: 500us (default 0)")
+      ->group(rt)
+      ->type_name(kDuration);
 }
 
 void check_clock(const std::string& clock) { choose<bool>(clock, "--clock", {{"realtime", true}, {"virtual", false}}); }
@@ -76,7 +81,8 @@ bool take_duration_inf(LoopOptions& loop, const std::string& clock) {
 
 RunStats run_with_clock(Emulator& em, FrameSink* sink, const std::string& clock, const RealtimeCliOptions& rt,
                         bool quiet, bool forever) {
-  const bool defaults = rt.sample_at == "frame" && rt.overrun == "hold" && rt.compute_load == "0" &&
+  const bool defaults = rt.sample_at == RealtimeOptions::SampleAt::Frame && rt.overrun == RealtimeOptions::Overrun::Hold &&
+                        rt.compute_load == "0" &&
                         rt.startup_grace == 0 && rt.rt_priority == 0 && rt.cpu == -1 && rt.analog_cpu == -1 && !rt.no_mlock;
   if (clock == "virtual") {
     if (!defaults)
@@ -86,10 +92,8 @@ RunStats run_with_clock(Emulator& em, FrameSink* sink, const std::string& clock,
   }
   check_clock(clock);
   RealtimeOptions o;
-  using SampleAt = RealtimeOptions::SampleAt;
-  using Overrun = RealtimeOptions::Overrun;
-  o.sample_at = choose<SampleAt>(rt.sample_at, "--sample-at", {{"frame", SampleAt::Frame}, {"wake", SampleAt::Wake}});
-  o.overrun = choose<Overrun>(rt.overrun, "--overrun", {{"hold", Overrun::Hold}, {"stop", Overrun::Stop}});
+  o.sample_at = rt.sample_at;
+  o.overrun = rt.overrun;
   if (rt.startup_grace < 0) throw InputError("--startup-grace: must be >= 0");
   if (rt.rt_priority < 0 || rt.rt_priority > 99) throw InputError("--rt-priority: must be 0-99");
   if (rt.cpu < -1) throw InputError("--cpu: must be >= 0");

@@ -5,14 +5,15 @@
 #include <CLI/CLI.hpp>
 
 #include "hybridsim/emulator.hpp"
+#include "hybridsim/realtime_runner.hpp"
 #include "loop_options.hpp"
 
 namespace hybridsim::cli {
 
-/// Raw real-time flag values.
+/// Real-time flag values.
 struct RealtimeCliOptions {
-  std::string sample_at = "frame";  ///< frame | wake
-  std::string overrun = "hold";     ///< hold | stop
+  RealtimeOptions::SampleAt sample_at = RealtimeOptions::SampleAt::Frame;
+  RealtimeOptions::Overrun overrun = RealtimeOptions::Overrun::Hold;
   std::string compute_load = "0";
   long long startup_grace = 0;
   int rt_priority = 0;

@@ -5,11 +5,13 @@
 #include <iostream>
 
 #include "choice.hpp"
+#include "frequency_options.hpp"
 #include "hybridsim/errors.hpp"
 #include "hybridsim/frame_rate.hpp"
 #include "hybridsim/units.hpp"
 #include "json_output.hpp"
 #include "sweep_options.hpp"
+#include "value_types.hpp"
 
 namespace hybridsim::cli {
 
@@ -37,15 +39,15 @@ std::string num(double v, const char* f) {
 
 CLI::App* add_require_command(CLI::App& app, RequireCommandOptions& o) {
   auto* r = app.add_subcommand("require", "The frame rate each updating mechanism needs to keep the frequency and damping errors within a bound");
-  r->add_option("--freq", o.freq, "Natural frequency of the loop, with unit (default 1Hz)");
-  r->add_option("--a", o.a, "Natural frequency a in rad/s (alternative to --freq)");
-  r->add_option("--zeta", o.zeta, "Damping ratio (default 0.2)");
-  r->add_option("--max-error", o.max_error, "Bound on both errors: 1% or 0.01 (default 1%)");
-  r->add_option("--damping-error", o.damping_error,
-                "relative: |zeta_hat - zeta| / zeta | absolute: |zeta_hat - zeta| (default relative)");
-  r->add_option("--mechanisms", o.mechanisms, "Comma list of none, analog, filtered, digital, or all (default all)");
-  r->add_option("--tf-ratio", o.tf_ratio, "Differentiator lag of the filtered mechanism as T_f / T (default 0.5)");
-  r->add_option("--json", o.json, "Write the answer JSON to FILE ('-' for stdout)");
+  add_frequency_options(*r, o.freq, o.a, "Natural frequency of the loop, with unit (default 1Hz)");
+  r->add_option("--zeta", o.zeta, "Damping ratio (default 0.2)")->type_name(kNumber);
+  r->add_option("--max-error", o.max_error, "Bound on both errors: 1% or 0.01 (default 1%)")->type_name("FRACTION");
+  add_choice<DampingErrorKind>(*r, "--damping-error", o.damping_error,
+                               {{"relative", DampingErrorKind::Relative}, {"absolute", DampingErrorKind::Absolute}},
+                               "relative: |zeta_hat - zeta| / zeta | absolute: |zeta_hat - zeta| (default relative)");
+  r->add_option("--mechanisms", o.mechanisms, "Comma list of none, analog, filtered, digital, or all (default all)")->type_name("LIST");
+  r->add_option("--tf-ratio", o.tf_ratio, "Differentiator lag of the filtered mechanism as T_f / T (default 0.5)")->type_name(kNumber);
+  r->add_option("--json", o.json, "Write the answer JSON to FILE ('-' for stdout)")->type_name(kFile);
   r->add_flag("--quiet,-q", o.quiet, "No human-readable output");
   r->footer(
       "The frequency error is |freq_ratio - 1| of the damped frequency, freq_ratio = omega^/(a sqrt(1-zeta^2)), and\n"
@@ -63,8 +65,7 @@ int require_command(const RequireCommandOptions& o) {
   q.a = parse_loop_frequency(o.freq, o.a);
   q.zeta = parse_number(o.zeta, "--zeta");
   q.max_error = parse_fraction(o.max_error, "--max-error");
-  q.damping = choose<DampingErrorKind>(o.damping_error, "--damping-error",
-                     {{"relative", DampingErrorKind::Relative}, {"absolute", DampingErrorKind::Absolute}});
+  q.damping = o.damping_error;
   q.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
   q.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
   const auto answers = required_frame_rate(q);

@@ -18,27 +18,19 @@
 #include <set>
 
 #include "choice.hpp"
+#include "frequency_options.hpp"
 #include "output_file.hpp"
 #include "hybridsim/errors.hpp"
 #include "hybridsim/sweep.hpp"
 #include "hybridsim/units.hpp"
 #include "sweep_options.hpp"
+#include "value_types.hpp"
 
 extern char** environ;
 
 namespace hybridsim::cli {
 
 namespace fs = std::filesystem;
-
-double parse_loop_frequency(const std::string& freq, const std::string& a) {
-  if (!freq.empty() && !a.empty()) throw InputError("--a: give --freq or --a, not both");
-  double w = 2 * M_PI;
-  if (!freq.empty()) w = parse_frequency(freq, "--freq");
-  if (!a.empty())
-    w = a.find_first_not_of("0123456789.eE+-") == std::string::npos ? parse_number(a, "--a") : parse_frequency(a, "--a");
-  if (!(w > 0)) throw InputError(std::string(a.empty() ? "--freq" : "--a") + ": must be positive");
-  return w;
-}
 
 namespace {
 
@@ -166,19 +158,25 @@ void print_table(std::FILE* out, const SweepOptions& so, const std::vector<Sweep
 CLI::App* add_sweep_command(CLI::App& app, SweepCommandOptions& o) {
   auto* s = app.add_subcommand("sweep", "Sweep zeta and/or aT over the updating mechanisms: the paper's Figure 3.1 (theory, series, measured)");
   const char* sw = "Sweep";
-  s->add_option("--zeta", o.zeta, "Damping ratios: lo:hi:step, lo:hi:xFACTOR (geometric), a value or a comma list (default 0.05:0.95:0.05)")->group(sw);
-  s->add_option("--aT", o.aT, "Dimensionless frame times aT, same forms, e.g. 0.001:0.3:x1.2 (default 0.1)")->group(sw);
-  s->add_option("--mechanisms", o.mechanisms, "Comma list of none, analog, filtered, digital, or all (default all)")->group(sw);
-  s->add_option("--tf-ratio", o.tf_ratio, "Differentiator lag of the filtered mechanism as T_f / T (default 0.5)")->group(sw);
-  s->add_option("--freq", o.freq, "Natural frequency, with unit (default 1Hz; the errors do not depend on it)")->group(sw);
-  s->add_option("--a", o.a, "Natural frequency a in rad/s (alternative to --freq)")->group(sw);
-  s->add_option("--integrator", o.integrator, "Measured runs: exact | cvode (default exact)")->group(sw);
+  s->add_option("--zeta", o.zeta, "Damping ratios: lo:hi:step, lo:hi:xFACTOR (geometric), a value or a comma list (default 0.05:0.95:0.05)")->group(sw)->type_name("VALUES");
+  s->add_option("--aT", o.aT, "Dimensionless frame times aT, same forms, e.g. 0.001:0.3:x1.2 (default 0.1)")->group(sw)->type_name("VALUES");
+  s->add_option("--mechanisms", o.mechanisms, "Comma list of none, analog, filtered, digital, or all (default all)")->group(sw)->type_name("LIST");
+  s->add_option("--tf-ratio", o.tf_ratio, "Differentiator lag of the filtered mechanism as T_f / T (default 0.5)")->group(sw)->type_name(kNumber);
+  const FrequencyFlags freq = add_frequency_options(*s, o.freq, o.a, "Natural frequency, with unit (default 1Hz; the errors do not depend on it)");
+  freq.freq->group(sw);
+  freq.a->group(sw);
+  add_choice<SolverSpec::Integrator>(*s, "--integrator", o.integrator,
+                                     {{"exact", SolverSpec::Integrator::Exact}, {"cvode", SolverSpec::Integrator::Cvode}},
+                                     "Measured runs (default exact)")
+      ->group(sw);
   s->add_flag("--no-measure", o.no_measure, "Theory and series only, no emulator runs")->group(sw);
-  s->add_option("--threads", o.threads, "Worker threads (default 0: all cores)")->group(sw);
+  s->add_option("--threads", o.threads, "Worker threads (default 0: all cores)")->group(sw)->type_name("N");
   const char* out = "Output";
-  s->add_option("--csv", o.csv, "Write one row per point and mechanism to FILE ('-' for stdout)")->group(out);
-  s->add_option("--plot", o.plot, "Write the figure to FILE.svg (or .png, .pdf) with tools/plot-sweep (python3-matplotlib)")->group(out);
-  s->add_option("--json", o.json, "Write the sweep JSON to FILE ('-' for stdout)")->group(out);
+  s->add_option("--csv", o.csv, "Write one row per point and mechanism to FILE ('-' for stdout)")->group(out)->type_name(kFile);
+  s->add_option("--plot", o.plot, "Write the figure to FILE.svg (or .png, .pdf) with tools/plot-sweep (python3-matplotlib)")
+      ->group(out)
+      ->type_name(kFile);
+  s->add_option("--json", o.json, "Write the sweep JSON to FILE ('-' for stdout)")->group(out)->type_name(kFile);
   s->add_flag("--quiet,-q", o.quiet, "No table and no progress bar")->group(out);
   s->footer(
       "Examples:\n"
@@ -196,8 +194,7 @@ int sweep_command(const SweepCommandOptions& o) {
   so.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
   so.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
   so.a = parse_loop_frequency(o.freq, o.a);
-  so.integrator = choose<SolverSpec::Integrator>(o.integrator, "--integrator",
-                         {{"exact", SolverSpec::Integrator::Exact}, {"cvode", SolverSpec::Integrator::Cvode}});
+  so.integrator = o.integrator;
   so.measure = !o.no_measure;
   const double threads = parse_number(o.threads, "--threads");
   if (!(threads >= 0) || threads != std::floor(threads) || threads > 4096)

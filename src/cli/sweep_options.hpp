@@ -4,25 +4,28 @@
 
 #include <CLI/CLI.hpp>
 
+#include "hybridsim/frame_rate.hpp"
+#include "hybridsim/loop_spec.hpp"
+
 namespace hybridsim::cli {
 
-/// Raw flags of `hybridsim sweep` (strings: hybridsim parses them so errors name the flag).
+/// Flags of `hybridsim sweep` (strings where hybridsim parses them, so errors name the flag).
 struct SweepCommandOptions {
   std::string zeta = "0.05:0.95:0.05", aT = "0.1";
   std::string mechanisms = "all", tf_ratio = "0.5";
   std::string freq, a;
-  std::string integrator = "exact";
+  SolverSpec::Integrator integrator = SolverSpec::Integrator::Exact;
   bool no_measure = false;
   std::string csv, plot, json;
   std::string threads = "0";
   bool quiet = false;
 };
 
-/// Raw flags of `hybridsim require`.
+/// Flags of `hybridsim require`.
 struct RequireCommandOptions {
   std::string freq, a, zeta = "0.2";
   std::string max_error = "1%";
-  std::string damping_error = "relative";
+  DampingErrorKind damping_error = DampingErrorKind::Relative;
   std::string mechanisms = "all", tf_ratio = "0.5";
   std::string json;
   bool quiet = false;
@@ -36,8 +39,5 @@ int require_command(const RequireCommandOptions& o);
 
 /// "1%" -> 0.01, "0.01" -> 0.01; throws InputError "FLAG: ..." unless 0 < value < 1.
 double parse_fraction(const std::string& text, const std::string& flag);
-
-/// --freq / --a (default 1 Hz) -> rad/s; throws InputError naming the flag.
-double parse_loop_frequency(const std::string& freq, const std::string& a);
 
 }  // namespace hybridsim::cli

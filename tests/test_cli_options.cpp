@@ -1,0 +1,115 @@
+// The command line's parser-level checks: enumerated values, flags that exclude or need
+// each other, out-of-range numbers, and what --help and --version tell a user.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <regex>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_runner.hpp"
+
+namespace {
+
+struct Refused {
+  std::string args;
+  std::vector<std::string> must_mention;
+};
+void PrintTo(const Refused& c, std::ostream* os) { *os << c.args; }
+
+class CliRefuses : public ::testing::TestWithParam<Refused> {};
+
+TEST_P(CliRefuses, ExitsTwoWithOneLineNamingTheFlagAndWhatIsValid) {
+  const auto& c = GetParam();
+  const auto r = run_cli(c.args);
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("hybridsim: error: ", 0), 0u) << r.err;
+  for (const auto& m : c.must_mention) EXPECT_NE(r.err.find(m), std::string::npos) << "'" << m << "' not in: " << r.err;
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    EnumValues, CliRefuses,
+    ::testing::Values(Refused{"--input ramp", {"--input", "'ramp'", "initial, step, impulse, sine"}},
+                      Refused{"--update --derivative magic", {"--derivative", "analog, filtered, digital"}},
+                      Refused{"--integrator rk4", {"--integrator", "cvode, exact"}},
+                      Refused{"--solver euler", {"--solver", "adams, bdf"}},
+                      // The enum's numbers are not names a user can give.
+                      Refused{"--solver 1", {"--solver", "'1'", "adams, bdf"}},
+                      Refused{"--sample-at later", {"--sample-at", "frame, wake"}},
+                      Refused{"--overrun retry", {"--overrun", "hold, stop"}},
+                      Refused{"sweep --integrator rk4", {"--integrator", "exact, cvode"}},
+                      Refused{"require --damping-error percent", {"--damping-error", "relative, absolute"}}));
+
+INSTANTIATE_TEST_SUITE_P(
+    Relations, CliRefuses,
+    ::testing::Values(Refused{"--freq 1Hz --a 6", {"--freq", "--a"}}, Refused{"--frame 1ms --aT 0.1", {"--frame", "--aT"}},
+                      Refused{"--loop x.json --freq 1Hz", {"--loop", "--freq"}},
+                      Refused{"--loop x.json --table F.csv", {"--loop", "--table"}},
+                      Refused{"--loop x.json --x0 2", {"--loop", "--x0"}},
+                      Refused{"--loop x.json --aT 0.1", {"--loop", "--aT"}},
+                      Refused{"--tf 1ms", {"--tf", "--update"}}, Refused{"--horizon 1ms", {"--horizon", "--update"}},
+                      Refused{"--derivative filtered", {"--derivative", "--update"}},
+                      Refused{"--update --tf 1ms", {"--tf", "filtered"}},
+                      Refused{"sweep --no-measure --freq 1Hz --a 6", {"--freq", "--a"}},
+                      Refused{"require --freq 1Hz --a 6", {"--freq", "--a"}}));
+
+INSTANTIATE_TEST_SUITE_P(
+    Ranges, CliRefuses,
+    ::testing::Values(Refused{"--seed -1", {"--seed", ">= 0"}}, Refused{"--zeta 1e308", {"--zeta", "too large"}},
+                      Refused{"--freq 1e308Hz", {"--freq", "too large"}}, Refused{"--a 1e308", {"--a", "too large"}},
+                      Refused{"sweep --no-measure --freq 1e308Hz", {"--freq", "too large"}},
+                      Refused{"require --a 1e200", {"--a", "too large"}}));
+
+TEST(CliOptions, EnumNamesReachTheRun) {
+  const auto r = run_cli("--clock virtual --duration 0.2s --solver bdf --input step --update --derivative digital --json - -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["config"]["solver"], "bdf");
+  EXPECT_EQ(j["config"]["derivative"], "digital");
+  EXPECT_EQ(j["config"]["update"], true);
+}
+
+TEST(CliOptions, SeedIsAccepted) {
+  const auto a = run_cli("--clock virtual --duration 0.2s --noise 0.01 --seed 7 --csv - -q");
+  const auto b = run_cli("--clock virtual --duration 0.2s --noise 0.01 --seed 8 --csv - -q");
+  ASSERT_EQ(a.code, 0) << a.err;
+  ASSERT_EQ(b.code, 0) << b.err;
+  EXPECT_NE(a.out, b.out);  // the seed is the noise's
+}
+
+TEST(CliOptions, VersionIsTheProjectVersion) {
+  const auto r = run_cli("--version");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_TRUE(std::regex_match(r.out, std::regex("hybridsim [0-9]+\\.[0-9]+\\.[0-9]+\n"))) << r.out;
+}
+
+TEST(CliOptions, HelpNamesWhatEachValueIs) {
+  const auto r = run_cli("--help");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* s : {"--frame DURATION", "--duration DURATION", "--tf DURATION", "--freq FREQUENCY",
+                        "--input-freq FREQUENCY", "--loop FILE", "--table FILE", "--csv FILE", "--json FILE",
+                        "--solver adams|bdf", "--derivative analog|filtered|digital"})
+    EXPECT_NE(r.out.find(s), std::string::npos) << s;
+  for (const char* s : {"--frame TEXT", "--freq TEXT", "--loop TEXT", "--csv TEXT"}) EXPECT_EQ(r.out.find(s), std::string::npos) << s;
+}
+
+TEST(CliOptions, TopLevelHelpListsEverySubcommandOnALine) {
+  const auto r = run_cli("--help");
+  ASSERT_EQ(r.code, 0) << r.err;
+  for (const char* name : {"run", "theory", "analyze", "sweep", "require"}) {
+    const std::regex line(std::string("\n  ") + name + " +[A-Z][^\n]+\n");
+    EXPECT_TRUE(std::regex_search(r.out, line)) << name << " not listed in:\n" << r.out;
+  }
+  EXPECT_EQ(run_cli("help").out, r.out);
+}
+
+TEST(CliOptions, HelpNameShowsThatSubcommand) {
+  const auto r = run_cli("help sweep");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("--mechanisms"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("--dac-bits"), std::string::npos) << r.out;
+}
+
+}  // namespace
