@@ -113,3 +113,16 @@ TEST(CliOptions, HelpNameShowsThatSubcommand) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliOptions, CvodeFailureIsOneLineNamingCvodesFlag) {
+  // 2 zeta a = 1.3e151 per second: far too stiff for Adams with functional iteration.
+  const auto r = run_cli("--clock virtual --duration 0.1s --zeta 1e150 -q");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("(CV_"), std::string::npos) << r.err;  // CVODE's flag name, not its number
+  EXPECT_NE(r.err.find("--solver bdf"), std::string::npos) << r.err;
+}
+
+}  // namespace
