@@ -16,7 +16,8 @@ namespace hybridsim::cli {
 
 void add_loop_options(CLI::App& app, LoopOptions& o) {
   const char* loop = "Loop";
-  auto* loop_file = app.add_option("--loop", o.loop_file, "Loop file (JSON, docs/loop-file.md) instead of the built-in loop")
+  auto* loop_file = app.add_option("--loop", o.loop_file, "Loop file (JSON, docs/loop-file.md) instead of the built-in loop; it holds what --freq, --a, --x0 "
+                                   "and --table set for the built-in one (use --frame, not --aT)")
                         ->group(loop)
                         ->type_name(kFile);
   auto* table = app.add_option("--table", o.table_file, "Function table F(x, xdot) for the built-in loop (CSV or JSON, docs/tables.md)")
