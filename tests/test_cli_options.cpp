@@ -126,3 +126,33 @@ TEST(CliOptions, CvodeFailureIsOneLineNamingCvodesFlag) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(CliOptions, TheoryRefusesFlagsTheoryDoesNotUse) {
+  for (const char* flag : {"--adc-bits 8", "--noise 0.1", "--duration 5s", "--solver bdf", "--input step", "--x0 2"}) {
+    const auto r = run_cli(std::string("theory --aT 0.1 ") + flag);
+    EXPECT_EQ(r.code, 2) << flag << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    const std::string name = std::string(flag).substr(0, std::string(flag).find(' '));
+    EXPECT_EQ(r.err.rfind("hybridsim: error: " + name + ": not used by theory", 0), 0u) << r.err;
+  }
+  // What the prediction does depend on stays accepted.
+  const auto ok = run_cli("theory --frame 10ms --update --derivative filtered --tf 2ms --dac-delay 5ms --no-sample-hold "
+                          "--conversion-time 1ms -q");
+  EXPECT_EQ(ok.code, 0) << ok.err;
+}
+
+TEST(CliOptions, LcmSummarySaysWhichFramesWerePublishedInWords) {
+  const auto all = run_cli("--clock virtual --duration 0.2s --lcm-url memq://");
+  ASSERT_EQ(all.code, 0) << all.err;
+  EXPECT_NE(all.out.find("every frame)"), std::string::npos) << all.out;
+  for (const auto& [n, words] : {std::pair{2, "every 2nd frame"}, {3, "every 3rd frame"}, {11, "every 11th frame"},
+                                 {21, "every 21st frame"}}) {
+    const auto r = run_cli("--clock virtual --duration 0.2s --lcm-url memq:// --publish-every " + std::to_string(n));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find(words), std::string::npos) << r.out;
+  }
+}
+
+}  // namespace

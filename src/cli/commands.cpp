@@ -3,9 +3,27 @@
 #include <algorithm>
 #include <string>
 
+#include "hybridsim/errors.hpp"
 #include "value_types.hpp"
 
 namespace hybridsim::cli {
+
+namespace {
+
+// The loop flags that `theory` accepts through the shared loop options but that do not
+// enter the prediction (the linearised loop's frame-to-frame map): refused, so that nobody
+// believes the prediction accounts for them.
+void refuse_ignored_by_theory(const CLI::App& theory) {
+  for (const char* flag : {"--adc-bits", "--dac-bits", "--adc-range", "--dac-range", "--noise", "--seed", "--duration",
+                           "--integrator", "--solver", "--rtol", "--atol", "--input", "--amplitude", "--input-freq", "--x0",
+                           "--xdot0"})
+    if (theory.count(flag))
+      throw InputError(std::string(flag) +
+                       ": not used by theory (the prediction is the linear loop's, without quantization, noise, "
+                       "forcing or integrator); give it to run");
+}
+
+}  // namespace
 
 Commands::Commands(CLI::App& app) {
   run_ = app.add_subcommand("run", "Run the loop (the default subcommand)");
@@ -58,7 +76,10 @@ Commands::Commands(CLI::App& app) {
 
 int Commands::execute() {
   if (run_->parsed()) return run_command(run_opts_);
-  if (theory_->parsed()) return theory_command(theory_opts_);
+  if (theory_->parsed()) {
+    refuse_ignored_by_theory(*theory_);
+    return theory_command(theory_opts_);
+  }
   if (analyze_->parsed()) return analyze_command(analyze_opts_);
   if (sweep_->parsed()) return sweep_command(sweep_opts_);
   if (require_->parsed()) return require_command(require_opts_);

@@ -1,6 +1,7 @@
 #include "lcm_options.hpp"
 
 #include <cmath>
+#include <string>
 
 #include "hybridsim/errors.hpp"
 
@@ -56,12 +57,29 @@ LcmSettings make_lcm_settings(const LcmOptions& o, const std::string& clock) {
   return s;
 }
 
+namespace {
+
+// "st" for 1, 21, ...; "th" for 11-13 and the rest.
+const char* ordinal_suffix(long long n) {
+  if (n % 100 >= 11 && n % 100 <= 13) return "th";
+  switch (n % 10) {
+    case 1: return "st";
+    case 2: return "nd";
+    case 3: return "rd";
+    default: return "th";
+  }
+}
+
+}  // namespace
+
 void print_lcm_summary(std::FILE* out, const nlohmann::json& l) {
   if (!l.is_object() || !l.value("enabled", false)) return;
   const auto i = [&](const char* k) { return static_cast<long long>(l.value(k, std::int64_t{0})); };
-  std::fprintf(out, "  lcm: %lld frames published to %s on %s in %lld messages (batch %lld, every %lld-th frame)",
-               i("frames_published"), l.value("url", std::string()).c_str(),
-               l["channels"].value("frame", std::string()).c_str(), i("messages"), i("batch"), i("publish_every"));
+  const long long every = i("publish_every");
+  const std::string which = every == 1 ? "every frame" : "every " + std::to_string(every) + ordinal_suffix(every) + " frame";
+  std::fprintf(out, "  lcm: %lld frames published to %s on %s in %lld messages (batch %lld, %s)", i("frames_published"),
+               l.value("url", std::string()).c_str(), l["channels"].value("frame", std::string()).c_str(), i("messages"),
+               i("batch"), which.c_str());
   if (i("frames_dropped")) std::fprintf(out, ", %lld DROPPED (queue full)", i("frames_dropped"));
   if (i("publish_errors")) std::fprintf(out, ", %lld messages FAILED to send", i("publish_errors"));
   std::fprintf(out, "\n");
