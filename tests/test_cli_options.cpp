@@ -2,7 +2,11 @@
 // each other, out-of-range numbers, and what --help and --version tell a user.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <cstdio>
+#include <fstream>
 #include <regex>
 #include <string>
 
@@ -153,6 +157,29 @@ TEST(CliOptions, LcmSummarySaysWhichFramesWerePublishedInWords) {
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find(words), std::string::npos) << r.out;
   }
+}
+
+}  // namespace
+
+namespace {
+
+TEST(CliOptions, BadJsonPathFailsBeforeTheRun) {
+  const std::string csv = ::testing::TempDir() + "/early-json-" + std::to_string(::getpid()) + ".csv";
+  std::remove(csv.c_str());
+  const auto r = run_cli("--clock virtual --duration 100s --csv " + csv + " --json /nonexistent/dir/s.json -q");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find("--json: /nonexistent/dir/s.json"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::ifstream(csv).good()) << "the run started: " << csv << " was written";
+}
+
+TEST(CliOptions, BareNumberFrameThatMakesAnUnstableLoopIsRefused) {
+  const auto r = run_cli("--clock virtual --frame 1.6 -q");
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_NE(r.err.find("--frame: 1.6 is read as seconds"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("1.6ms"), std::string::npos) << r.err;
+  // A bare number that is a plausible frame time in seconds stays accepted.
+  EXPECT_EQ(run_cli("theory --frame 0.01 -q").code, 0);
 }
 
 }  // namespace

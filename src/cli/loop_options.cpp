@@ -121,6 +121,11 @@ LoopSpec make_spec(const LoopOptions& o) {
     spec.timing.frame_s = aT / spec.a;
   } else {
     spec.timing.frame_s = parse_duration(o.frame.empty() ? "1.6ms" : o.frame, "--frame");
+    // A bare number is seconds; "--frame 1.6" for 1.6 ms would run an unstable loop.
+    const bool bare = !o.frame.empty() && o.frame.find_first_not_of("0123456789.eE+-") == std::string::npos;
+    if (bare && std::isfinite(spec.a) && spec.a * spec.timing.frame_s > 1)
+      throw InputError("--frame: " + o.frame + " is read as seconds (aT = " + std::to_string(spec.a * spec.timing.frame_s) +
+                       "); give a unit, e.g. " + o.frame + "ms");
   }
   spec.timing.duration_s = parse_duration(o.duration, "--duration");
   if (!o.dac_delay.empty()) spec.timing.dac_delay_s = parse_duration(o.dac_delay, "--dac-delay");

@@ -3,10 +3,11 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "commands.hpp"
-#include "json_output.hpp"
+#include "output_file.hpp"
 #include "realtime_options.hpp"
 #include "hybridsim/csv_writer.hpp"
 #include "hybridsim/emulator.hpp"
@@ -65,6 +66,9 @@ int run_command(const RunOptions& o) {
   LoopOptions loop = o.loop;
   const bool forever = take_duration_inf(loop, o.clock);  // --duration inf (realtime_options.hpp)
   if (o.csv == "-" && o.json == "-") throw InputError("--csv: --csv - and --json - cannot both write to stdout");
+  // Opened before the run, so that a bad path fails before the work, not after it.
+  std::optional<OutputFile> json_out;
+  if (!o.json.empty()) json_out.emplace(o.json, "--json");
   Emulator em(make_spec(loop));
   const TheoryResult theory = analyse(em.spec());
   FanOut sinks;
@@ -96,7 +100,10 @@ int run_command(const RunOptions& o) {
   summary["theory"] = theory_json(em.spec(), theory);
   if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
   summary["lcm"] = lcm ? lcm->finish(summary) : nlohmann::json{{"enabled", false}};
-  if (!o.json.empty()) write_json_output(o.json, summary);
+  if (json_out) {
+    json_out->stream() << summary.dump(2) << '\n';
+    json_out->finish();
+  }
   if (!o.quiet) {
     std::FILE* out = o.json == "-" || o.csv == "-" ? stderr : stdout;
     print_summary(out, em.spec(), r);
