@@ -183,3 +183,43 @@ TEST(CliOptions, BareNumberFrameThatMakesAnUnstableLoopIsRefused) {
 }
 
 }  // namespace
+
+namespace {
+
+// A file with known content in the test's temporary directory.
+std::string precious_file(const std::string& name) {
+  const std::string path = ::testing::TempDir() + "/" + std::to_string(::getpid()) + "-" + name;
+  std::ofstream(path) << "precious\n";
+  return path;
+}
+
+TEST(CliOptions, AnOutputThatIsAnInputOrAnotherOutputIsRefusedAndNothingIsWritten) {
+  const std::string table = precious_file("F.csv");
+  const std::string loop = precious_file("loop.json");
+  const std::string log = precious_file("run.lcmlog");
+  const std::string out = precious_file("out");
+  const std::string link = table + ".link";
+  std::remove(link.c_str());
+  ASSERT_EQ(::symlink(table.c_str(), link.c_str()), 0);
+  struct Case {
+    std::string args, flag, other;
+  };
+  for (const Case& c : {Case{"--table " + table + " --csv " + table, "--csv", "--table"},
+                        Case{"--loop " + loop + " --json " + loop, "--json", "--loop"},
+                        Case{"theory --table " + table + " --json " + table, "--json", "--table"},
+                        Case{"analyze " + log + " --csv " + log, "--csv", "LOG"},
+                        Case{"--clock virtual --csv " + out + " --json " + out, "--json", "--csv"},
+                        Case{"sweep --no-measure --csv " + out + " --json " + out, "--json", "--csv"},
+                        // The same file by another name: not yet created, and through a symlink.
+                        Case{"--clock virtual --csv new.csv --json ./new.csv", "--json", "--csv"},
+                        Case{"--table " + table + " --csv " + link, "--csv", "--table"}}) {
+    const auto r = run_cli(c.args + " -q");
+    EXPECT_EQ(r.code, 2) << c.args << ": " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_EQ(r.err.rfind("hybridsim: error: " + c.flag + ": ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(c.other), std::string::npos) << r.err;
+  }
+  for (const auto& p : {table, loop, log, out}) EXPECT_EQ(slurp(p), "precious\n") << p;
+}
+
+}  // namespace

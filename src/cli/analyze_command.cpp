@@ -8,6 +8,7 @@
 #include "hybridsim/lcm_log.hpp"
 #include "json_output.hpp"
 #include "lcm_options.hpp"
+#include "output_file.hpp"
 #include "value_types.hpp"
 
 namespace hybridsim::cli {
@@ -120,6 +121,7 @@ CLI::App* add_analyze_command(CLI::App& app, AnalyzeOptions& o) {
 
 int analyze_command(const AnalyzeOptions& o) {
   if (o.csv == "-" && o.json == "-") throw InputError("--csv: --csv - and --json - cannot both write to stdout");
+  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}}, {{"LOG", o.log}});
   const LcmLog log = read_lcm_log(o.log, o.channel);
   if (log.events == 0 && log.bytes > 0)
     throw InputError(o.log + ": not an LCM log (no event found: " + (log.problems.empty() ? "?" : log.problems.front().what) + ")");

@@ -1,5 +1,6 @@
 #include "output_file.hpp"
 
+#include <filesystem>
 #include <iostream>
 #include <utility>
 
@@ -19,6 +20,35 @@ void OutputFile::finish() {
   std::ostream& s = stream();
   s.flush();
   if (!s) throw RunError(flag_ + ": " + (path_ == "-" ? "stdout" : path_) + ": write failed");
+}
+
+namespace {
+
+bool names_a_file(const std::string& p) { return !p.empty() && p != "-"; }
+
+// The same file: equivalent() for files that exist (hard links, symlinks, ./x and x), else
+// the same normalised path (two outputs not yet created).
+bool same_file(const std::string& a, const std::string& b) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::equivalent(a, b, ec) && !ec) return true;
+  // weakly_canonical leaves a relative path whose first part does not exist as given.
+  return fs::weakly_canonical(fs::absolute(a, ec), ec) == fs::weakly_canonical(fs::absolute(b, ec), ec);
+}
+
+}  // namespace
+
+void check_distinct_files(const std::vector<FlagPath>& outputs, const std::vector<FlagPath>& inputs) {
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    const auto& [flag, path] = outputs[i];
+    if (!names_a_file(path)) continue;
+    for (const auto& [in_flag, in_path] : inputs)
+      if (names_a_file(in_path) && same_file(path, in_path))
+        throw InputError(flag + ": " + path + " is also the input " + in_flag + "; writing it would destroy it");
+    for (std::size_t j = 0; j < i; ++j)
+      if (names_a_file(outputs[j].second) && same_file(path, outputs[j].second))
+        throw InputError(flag + ": " + path + " is also the output " + outputs[j].first + "; one would overwrite the other");
+  }
 }
 
 }  // namespace hybridsim::cli

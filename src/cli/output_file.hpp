@@ -3,6 +3,8 @@
 #include <fstream>
 #include <ostream>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace hybridsim::cli {
 
@@ -23,5 +25,14 @@ class OutputFile {
   std::string path_, flag_;
   std::ofstream file_;
 };
+
+/// A flag and the path it names ("" or "-": none, or stdout).
+using FlagPath = std::pair<std::string, std::string>;
+
+/// InputError "OUT: PATH is also INPUT" / "OUT: PATH is also OTHER" when an output names the
+/// same file as an input of the run or as another output (the same path, or links to one
+/// file): opening it for writing would destroy the input, or one output would overwrite the
+/// other. Call before opening any output.
+void check_distinct_files(const std::vector<FlagPath>& outputs, const std::vector<FlagPath>& inputs);
 
 }  // namespace hybridsim::cli

@@ -66,6 +66,7 @@ int run_command(const RunOptions& o) {
   LoopOptions loop = o.loop;
   const bool forever = take_duration_inf(loop, o.clock);  // --duration inf (realtime_options.hpp)
   if (o.csv == "-" && o.json == "-") throw InputError("--csv: --csv - and --json - cannot both write to stdout");
+  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}}, {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
   // Opened before the run, so that a bad path fails before the work, not after it.
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");

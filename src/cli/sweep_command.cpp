@@ -208,6 +208,7 @@ int sweep_command(const SweepCommandOptions& o) {
     if (z.size() != so.zetas.size()) throw InputError("--zeta: repeated value");
     if (t.size() != so.aTs.size()) throw InputError("--aT: repeated value");
   }
+  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}, {"--plot", o.plot}}, {});
   Plotter plotter;
   if (!o.plot.empty()) plotter = check_plotting();
   // Open the outputs before the sweep, so a bad path fails at once.

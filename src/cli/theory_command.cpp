@@ -4,6 +4,7 @@
 #include "analysis_report.hpp"
 #include "commands.hpp"
 #include "json_output.hpp"
+#include "output_file.hpp"
 #include "hybridsim/errors.hpp"
 #include "hybridsim/report.hpp"
 #include "hybridsim/units.hpp"
@@ -32,6 +33,7 @@ std::vector<double> parse_operating_point(const std::string& text, const LoopSpe
 }  // namespace
 
 int theory_command(const TheoryCommandOptions& o) {
+  check_distinct_files({{"--json", o.json}}, {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
   const LoopSpec spec = make_spec(o.loop);
   TheoryOptions topt;
   if (!o.op.empty()) topt.operating_point = parse_operating_point(o.op, spec);
