@@ -210,3 +210,27 @@ TEST(RequireCli, BadInputExitsTwoWithOneLineNamingTheFlag) {
     EXPECT_NE(r.err.find(c.flag), std::string::npos) << c.args << ": " << r.err;
   }
 }
+
+// Like the sweep, the requirement is dimensionless: at 50 Hz and 1 kHz the frames per
+// radian and the stability limit are those at 1 Hz, the frame scales as 1/f.
+TEST(RequireCli, FiftyHertzAndOneKilohertzGiveTheSameFramesPerRadian) {
+  const auto one = nlohmann::json::parse(run_cli("require --freq 1Hz --json - -q").out);
+  for (const char* f : {"50Hz", "1kHz"}) {
+    const double ratio = std::string(f) == "50Hz" ? 50 : 1000;
+    const auto other = nlohmann::json::parse(run_cli(std::string("require --freq ") + f + " --json - -q").out);
+    ASSERT_EQ(one["mechanisms"].size(), other["mechanisms"].size());
+    for (std::size_t i = 0; i < one["mechanisms"].size(); ++i) {
+      const auto &a = one["mechanisms"][i], &b = other["mechanisms"][i];
+      SCOPED_TRACE(std::string(f) + " " + a["name"].get<std::string>());
+      for (const char* key : {"frames_per_radian", "max_aT", "stability_limit_aT"}) {
+        if (a[key].is_null()) {
+          EXPECT_TRUE(b[key].is_null()) << key;
+          continue;
+        }
+        EXPECT_NEAR(b[key].get<double>(), a[key].get<double>(), 1e-10 * a[key].get<double>()) << key;
+      }
+      if (!a["max_frame_s"].is_null())
+        EXPECT_NEAR(b["max_frame_s"].get<double>() * ratio, a["max_frame_s"].get<double>(), 1e-10 * a["max_frame_s"].get<double>());
+    }
+  }
+}

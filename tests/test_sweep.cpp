@@ -180,8 +180,12 @@ TEST(SweepMeasured, SplitPairAndOverdampedPointsHaveNoFigures) {
   const SweepPoint split = sweep_point(0.95, 0.1, Mechanism::None, o);
   EXPECT_TRUE(split.stable);
   EXPECT_FALSE(split.exact_oscillatory);
+  EXPECT_TRUE(split.exact_split);
   EXPECT_TRUE(std::isnan(split.exact_freq_err_pct));
-  EXPECT_TRUE(std::isnan(split.exact_zeta_err));
+  // The damping figure is the slower real root's: -ln z1 / (a T).
+  ASSERT_EQ(split.exact_real_roots.size(), 2u);
+  EXPECT_GT(split.exact_real_roots[0].z, split.exact_real_roots[1].z);
+  EXPECT_NEAR(split.exact_zeta_err + 0.95, -std::log(split.exact_real_roots[0].z) / 0.1, 1e-12);
   EXPECT_EQ(split.measured_status, "real-mode");
   EXPECT_TRUE(std::isnan(split.measured_zeta_err));
   // With analog updating the pair is still complex and measured.
@@ -349,4 +353,100 @@ TEST(SweepCli, PlotWritesAnSvg) {
   EXPECT_NE(text.find("<svg"), std::string::npos);
   EXPECT_EQ(lines_of(slurp(csv)).size(), 1u + 3 * 4);
   std::filesystem::remove_all(dir);
+}
+
+// The sweep's help says the errors do not depend on the frequency: the exact errors at
+// 50 Hz and 1 kHz are those at 1 Hz to 1e-10 relative, and so are the measured ones to
+// the measurement's own accuracy.
+TEST(SweepFrequency, ErrorsDoNotDependOnTheLoopFrequency) {
+  SweepOptions one;
+  one.zetas = {0.02, 0.2, 0.5, 0.9, 0.95};
+  one.aTs = {0.01, 0.05, 0.1, 0.2, 0.3};
+  one.measure = false;
+  const auto base = run_sweep(one);
+  for (double hz : {50.0, 1000.0, 20000.0}) {
+    SweepOptions o = one;
+    o.a = 2 * M_PI * hz;
+    const auto pts = run_sweep(o);
+    ASSERT_EQ(pts.size(), base.size());
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      SCOPED_TRACE(std::to_string(hz) + " Hz, zeta " + std::to_string(pts[i].zeta) + " aT " + std::to_string(pts[i].aT) + " " +
+                   to_string(pts[i].mechanism));
+      EXPECT_EQ(pts[i].stable, base[i].stable);
+      EXPECT_EQ(pts[i].exact_oscillatory, base[i].exact_oscillatory);
+      EXPECT_EQ(pts[i].exact_split, base[i].exact_split);
+      EXPECT_NEAR(pts[i].max_abs_root, base[i].max_abs_root, 1e-10 * base[i].max_abs_root);
+      for (auto [got, want] : {std::pair{pts[i].exact_freq_ratio, base[i].exact_freq_ratio},
+                               std::pair{pts[i].exact_zeta_hat, base[i].exact_zeta_hat}}) {
+        EXPECT_EQ(std::isnan(got), std::isnan(want));
+        if (!std::isnan(want)) EXPECT_NEAR(got, want, 1e-10 * std::abs(want));
+      }
+    }
+  }
+}
+
+TEST(SweepFrequency, MeasuredErrorsAt50HzAreThoseAt1Hz) {
+  SweepOptions one;
+  one.zetas = {0.2, 0.7};
+  one.aTs = {0.05, 0.1};
+  SweepOptions fifty = one;
+  fifty.a = 2 * M_PI * 50;
+  const auto a = run_sweep(one), b = run_sweep(fifty);
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    SCOPED_TRACE(std::to_string(a[i].zeta) + " aT " + std::to_string(a[i].aT) + " " + to_string(a[i].mechanism));
+    EXPECT_EQ(a[i].measured_status, b[i].measured_status);
+    if (a[i].measured_status != "ok") continue;
+    EXPECT_NEAR(b[i].measured_zeta_err, a[i].measured_zeta_err, 1e-6);
+    EXPECT_NEAR(b[i].measured_freq_err_pct, a[i].measured_freq_err_pct, 1e-4);
+  }
+}
+
+TEST(SweepFrequency, CliCsvAt50HzEqualsTheOneAt1Hz) {
+  const std::string args = " --zeta 0.2,0.9 --aT 0.05,0.2 --no-measure --csv - -q";
+  const auto one = run_cli("sweep --freq 1Hz" + args), fifty = run_cli("sweep --freq 50Hz" + args);
+  ASSERT_EQ(one.code, 0) << one.err;
+  ASSERT_EQ(fifty.code, 0) << fifty.err;
+  std::stringstream sa(one.out), sb(fifty.out);
+  std::string la, lb;
+  int rows = 0;
+  while (std::getline(sa, la) && std::getline(sb, lb)) {
+    const auto ca = cells_of(la), cb = cells_of(lb);
+    ASSERT_EQ(ca.size(), cb.size());
+    for (std::size_t k = 0; k < ca.size(); ++k) {
+      if (ca[k] == cb[k]) continue;
+      // Numbers printed to 17 digits may differ in the last few.
+      const double x = std::stod(ca[k]), y = std::stod(cb[k]);
+      EXPECT_NEAR(x, y, 1e-10 * std::max(1.0, std::abs(x))) << la << "\n" << lb;
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 1 + 2 * 2 * 4);
+}
+
+// A pair split into real roots: CSV frequency cells empty, JSON oscillatory false,
+// freq_ratio null and both real roots, the table a '-' and a legend.
+TEST(SweepSplit, OneRepresentationInCsvJsonAndTable) {
+  const std::string args = " --zeta 0.95 --aT 0.1 --mechanisms none --no-measure -q";
+  const auto csv = run_cli("sweep" + args + " --csv -");
+  ASSERT_EQ(csv.code, 0) << csv.err;
+  std::stringstream ss(csv.out);
+  std::string header, row;
+  std::getline(ss, header);
+  std::getline(ss, row);
+  const auto h = cells_of(header), r = cells_of(row);
+  ASSERT_EQ(h.size(), r.size());
+  for (std::size_t k = 0; k < h.size(); ++k) {
+    if (h[k] == "exact_freq_err_pct") EXPECT_EQ(r[k], "");
+    if (h[k] == "exact_zeta_err") EXPECT_NE(r[k], "");
+  }
+  const auto js = nlohmann::json::parse(run_cli("sweep" + args + " --json -").out);
+  const auto& e = js["points"][0]["exact"];
+  EXPECT_EQ(e["oscillatory"], false);
+  EXPECT_TRUE(e["freq_ratio"].is_null());
+  ASSERT_EQ(e["real_roots"].size(), 2u);
+  EXPECT_GT(std::abs(e["real_roots"][0]["z"].get<double>()), std::abs(e["real_roots"][1]["z"].get<double>()));
+  EXPECT_LT(e["real_roots"][0]["sigma"].get<double>(), 0);
+  const auto table = run_cli("sweep --zeta 0.95 --aT 0.1 --mechanisms none --no-measure");
+  EXPECT_NE(table.out.find("split into two real roots"), std::string::npos) << table.out;
 }

@@ -49,9 +49,17 @@ struct SweepPoint {
   bool stable = false;
   double max_abs_root = 0;
   static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+  bool marginal = false;  ///< |max|z| - 1| inside the theory's marginal band: no verdict
   /// The hybrid loop's principal root is complex (false: its pair has split into real
-  /// roots, or the ideal loop has none; the exact figures are then NaN).
+  /// roots, or the ideal loop has none; the frequency figures are then NaN).
   bool exact_oscillatory = false;
+  /// The pair has split into two real roots (largest |z| first); exact_zeta_hat is the
+  /// slower one's.
+  bool exact_split = false;
+  struct RealRoot {
+    double z, sigma;
+  };
+  std::vector<RealRoot> exact_real_roots;
   double exact_freq_ratio = nan, exact_zeta_hat = nan;
   double exact_freq_err_pct = nan, exact_zeta_err = nan;
   std::string series_source;  ///< "series 3.3/3.4", "series 4.1/4.2" or ""
@@ -78,7 +86,8 @@ void write_sweep_csv(std::ostream& os, const std::vector<SweepPoint>& points);
 
 /// {"sweep": {zeta[], aT[], mechanisms[], a_rad_s, tf_ratio, measured, integrator},
 ///  "conventions": {...}, "points": [{zeta, aT, frames_per_radian, mechanism, stable,
-///  max_abs_root, exact: {oscillatory, freq_ratio, zeta_hat, freq_err_pct, zeta_err},
+///  stability: stable|marginal|unstable, max_abs_root, exact: {oscillatory, freq_ratio
+///  (null when split), zeta_hat, freq_err_pct, zeta_err, real_roots: [{z, sigma}] when split},
 ///  series: null | {source, freq_err_pct, zeta_err}, measured: null | {status,
 ///  freq_err_pct, zeta_err, uncertainty: {freq_err_pct, zeta_err}, message}}]}
 nlohmann::json sweep_json(const SweepOptions& o, const std::vector<SweepPoint>& points);

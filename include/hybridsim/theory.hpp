@@ -19,6 +19,9 @@ struct ZRoot {
   double abs = 0;
   double sigma = 0;  ///< 1/s
   double omega = 0;  ///< rad/s
+  /// Eigenvalue condition number kappa (>= 1, inf when defective): a relative
+  /// perturbation eps of the frame map moves z by about kappa eps |Psi|.
+  double condition = 1;
 };
 
 /// A root's figures in both conventions, relative to the ideal (analog, delay-free)
@@ -37,20 +40,42 @@ struct TheoryOptions {
   std::vector<double> operating_point;
 };
 
+/// |max|z| - 1| below which the theory gives no stability verdict ("marginal").
+inline constexpr double kMarginalBand = 1e-9;
+
 /// What the theory predicts for a loop.
 struct TheoryResult {
   Eigen::MatrixXd transition;      ///< one-frame transition matrix (homogeneous part)
+  /// The same map in balanced coordinates: transition = S balanced S^-1, S =
+  /// diag(scaling), powers of two; its eigenvalues are the ones reported.
+  Eigen::MatrixXd balanced_transition;
+  Eigen::VectorXd scaling;
   std::vector<std::string> state_names;
   std::vector<ZRoot> roots;        ///< every nonzero eigenvalue, by decreasing |z|
   int delay_roots = 0;             ///< eigenvalues at z = 0 (pure delays), not listed
-  double max_abs_root = 0;         ///< stability margin: stable when < 1
-  bool stable = false;
+  double max_abs_root = 0;         ///< stability margin: stable when < 1 - marginal_band
+  /// Estimated error of max_abs_root: kappa eps |Psi~| of the largest roots.
+  double max_abs_root_error = 0;
+  /// max(kMarginalBand, 100 max_abs_root_error): inside it the verdict is "marginal".
+  double marginal_band = kMarginalBand;
+  bool marginal = false;           ///< |max|z| - 1| < marginal_band: neither stable nor unstable
+  bool stable = false;             ///< max|z| < 1 and not marginal
   /// The ideal loop: the patch with the linearised tables and no sampling.
   std::vector<std::complex<double>> ideal_roots;
   double a = 0, zeta = 0;          ///< of the ideal dominant pair (a = |s|, zeta = -Re s/|s|)
-  bool oscillatory = false;        ///< the ideal dominant pair is complex (zeta < 1)
-  int principal = -1;              ///< index in roots of the principal root (Im z >= 0)
-  RootFigures figures;             ///< of the principal root (when oscillatory)
+  /// The principal root is complex: the ideal pair is (zeta < 1) and the hybrid loop's
+  /// pair has not split into real roots.
+  bool oscillatory = false;
+  /// The ideal pair is complex but the hybrid loop's principal root is real: its pair has
+  /// split into real roots. No damped frequency (freq_ratio, a_hat_ratio, zeta_std not
+  /// defined).
+  bool split = false;
+  /// When split: the real roots the pair split into, largest |z| first: two, or one when
+  /// the other has since joined an extraneous root in a new complex pair.
+  std::vector<int> real_roots;
+  /// Index in roots of the principal root (Im z >= 0); when split, the slower real root.
+  int principal = -1;
+  RootFigures figures;             ///< of the principal root (freq_ratio 0 when split)
   std::vector<int> extraneous;     ///< indices in roots of the other roots
   std::string message;             ///< e.g. "unstable (max|z| = 1.03)", "zeta >= 1: ..."
 };
@@ -63,6 +88,9 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt = {});
 /// the factor z^delay_roots removed (computed from the Hessenberg form, not from the
 /// roots, so that it is accurate where roots cluster near z = 1).
 std::vector<double> characteristic_polynomial(const TheoryResult& r);
+
+/// "stable", "marginal" or "unstable".
+const char* stability_verdict(const TheoryResult& r);
 
 /// The figures of an s-root against the ideal a and zeta.
 RootFigures figures_of(double sigma, double omega, double a, double zeta);

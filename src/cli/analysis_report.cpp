@@ -1,6 +1,7 @@
 #include "analysis_report.hpp"
 
 #include <cmath>
+#include <string>
 
 #include "hybridsim/paper_reference.hpp"
 
@@ -30,11 +31,37 @@ void row(std::FILE* out, const char* name, double fr, double zh, double ar, doub
   std::fprintf(out, "%s%s\n", *note ? "  " : "", note);
 }
 
+// The theory's verdict and accuracy on top of theory_exact_json: the stability verdict
+// with its marginal band, each root's condition number, and a split pair's real roots.
+nlohmann::json exact_json(const TheoryResult& t) {
+  nlohmann::json j = theory_exact_json(t);
+  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  j["stability"] = stability_verdict(t);
+  j["marginal_band"] = t.marginal_band;
+  j["max_abs_root_error"] = t.max_abs_root_error;
+  j["oscillatory"] = t.oscillatory;
+  for (std::size_t i = 0; i < t.roots.size() && i < j["roots"].size(); ++i) j["roots"][i]["condition"] = num(t.roots[i].condition);
+  if (t.split) {
+    j["freq_ratio"] = nullptr;
+    nlohmann::json rr = nlohmann::json::array();
+    for (int i : t.real_roots)
+      rr.push_back({{"z", t.roots[static_cast<std::size_t>(i)].z.real()}, {"sigma", t.roots[static_cast<std::size_t>(i)].sigma}});
+    j["real_roots"] = std::move(rr);
+  }
+  return j;
+}
+
 }  // namespace
 
 nlohmann::json theory_json(const LoopSpec& spec, const TheoryResult& t) {
-  return {{"exact", theory_exact_json(t)}, {"series", paper_json(paper_series(spec))}, {"paper", paper_json(paper_quote(spec))}};
+  return {{"exact", exact_json(t)}, {"series", paper_json(paper_series(spec))}, {"paper", paper_json(paper_quote(spec))}};
 }
+
+namespace {
+// A root whose condition number exceeds this has lost more than half its digits' worth
+// of headroom: say so next to it.
+constexpr double kIllConditioned = 1e6;
+}  // namespace
 
 void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t, const Measurement* m) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -59,11 +86,25 @@ void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t,
     row(out, "theory (exact)", t.figures.freq_ratio, t.figures.zeta_hat, t.figures.a_hat_ratio, t.figures.zeta_std);
   else if (t.principal >= 0)
     row(out, "theory (exact)", nan, t.figures.zeta_hat, nan, nan);
+  if (t.split) {
+    std::string zs;
+    char b[40];
+    for (int i : t.real_roots) {
+      std::snprintf(b, sizeof b, "%s%.9g", zs.empty() ? "" : ", ", t.roots[static_cast<std::size_t>(i)].z.real());
+      zs += b;
+    }
+    std::fprintf(out, "  freq ratio: - (split into real roots z = %s; zeta_hat is the slower one's)\n", zs.c_str());
+  }
   if (const auto s = paper_series(spec)) row(out, s->source.c_str(), s->freq_ratio, s->zeta_hat, nan, nan);
   if (const auto q = paper_quote(spec)) row(out, q->source.c_str(), q->freq_ratio, q->zeta_hat, nan, nan);
   if (const auto q = paper_quote(spec)) std::fprintf(out, "  (%s)\n", q->note.c_str());
   if (!t.message.empty()) std::fprintf(out, "  theory: %s\n", t.message.c_str());
-  std::fprintf(out, "  stability margin: max|z| = %.9f (%s)\n", t.max_abs_root, t.stable ? "stable" : "UNSTABLE");
+  std::fprintf(out, "  stability margin: max|z| = %.9f (%s)\n", t.max_abs_root,
+               t.marginal ? "marginal" : t.stable ? "stable" : "UNSTABLE");
+  if (t.principal >= 0 && t.roots[static_cast<std::size_t>(t.principal)].condition > kIllConditioned)
+    std::fprintf(out, "  principal root ill-conditioned: condition number %.3g, figures good to about %.1e relative\n",
+                 t.roots[static_cast<std::size_t>(t.principal)].condition,
+                 t.roots[static_cast<std::size_t>(t.principal)].condition * std::numeric_limits<double>::epsilon());
   for (int i : t.extraneous) {
     const auto& r = t.roots[static_cast<std::size_t>(i)];
     if (r.z.imag() < 0) continue;  // conjugates print once

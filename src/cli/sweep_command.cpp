@@ -154,11 +154,18 @@ void print_table(std::FILE* out, const SweepOptions& so, const std::vector<Sweep
                "", "freq%exact", "series", "measured", "zeta exact", "series", "measured");
   for (const auto& p : pts) {
     std::fprintf(out, "  %6.3f %8.4g %8.4g %-9s %7.4f %10s | %s %s %s | %s %s %s%s\n", p.zeta, p.aT, p.frames_per_radian(),
-                 to_string(p.mechanism), p.max_abs_root, p.stable ? "" : "UNSTABLE", cell(p.exact_freq_err_pct).c_str(),
+                 to_string(p.mechanism), p.max_abs_root, p.marginal ? "MARGINAL" : p.stable ? "" : "UNSTABLE",
+                 cell(p.exact_freq_err_pct).c_str(),
                  cell(p.series_freq_err_pct).c_str(), cell(p.measured_freq_err_pct).c_str(), cell(p.exact_zeta_err, "%10.5f").c_str(),
                  cell(p.series_zeta_err, "%10.5f").c_str(), cell(p.measured_zeta_err, "%10.5f").c_str(),
                  p.measured_status == "ok" || p.measured_status == "skipped" ? "" : ("  measured: " + p.measured_status).c_str());
   }
+  bool split = false, marginal = false;
+  for (const auto& p : pts) split |= p.exact_split, marginal |= p.marginal;
+  if (split)
+    std::fprintf(out, "  freq%%exact '-' with a zeta figure: the principal pair has split into two real roots (no damped\n"
+                      "  frequency); zeta exact is the slower real root's (JSON: exact.real_roots)\n");
+  if (marginal) std::fprintf(out, "  MARGINAL: max|z| is within the theory's marginal band of 1 (docs/theory.md): no stability verdict\n");
 }
 
 }  // namespace

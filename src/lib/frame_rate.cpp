@@ -102,9 +102,9 @@ LoopErrors loop_errors(double zeta, double aT, Mechanism m, double tf_ratio, Dam
   LoopErrors e;
   e.stable = t.stable;
   e.max_abs_root = t.max_abs_root;
-  if (t.principal < 0 || !t.oscillatory) return e;
-  const auto& p = t.roots[static_cast<std::size_t>(t.principal)];
-  e.has_pair = p.z.imag() > 0;
+  // A split pair still has a damping figure (of its slower real root), not a frequency.
+  if (t.principal < 0 || !(t.oscillatory || t.split)) return e;
+  e.has_pair = t.oscillatory;
   e.zeta_hat = t.figures.zeta_hat;
   const double dz = std::abs(e.zeta_hat - zeta);
   e.damping_error = kind == DampingErrorKind::Relative ? dz / zeta : dz;

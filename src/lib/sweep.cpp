@@ -112,16 +112,21 @@ SweepPoint sweep_point(double zeta, double aT, Mechanism m, const SweepOptions& 
   const TheoryResult t = analyse(spec);
   p.stable = t.stable;
   p.max_abs_root = t.max_abs_root;
-  if (oscillatory && t.principal >= 0) {
-    // The paper's figures need the principal pair complex; a hybrid loop whose pair has
-    // split into real roots (zeta near 1 without updating) has neither.
-    const auto& r = t.roots[static_cast<std::size_t>(t.principal)];
-    p.exact_oscillatory = r.z.imag() > 0;
-    if (p.exact_oscillatory) {
-      p.exact_zeta_hat = t.figures.zeta_hat;
-      p.exact_zeta_err = p.exact_zeta_hat - zeta;
+  p.marginal = t.marginal;
+  p.exact_oscillatory = t.oscillatory;
+  p.exact_split = t.split;
+  if (t.oscillatory || t.split) {
+    // A pair split into real roots (zeta near 1 without updating) has no damped
+    // frequency; its damping figure is the slower real root's.
+    p.exact_zeta_hat = t.figures.zeta_hat;
+    p.exact_zeta_err = p.exact_zeta_hat - zeta;
+    if (t.oscillatory) {
       p.exact_freq_ratio = t.figures.freq_ratio;
       p.exact_freq_err_pct = 100 * (p.exact_freq_ratio - 1);
+    }
+    for (int i : t.real_roots) {
+      const auto& r = t.roots[static_cast<std::size_t>(i)];
+      p.exact_real_roots.push_back({r.z.real(), r.sigma});
     }
   }
   if (const auto s = paper_series(spec)) {
@@ -261,6 +266,7 @@ nlohmann::json sweep_json(const SweepOptions& o, const std::vector<SweepPoint>& 
                         {"frames_per_radian", p.frames_per_radian()},
                         {"mechanism", to_string(p.mechanism)},
                         {"stable", p.stable},
+                        {"stability", p.marginal ? "marginal" : p.stable ? "stable" : "unstable"},
                         {"max_abs_root", num(p.max_abs_root)},
                         {"exact",
                          {{"oscillatory", p.exact_oscillatory},
@@ -268,6 +274,11 @@ nlohmann::json sweep_json(const SweepOptions& o, const std::vector<SweepPoint>& 
                           {"zeta_hat", num(p.exact_zeta_hat)},
                           {"freq_err_pct", num(p.exact_freq_err_pct)},
                           {"zeta_err", num(p.exact_zeta_err)}}}};
+    if (p.exact_split) {
+      nlohmann::json rr = nlohmann::json::array();
+      for (const auto& r : p.exact_real_roots) rr.push_back({{"z", r.z}, {"sigma", r.sigma}});
+      e["exact"]["real_roots"] = std::move(rr);
+    }
     e["series"] = p.series_source.empty() ? nlohmann::json()
                                           : nlohmann::json{{"source", p.series_source},
                                                            {"freq_err_pct", num(p.series_freq_err_pct)},

@@ -1,6 +1,7 @@
 #include "hybridsim/theory.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <sstream>
 #include <unsupported/Eigen/MatrixFunctions>
@@ -33,8 +34,9 @@ RootFigures figures_of(double sigma, double omega, double a, double zeta) {
 std::vector<double> characteristic_polynomial(const TheoryResult& r) {
   // La Budde's recurrence on the upper Hessenberg form H: p_k(z) = (z - h_kk) p_{k-1}(z)
   // - sum_{i<k} h_ik (prod_{j=i+1..k} h_{j,j-1}) p_{i-1}(z); polynomials low power first.
-  const long n = r.transition.rows();
-  const Eigen::MatrixXd H = Eigen::HessenbergDecomposition<Eigen::MatrixXd>(r.transition).matrixH();
+  const Eigen::MatrixXd& B = r.balanced_transition.size() ? r.balanced_transition : r.transition;
+  const long n = B.rows();
+  const Eigen::MatrixXd H = Eigen::HessenbergDecomposition<Eigen::MatrixXd>(B).matrixH();
   std::vector<std::vector<double>> p(static_cast<std::size_t>(n + 1));
   p[0] = {1.0};
   for (long k = 1; k <= n; ++k) {
@@ -60,6 +62,99 @@ std::vector<double> characteristic_polynomial(const TheoryResult& r) {
 }
 
 namespace {
+
+// Power of two nearest v (> 0): scaling by it is exact.
+double pow2_near(double v) { return std::exp2(std::round(std::log2(v))); }
+
+// Parlett-Reinsch balancing (LAPACK dgebal's scaling step, radix 2, 1-norms, no
+// permutation): d such that D^-1 A D has each off-diagonal row and column of about equal
+// norm. Rows or columns that are zero off the diagonal keep d = 1.
+Eigen::VectorXd balance_scaling(const Eigen::MatrixXd& A) {
+  const long n = A.rows();
+  Eigen::MatrixXd B = A.cwiseAbs();
+  Eigen::VectorXd d = Eigen::VectorXd::Ones(n);
+  for (int sweep = 0; sweep < 64; ++sweep) {
+    bool done = true;
+    for (long i = 0; i < n; ++i) {
+      double c = B.col(i).sum() - B(i, i), r = B.row(i).sum() - B(i, i);
+      if (!(c > 0) || !(r > 0) || !std::isfinite(c) || !std::isfinite(r)) continue;
+      const double s = c + r;
+      double f = 1;
+      while (c < r / 2) f *= 2, c *= 4;
+      while (c >= 2 * r) f /= 2, c /= 4;
+      if ((c + r) / f < 0.95 * s) {
+        done = false;
+        d(i) *= f;
+        B.row(i) /= f;
+        B.col(i) *= f;
+      }
+    }
+    if (done) break;
+  }
+  return d;
+}
+
+// The scaling of the loop's state [x; u] and of its channel words. The frame map is only
+// well defined as a whole, so balance the loop it discretises: over one frame (time unit
+// T) x moves by A T x + B T u, and the computation replaces u by about J feed [x; u]
+// (times the backward difference's gain). Its cycles carry the products (aT)^2, zeta aT,
+// T/T_f: balanced, the same loop at any absolute frequency has entries of the same size.
+struct Scaling {
+  Eigen::VectorXd xu;       ///< [x; u]
+  Eigen::VectorXd channel;  ///< one per channel word
+};
+Scaling loop_scaling(const Eigen::MatrixXd& M, const Eigen::MatrixXd& feed, const Eigen::MatrixXd& J, double T,
+                     double gain) {
+  const long nxu = M.rows(), m = J.rows(), N = nxu - m;
+  Eigen::MatrixXd L(nxu, nxu);
+  L.topRows(N) = M.topRows(N) * T;
+  L.bottomRows(m) = gain * J * feed;
+  Scaling s;
+  s.xu = balance_scaling(L);
+  s.channel.resize(feed.rows());
+  for (long k = 0; k < feed.rows(); ++k) {
+    const double big = (feed.row(k).cwiseAbs().cwiseProduct(s.xu.transpose())).maxCoeff();
+    s.channel(k) = big > 0 && std::isfinite(big) ? pow2_near(big) : 1.0;
+  }
+  return s;
+}
+
+// Eigenvalues of B with their condition numbers kappa_i = |x_i| |y_i| / |y_i^T x_i|
+// (x right, y left eigenvector): a perturbation E moves z_i by about kappa_i |E|.
+// The left vectors come from B^T, matched to B's eigenvalues by nearness, so that a
+// defective eigenvalue elsewhere (a Jordan block of delays at z = 0) spoils only its own.
+struct EigenFacts {
+  Eigen::VectorXcd values;
+  Eigen::VectorXd condition;
+  double norm = 0;  ///< Frobenius norm of B
+};
+EigenFacts eigen_facts(const Eigen::MatrixXd& B) {
+  const long n = B.rows();
+  Eigen::EigenSolver<Eigen::MatrixXd> right(B, true), left(B.transpose(), true);
+  if (right.info() != Eigen::Success || left.info() != Eigen::Success)
+    throw RunError("theory: eigenvalue computation failed");
+  EigenFacts f;
+  f.values = right.eigenvalues();
+  f.condition = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+  f.norm = B.norm();
+  const Eigen::MatrixXcd X = right.eigenvectors(), Y = left.eigenvectors();
+  std::vector<bool> used(static_cast<std::size_t>(n), false);
+  for (long i = 0; i < n; ++i) {
+    long best = -1;
+    double bd = 1e300;
+    for (long j = 0; j < n; ++j) {
+      if (used[static_cast<std::size_t>(j)]) continue;
+      const double dz = std::abs(left.eigenvalues()(j) - f.values(i));
+      if (dz < bd) bd = dz, best = j;
+    }
+    if (best < 0) continue;
+    used[static_cast<std::size_t>(best)] = true;
+    const double dot = std::abs((Y.col(best).transpose() * X.col(i)).value());
+    const double k = X.col(i).norm() * Y.col(best).norm() / dot;
+    if (std::isfinite(k)) f.condition(i) = std::max(1.0, k);
+  }
+  return f;
+}
 
 // Jacobian of every function with respect to every channel at the operating point.
 Eigen::MatrixXd table_jacobian(const LoopSpec& spec, const std::vector<double>& op) {
@@ -98,7 +193,7 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
   const double g = digital ? spec.horizon() / T : 0.0;  // backward-difference gain
 
   // xi = [x (N) ; u held DAC (m) ; p computed, not yet applied (m) ; q last words (digital)]
-  const long ix = 0, iu = N, ip = N + m, iq = N + 2 * m;
+  const long iu = N, ip = N + m, iq = N + 2 * m;
   const long dim = iq + (digital ? nch : 0);
   TheoryResult R;
   for (const auto& s : spec.patch.states) R.state_names.push_back(s.name);
@@ -115,23 +210,31 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(N + m, N + m);
   M.topLeftCorner(N, N) = model.A();
   M.topRightCorner(N, m) = model.B();
-
-  // Psi maps the state at the frame's start to the current state; rows are replaced as
-  // the frame's events happen, in the emulator's order.
-  Eigen::MatrixXd Psi = Eigen::MatrixXd::Identity(dim, dim);
-  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(nch, dim);  // each channel's converted word
   // ADC feed as a row over [x; u]: C0 x + h C1 (A x + B u) (the input f is not part of
   // the homogeneous dynamics).
   Eigen::MatrixXd feed(nch, N + m);
   feed.leftCols(N) = model.C0() + h * model.C1() * model.A();
   feed.rightCols(m) = h * model.C1() * model.B();
 
+  // Work in balanced coordinates xi = S xi~ (S diagonal, powers of two, so the change is
+  // exact): the raw entries scale with a^2, 1/T_f and T, and both the exponentials and the
+  // eigenvalues are only accurate relative to the largest entry.
+  const Scaling S = loop_scaling(M, feed, J, T, digital ? 1 + 2 * g : 1.0);
+  const Eigen::VectorXd& sxu = S.xu;
+  const Eigen::MatrixXd Ms = sxu.cwiseInverse().asDiagonal() * M * sxu.asDiagonal();
+  const Eigen::MatrixXd feeds = S.channel.cwiseInverse().asDiagonal() * feed * sxu.asDiagonal();
+  const Eigen::MatrixXd Js = S.xu.tail(m).cwiseInverse().asDiagonal() * J * S.channel.asDiagonal();
+
+  // Psi maps the state at the frame's start to the current state; rows are replaced as
+  // the frame's events happen, in the emulator's order.
+  Eigen::MatrixXd Psi = Eigen::MatrixXd::Identity(dim, dim);
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(nch, dim);  // each channel's converted word
   const auto& instants = schedule.instants();
   for (std::size_t i = 0; i < instants.size(); ++i) {
     for (const FrameEvent& ev : instants[i].events) {
       if (ev.kind == FrameEvent::Kind::Sample) {
         const long k = static_cast<long>(ev.channel);
-        W.row(k) = feed.row(k) * Psi.topRows(N + m);
+        W.row(k) = feeds.row(k) * Psi.topRows(N + m);
       } else {
         Psi.middleRows(iu, m) = Psi.middleRows(ip, m);
       }
@@ -142,37 +245,61 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
         upd = (1 + g) * W - g * Psi.middleRows(iq, nch);
         Psi.middleRows(iq, nch) = W;
       }
-      Psi.middleRows(ip, m) = J * upd;
+      Psi.middleRows(ip, m) = Js * upd;
     }
-    const Eigen::MatrixXd P = (M * schedule.segment(i)).exp();
-    Psi.topRows(N + m) = (P * Psi.topRows(N + m)).eval();
+    const double seg = schedule.segment(i);
+    if (seg > 0) {
+      const Eigen::MatrixXd P = (Ms * seg).exp();
+      Psi.topRows(N + m) = (P * Psi.topRows(N + m)).eval();
+    }
   }
-  (void)ix;
-  R.transition = Psi;
 
-  Eigen::EigenSolver<Eigen::MatrixXd> es(Psi, false);
-  if (es.info() != Eigen::Success) throw RunError("theory: eigenvalue computation failed");
-  const double scale = std::max(1.0, Psi.cwiseAbs().maxCoeff());
+  // The full state scaling: x and u from the balance, p like u, q like the words.
+  Eigen::VectorXd sfull(dim);
+  sfull.head(N + m) = sxu;
+  sfull.segment(ip, m) = sxu.tail(m);
+  if (digital) sfull.tail(nch) = S.channel;
+  // Balance the frame map itself (dgebal without permutation) before the eigen solve: the
+  // event rows replace whole rows, so Psi~ can still be far from balanced.
+  const Eigen::VectorXd d = balance_scaling(Psi);
+  R.scaling = sfull.cwiseProduct(d);
+  R.balanced_transition = d.cwiseInverse().asDiagonal() * Psi * d.asDiagonal();
+  R.transition = R.scaling.asDiagonal() * R.balanced_transition * R.scaling.cwiseInverse().asDiagonal();
+
+  const EigenFacts ef = eigen_facts(R.balanced_transition);
+  const double scale = std::max(1.0, R.balanced_transition.cwiseAbs().maxCoeff());
   for (long i = 0; i < dim; ++i) {
-    const std::complex<double> z = es.eigenvalues()(i);
+    const std::complex<double> z = ef.values(i);
     if (std::abs(z) <= 1e-13 * scale) {
       ++R.delay_roots;
       continue;
     }
-    R.roots.push_back(z_to_s(z, T));
+    ZRoot r = z_to_s(z, T);
+    r.condition = ef.condition(i);
+    R.roots.push_back(r);
   }
   std::sort(R.roots.begin(), R.roots.end(), [](const ZRoot& a, const ZRoot& b) {
     return a.abs != b.abs ? a.abs > b.abs : a.z.imag() > b.z.imag();
   });
   R.max_abs_root = R.roots.empty() ? 0.0 : R.roots.front().abs;
-  R.stable = R.max_abs_root < 1.0;
+  // max|z| is known to about kappa eps ||Psi~|| (first order); a verdict closer to 1
+  // than that, or than the documented 1e-9, would be a guess.
+  double cond_max = 1.0;
+  for (const auto& r : R.roots)
+    if (std::abs(r.abs - R.max_abs_root) <= 1e-6 * R.max_abs_root) cond_max = std::max(cond_max, r.condition);
+  R.max_abs_root_error = cond_max * std::numeric_limits<double>::epsilon() * ef.norm;
+  R.marginal_band = std::max(kMarginalBand, 100 * R.max_abs_root_error);
+  R.marginal = std::abs(R.max_abs_root - 1.0) < R.marginal_band;
+  R.stable = !R.marginal && R.max_abs_root < 1.0;
 
   // The ideal loop: the patch closed through the linearised tables without sampling.
   const long n = static_cast<long>(spec.patch.n());
   Eigen::MatrixXd C(nch, n);
   for (long k = 0; k < nch; ++k) C.row(k) = spec.channels[static_cast<std::size_t>(k)].row;
   const Eigen::MatrixXd Ac = spec.patch.A + spec.patch.B * J * C;
-  Eigen::EigenSolver<Eigen::MatrixXd> ideal(Ac, false);
+  const Eigen::VectorXd dc = balance_scaling(Ac);
+  Eigen::EigenSolver<Eigen::MatrixXd> ideal(dc.cwiseInverse().asDiagonal() * Ac * dc.asDiagonal(), false);
+  if (ideal.info() != Eigen::Success) throw RunError("theory: eigenvalue computation failed (ideal loop)");
   for (long i = 0; i < n; ++i) R.ideal_roots.push_back(ideal.eigenvalues()(i));
   // The dominant ideal pair: the oscillatory root (Im > 0) decaying slowest; without one,
   // the slowest real root.
@@ -180,7 +307,7 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
   bool found = false;
   for (const auto& s : R.ideal_roots)
     if (s.imag() > 1e-12 * std::abs(s) && (!found || s.real() > s_ideal.real())) s_ideal = s, found = true;
-  R.oscillatory = found;
+  const bool ideal_pair = found;
   if (!found)
     for (const auto& s : R.ideal_roots)
       if (!found || s.real() > s_ideal.real()) s_ideal = s, found = true;
@@ -194,16 +321,38 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
 
   // The principal root: nearest e^{s T} of the ideal root, taken with Im z >= 0.
   const std::complex<double> target = std::exp(s_ideal * T);
-  double best = 1e300;
-  for (std::size_t i = 0; i < R.roots.size(); ++i) {
-    if (R.oscillatory && R.roots[i].z.imag() < 0) continue;
-    const double d = std::abs(R.roots[i].z - target);
-    if (d < best) best = d, R.principal = static_cast<int>(i);
+  auto nearest = [&](auto&& admit) {
+    int best_i = -1;
+    double best = 1e300;
+    for (std::size_t i = 0; i < R.roots.size(); ++i) {
+      if (!admit(R.roots[i], static_cast<int>(i))) continue;
+      const double dz = std::abs(R.roots[i].z - target);
+      if (dz < best) best = dz, best_i = static_cast<int>(i);
+    }
+    return best_i;
+  };
+  R.principal = nearest([&](const ZRoot& r, int) { return !ideal_pair || r.z.imag() >= 0; });
+  R.oscillatory = ideal_pair && R.principal >= 0 && R.roots[static_cast<std::size_t>(R.principal)].z.imag() > 0;
+  std::vector<int> principal_set;
+  if (R.principal >= 0) principal_set.push_back(R.principal);
+  if (ideal_pair && R.principal >= 0 && !R.oscillatory) {
+    // The hybrid pair has split into real roots: the other is the next real root nearest
+    // the ideal one. Report both, the slower (largest |z|) as the principal. Past a
+    // second meeting the other has joined an extraneous root in a new complex pair, and
+    // only one real root is left.
+    R.split = true;
+    const int other = nearest([&](const ZRoot& r, int i) { return i != R.principal && r.z.imag() == 0; });
+    if (other >= 0)
+      R.real_roots = {std::min(R.principal, other), std::max(R.principal, other)};  // roots sorted by |z|
+    else
+      R.real_roots = {R.principal};
+    R.principal = R.real_roots[0];
+    principal_set = R.real_roots;
   }
   for (std::size_t i = 0; i < R.roots.size(); ++i) {
-    if (static_cast<int>(i) == R.principal) continue;
+    if (std::find(principal_set.begin(), principal_set.end(), static_cast<int>(i)) != principal_set.end()) continue;
     // The principal root's conjugate is not extraneous.
-    if (R.principal >= 0 && R.oscillatory && std::abs(R.roots[i].z - std::conj(R.roots[R.principal].z)) <= 1e-12 * R.roots[i].abs)
+    if (R.oscillatory && std::abs(R.roots[i].z - std::conj(R.roots[R.principal].z)) <= 1e-12 * R.roots[i].abs)
       continue;
     R.extraneous.push_back(static_cast<int>(i));
   }
@@ -211,12 +360,17 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
     const auto& p = R.roots[static_cast<std::size_t>(R.principal)];
     R.figures = figures_of(p.sigma, p.omega, R.a, R.zeta);
   }
-  if (!R.stable) {
+  if (R.marginal) {
+    R.message = "marginal (max|z| = " + fmt(R.max_abs_root) + " is within " + fmt(R.marginal_band) +
+                " of 1: stability cannot be decided)";
+  } else if (!R.stable) {
     R.message = "unstable (max|z| = " + fmt(R.max_abs_root) + ")";
-  } else if (!R.oscillatory) {
+  } else if (!ideal_pair) {
     R.message = "zeta >= 1: the ideal loop has no oscillatory pair (overdamped); the dominant root is real";
   }
   return R;
 }
+
+const char* stability_verdict(const TheoryResult& r) { return r.marginal ? "marginal" : r.stable ? "stable" : "unstable"; }
 
 }  // namespace hybridsim
