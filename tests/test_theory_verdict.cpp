@@ -119,7 +119,7 @@ TEST(TheoryCondition, NearlyDoubleRootIsFlaggedIllConditioned) {
   }
   const TheoryResult t = analyse(make_mechanism_loop(1, lo, 0.1, Mechanism::None));
   ASSERT_GE(t.principal, 0);
-  EXPECT_GT(t.roots[static_cast<std::size_t>(t.principal)].condition, 1e6);
+  EXPECT_GT(root_conditions(t)[static_cast<std::size_t>(t.principal)], 1e6);
   char args[200];
   std::snprintf(args, sizeof args, "theory --a 1 --zeta %.17g --aT 0.1", lo);
   const auto r = run_cli(args);

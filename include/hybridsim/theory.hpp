@@ -3,6 +3,7 @@
 // transition matrix built from the same LoopSpec, AnalogModel and FrameSchedule the
 // emulator runs, its eigenvalues (the loop's z-roots) and their equivalent s-roots.
 #include <complex>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -19,9 +20,11 @@ struct ZRoot {
   double abs = 0;
   double sigma = 0;  ///< 1/s
   double omega = 0;  ///< rad/s
-  /// Eigenvalue condition number kappa (>= 1, inf when defective): a relative
-  /// perturbation eps of the frame map moves z by about kappa eps |Psi|.
-  double condition = 1;
+  /// Eigenvalue condition number kappa (>= 1, inf when defective): a perturbation E of
+  /// the balanced frame map moves z by about kappa |E|. analyse() fills it only for the
+  /// largest roots when max|z| is within kConditionCheckBand of 1 (NaN otherwise); see
+  /// root_conditions().
+  double condition = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// A root's figures in both conventions, relative to the ideal (analog, delay-free)
@@ -42,6 +45,9 @@ struct TheoryOptions {
 
 /// |max|z| - 1| below which the theory gives no stability verdict ("marginal").
 inline constexpr double kMarginalBand = 1e-9;
+/// Within this of 1, analyse() computes the largest roots' condition numbers and widens
+/// the marginal band to 100 kappa eps |Psi~| where that exceeds kMarginalBand.
+inline constexpr double kConditionCheckBand = 1e-3;
 
 /// What the theory predicts for a loop.
 struct TheoryResult {
@@ -54,8 +60,9 @@ struct TheoryResult {
   std::vector<ZRoot> roots;        ///< every nonzero eigenvalue, by decreasing |z|
   int delay_roots = 0;             ///< eigenvalues at z = 0 (pure delays), not listed
   double max_abs_root = 0;         ///< stability margin: stable when < 1 - marginal_band
-  /// Estimated error of max_abs_root: kappa eps |Psi~| of the largest roots.
-  double max_abs_root_error = 0;
+  /// Estimated error of max_abs_root, kappa eps |Psi~| of the largest roots; NaN when
+  /// max|z| is farther than kConditionCheckBand from 1 (not needed for the verdict).
+  double max_abs_root_error = std::numeric_limits<double>::quiet_NaN();
   /// max(kMarginalBand, 100 max_abs_root_error): inside it the verdict is "marginal".
   double marginal_band = kMarginalBand;
   bool marginal = false;           ///< |max|z| - 1| < marginal_band: neither stable nor unstable
@@ -88,6 +95,9 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt = {});
 /// the factor z^delay_roots removed (computed from the Hessenberg form, not from the
 /// roots, so that it is accurate where roots cluster near z = 1).
 std::vector<double> characteristic_polynomial(const TheoryResult& r);
+
+/// The condition number of every root in r.roots (same order), from the balanced map.
+std::vector<double> root_conditions(const TheoryResult& r);
 
 /// "stable", "marginal" or "unstable".
 const char* stability_verdict(const TheoryResult& r);

@@ -38,9 +38,10 @@ nlohmann::json exact_json(const TheoryResult& t) {
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
   j["stability"] = stability_verdict(t);
   j["marginal_band"] = t.marginal_band;
-  j["max_abs_root_error"] = t.max_abs_root_error;
+  j["max_abs_root_error"] = num(t.max_abs_root_error);
   j["oscillatory"] = t.oscillatory;
-  for (std::size_t i = 0; i < t.roots.size() && i < j["roots"].size(); ++i) j["roots"][i]["condition"] = num(t.roots[i].condition);
+  const std::vector<double> cond = root_conditions(t);
+  for (std::size_t i = 0; i < cond.size() && i < j["roots"].size(); ++i) j["roots"][i]["condition"] = num(cond[i]);
   if (t.split) {
     j["freq_ratio"] = nullptr;
     nlohmann::json rr = nlohmann::json::array();
@@ -101,10 +102,12 @@ void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t,
   if (!t.message.empty()) std::fprintf(out, "  theory: %s\n", t.message.c_str());
   std::fprintf(out, "  stability margin: max|z| = %.9f (%s)\n", t.max_abs_root,
                t.marginal ? "marginal" : t.stable ? "stable" : "UNSTABLE");
-  if (t.principal >= 0 && t.roots[static_cast<std::size_t>(t.principal)].condition > kIllConditioned)
-    std::fprintf(out, "  principal root ill-conditioned: condition number %.3g, figures good to about %.1e relative\n",
-                 t.roots[static_cast<std::size_t>(t.principal)].condition,
-                 t.roots[static_cast<std::size_t>(t.principal)].condition * std::numeric_limits<double>::epsilon());
+  const std::vector<double> cond = root_conditions(t);
+  if (t.principal >= 0 && cond[static_cast<std::size_t>(t.principal)] > kIllConditioned) {
+    const double k = cond[static_cast<std::size_t>(t.principal)];
+    std::fprintf(out, "  principal root ill-conditioned: condition number %.3g, z good to about %.1e\n", k,
+                 k * std::numeric_limits<double>::epsilon() * t.balanced_transition.norm());
+  }
   for (int i : t.extraneous) {
     const auto& r = t.roots[static_cast<std::size_t>(i)];
     if (r.z.imag() < 0) continue;  // conjugates print once

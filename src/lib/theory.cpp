@@ -119,41 +119,22 @@ Scaling loop_scaling(const Eigen::MatrixXd& M, const Eigen::MatrixXd& feed, cons
   return s;
 }
 
-// Eigenvalues of B with their condition numbers kappa_i = |x_i| |y_i| / |y_i^T x_i|
-// (x right, y left eigenvector): a perturbation E moves z_i by about kappa_i |E|.
-// The left vectors come from B^T, matched to B's eigenvalues by nearness, so that a
-// defective eigenvalue elsewhere (a Jordan block of delays at z = 0) spoils only its own.
-struct EigenFacts {
-  Eigen::VectorXcd values;
-  Eigen::VectorXd condition;
-  double norm = 0;  ///< Frobenius norm of B
-};
-EigenFacts eigen_facts(const Eigen::MatrixXd& B) {
+// Condition number kappa = |x| |y| / |y^T x| of the simple eigenvalue z of B (x right, y
+// left eigenvector): a perturbation E moves z by about kappa |E|. The vectors come from
+// two steps of inverse iteration on one LU of B - z I, so a defective eigenvalue
+// elsewhere (a Jordan block of delays at z = 0) spoils only its own number.
+double eigen_condition(const Eigen::MatrixXd& B, std::complex<double> z) {
   const long n = B.rows();
-  Eigen::EigenSolver<Eigen::MatrixXd> right(B, true), left(B.transpose(), true);
-  if (right.info() != Eigen::Success || left.info() != Eigen::Success)
-    throw RunError("theory: eigenvalue computation failed");
-  EigenFacts f;
-  f.values = right.eigenvalues();
-  f.condition = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
-  f.norm = B.norm();
-  const Eigen::MatrixXcd X = right.eigenvectors(), Y = left.eigenvectors();
-  std::vector<bool> used(static_cast<std::size_t>(n), false);
-  for (long i = 0; i < n; ++i) {
-    long best = -1;
-    double bd = 1e300;
-    for (long j = 0; j < n; ++j) {
-      if (used[static_cast<std::size_t>(j)]) continue;
-      const double dz = std::abs(left.eigenvalues()(j) - f.values(i));
-      if (dz < bd) bd = dz, best = j;
-    }
-    if (best < 0) continue;
-    used[static_cast<std::size_t>(best)] = true;
-    const double dot = std::abs((Y.col(best).transpose() * X.col(i)).value());
-    const double k = X.col(i).norm() * Y.col(best).norm() / dot;
-    if (std::isfinite(k)) f.condition(i) = std::max(1.0, k);
-  }
-  return f;
+  const double norm = B.norm();
+  // The shift keeps the LU's last pivot off an exact zero.
+  const std::complex<double> shift = z + std::complex<double>(1, 1) * (1e-14 * (norm + std::abs(z)));
+  const Eigen::PartialPivLU<Eigen::MatrixXcd> lu(B.cast<std::complex<double>>() - shift * Eigen::MatrixXcd::Identity(n, n));
+  const Eigen::VectorXcd start = Eigen::VectorXcd::Constant(n, std::complex<double>(1.0, 0.5));
+  Eigen::VectorXcd x = lu.solve(start), y = lu.transpose().solve(start);
+  x = lu.solve((x / x.norm()).eval());
+  y = lu.transpose().solve((y / y.norm()).eval());
+  const double k = x.norm() * y.norm() / std::abs((y.transpose() * x).value());
+  return std::isfinite(k) ? std::max(1.0, k) : std::numeric_limits<double>::infinity();
 }
 
 // Jacobian of every function with respect to every channel at the operating point.
@@ -266,29 +247,32 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
   R.balanced_transition = d.cwiseInverse().asDiagonal() * Psi * d.asDiagonal();
   R.transition = R.scaling.asDiagonal() * R.balanced_transition * R.scaling.cwiseInverse().asDiagonal();
 
-  const EigenFacts ef = eigen_facts(R.balanced_transition);
   const double scale = std::max(1.0, R.balanced_transition.cwiseAbs().maxCoeff());
+  Eigen::EigenSolver<Eigen::MatrixXd> es(R.balanced_transition, false);
+  if (es.info() != Eigen::Success) throw RunError("theory: eigenvalue computation failed");
   for (long i = 0; i < dim; ++i) {
-    const std::complex<double> z = ef.values(i);
+    const std::complex<double> z = es.eigenvalues()(i);
     if (std::abs(z) <= 1e-13 * scale) {
       ++R.delay_roots;
       continue;
     }
-    ZRoot r = z_to_s(z, T);
-    r.condition = ef.condition(i);
-    R.roots.push_back(r);
+    R.roots.push_back(z_to_s(z, T));
   }
   std::sort(R.roots.begin(), R.roots.end(), [](const ZRoot& a, const ZRoot& b) {
     return a.abs != b.abs ? a.abs > b.abs : a.z.imag() > b.z.imag();
   });
   R.max_abs_root = R.roots.empty() ? 0.0 : R.roots.front().abs;
-  // max|z| is known to about kappa eps ||Psi~|| (first order); a verdict closer to 1
-  // than that, or than the documented 1e-9, would be a guess.
-  double cond_max = 1.0;
-  for (const auto& r : R.roots)
-    if (std::abs(r.abs - R.max_abs_root) <= 1e-6 * R.max_abs_root) cond_max = std::max(cond_max, r.condition);
-  R.max_abs_root_error = cond_max * std::numeric_limits<double>::epsilon() * ef.norm;
-  R.marginal_band = std::max(kMarginalBand, 100 * R.max_abs_root_error);
+  // max|z| is known to about kappa eps |Psi~| (first order). At 1e-3 from 1 even a Jordan
+  // block of four (error ~ eps^(1/4) ~ 1e-4) cannot turn the verdict, so the condition
+  // numbers are only computed nearer 1, where the band may need widening.
+  if (std::abs(R.max_abs_root - 1.0) < kConditionCheckBand) {
+    double cond_max = 1.0;
+    for (auto& r : R.roots)
+      if (std::abs(r.abs - R.max_abs_root) <= 1e-6 * R.max_abs_root)
+        cond_max = std::max(cond_max, r.condition = eigen_condition(R.balanced_transition, r.z));
+    R.max_abs_root_error = cond_max * std::numeric_limits<double>::epsilon() * R.balanced_transition.norm();
+  }
+  R.marginal_band = std::isnan(R.max_abs_root_error) ? kMarginalBand : std::max(kMarginalBand, 100 * R.max_abs_root_error);
   R.marginal = std::abs(R.max_abs_root - 1.0) < R.marginal_band;
   R.stable = !R.marginal && R.max_abs_root < 1.0;
 
@@ -369,6 +353,12 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
     R.message = "zeta >= 1: the ideal loop has no oscillatory pair (overdamped); the dominant root is real";
   }
   return R;
+}
+
+std::vector<double> root_conditions(const TheoryResult& r) {
+  std::vector<double> out;
+  for (const auto& root : r.roots) out.push_back(eigen_condition(r.balanced_transition, root.z));
+  return out;
 }
 
 const char* stability_verdict(const TheoryResult& r) { return r.marginal ? "marginal" : r.stable ? "stable" : "unstable"; }
