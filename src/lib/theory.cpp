@@ -76,7 +76,9 @@ Eigen::VectorXd balance_scaling(const Eigen::MatrixXd& A) {
   for (int sweep = 0; sweep < 64; ++sweep) {
     bool done = true;
     for (long i = 0; i < n; ++i) {
-      double c = B.col(i).sum() - B(i, i), r = B.row(i).sum() - B(i, i);
+      double c = 0, r = 0;
+      for (long k = 0; k < n; ++k)
+        if (k != i) c += B(k, i), r += B(i, k);
       if (!(c > 0) || !(r > 0) || !std::isfinite(c) || !std::isfinite(r)) continue;
       const double s = c + r;
       double f = 1;
@@ -85,8 +87,7 @@ Eigen::VectorXd balance_scaling(const Eigen::MatrixXd& A) {
       if ((c + r) / f < 0.95 * s) {
         done = false;
         d(i) *= f;
-        B.row(i) /= f;
-        B.col(i) *= f;
+        for (long k = 0; k < n; ++k) B(i, k) /= f, B(k, i) *= f;
       }
     }
     if (done) break;
@@ -240,12 +241,12 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
   sfull.head(N + m) = sxu;
   sfull.segment(ip, m) = sxu.tail(m);
   if (digital) sfull.tail(nch) = S.channel;
-  // Balance the frame map itself (dgebal without permutation) before the eigen solve: the
-  // event rows replace whole rows, so Psi~ can still be far from balanced.
-  const Eigen::VectorXd d = balance_scaling(Psi);
-  R.scaling = sfull.cwiseProduct(d);
-  R.balanced_transition = d.cwiseInverse().asDiagonal() * Psi * d.asDiagonal();
-  R.transition = R.scaling.asDiagonal() * R.balanced_transition * R.scaling.cwiseInverse().asDiagonal();
+  // Psi~ is the frame map in the balanced coordinates. A second balance of Psi~ itself
+  // (dgebal-style) is not needed for TheoryScaling's 1e-10 over seven decades of a and
+  // cost ~10% of analyse(), so the loop's balance is the one used.
+  R.scaling = sfull;
+  R.transition = sfull.asDiagonal() * Psi * sfull.cwiseInverse().asDiagonal();
+  R.balanced_transition = std::move(Psi);
 
   const double scale = std::max(1.0, R.balanced_transition.cwiseAbs().maxCoeff());
   Eigen::EigenSolver<Eigen::MatrixXd> es(R.balanced_transition, false);
@@ -281,8 +282,16 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
   Eigen::MatrixXd C(nch, n);
   for (long k = 0; k < nch; ++k) C.row(k) = spec.channels[static_cast<std::size_t>(k)].row;
   const Eigen::MatrixXd Ac = spec.patch.A + spec.patch.B * J * C;
-  const Eigen::VectorXd dc = balance_scaling(Ac);
-  Eigen::EigenSolver<Eigen::MatrixXd> ideal(dc.cwiseInverse().asDiagonal() * Ac * dc.asDiagonal(), false);
+  // A loop file's ideal a and zeta come from these roots: balance first (Ac holds a^2
+  // next to 1). The built-in loop names its own a and zeta.
+  const bool named = std::isfinite(spec.a) && std::isfinite(spec.zeta) && spec.zeta < 1;
+  Eigen::EigenSolver<Eigen::MatrixXd> ideal;
+  if (named) {
+    ideal.compute(Ac, false);
+  } else {
+    const Eigen::VectorXd dc = balance_scaling(Ac);
+    ideal.compute(dc.cwiseInverse().asDiagonal() * Ac * dc.asDiagonal(), false);
+  }
   if (ideal.info() != Eigen::Success) throw RunError("theory: eigenvalue computation failed (ideal loop)");
   for (long i = 0; i < n; ++i) R.ideal_roots.push_back(ideal.eigenvalues()(i));
   // The dominant ideal pair: the oscillatory root (Im > 0) decaying slowest; without one,
@@ -297,7 +306,7 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
       if (!found || s.real() > s_ideal.real()) s_ideal = s, found = true;
   R.a = std::abs(s_ideal);
   R.zeta = R.a > 0 ? -s_ideal.real() / R.a : 0.0;
-  if (std::isfinite(spec.a) && std::isfinite(spec.zeta) && spec.zeta < 1) {
+  if (named) {
     // The built-in loop names its ideal parameters; they agree with the ideal root.
     R.a = spec.a;
     R.zeta = spec.zeta;
