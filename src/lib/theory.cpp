@@ -109,7 +109,7 @@ Scaling loop_scaling(const Eigen::MatrixXd& M, const Eigen::MatrixXd& feed, cons
   const long nxu = M.rows(), m = J.rows(), N = nxu - m;
   Eigen::MatrixXd L(nxu, nxu);
   L.topRows(N) = M.topRows(N) * T;
-  L.bottomRows(m) = gain * J * feed;
+  L.bottomRows(m).noalias() = gain * J * feed;
   Scaling s;
   s.xu = balance_scaling(L);
   s.channel.resize(feed.rows());
@@ -136,6 +136,48 @@ double eigen_condition(const Eigen::MatrixXd& B, std::complex<double> z) {
   y = lu.transpose().solve((y / y.norm()).eval());
   const double k = x.norm() * y.norm() / std::abs((y.transpose() * x).value());
   return std::isfinite(k) ? std::max(1.0, k) : std::numeric_limits<double>::infinity();
+}
+
+// Eigenvalues of B, first isolating those a zero column or row (off the diagonal, within
+// the rows and columns still active) exposes, as LAPACK dgebal's permutation step does:
+// the delay states (p without a DAC delay, a word kept for one frame) give exact zero
+// eigenvalues that way, and the QR iteration runs on the smaller rest.
+Eigen::VectorXcd eigenvalues_isolated(const Eigen::MatrixXd& B) {
+  const long n = B.rows();
+  std::vector<long> active(static_cast<std::size_t>(n));
+  for (long i = 0; i < n; ++i) active[static_cast<std::size_t>(i)] = i;
+  Eigen::VectorXcd v(n);
+  long found = 0;
+  for (bool again = true; again && !active.empty();) {
+    again = false;
+    for (std::size_t a = 0; a < active.size(); ++a) {
+      const long j = active[a];
+      bool col = true, row = true;
+      for (long k : active)
+        if (k != j) col = col && B(k, j) == 0.0, row = row && B(j, k) == 0.0;
+      if (col || row) {
+        v(found++) = std::complex<double>(B(j, j), 0.0);
+        active.erase(active.begin() + static_cast<long>(a));
+        again = true;
+        break;
+      }
+    }
+  }
+  if (!active.empty()) {
+    const long m = static_cast<long>(active.size());
+    Eigen::EigenSolver<Eigen::MatrixXd> es;
+    if (m == n) {
+      es.compute(B, false);
+    } else {
+      Eigen::MatrixXd R(m, m);
+      for (long r = 0; r < m; ++r)
+        for (long c = 0; c < m; ++c) R(r, c) = B(active[static_cast<std::size_t>(r)], active[static_cast<std::size_t>(c)]);
+      es.compute(R, false);
+    }
+    if (es.info() != Eigen::Success) throw RunError("theory: eigenvalue computation failed");
+    for (long i = 0; i < m; ++i) v(found++) = es.eigenvalues()(i);
+  }
+  return v;
 }
 
 // Jacobian of every function with respect to every channel at the operating point.
@@ -249,10 +291,9 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
   R.balanced_transition = std::move(Psi);
 
   const double scale = std::max(1.0, R.balanced_transition.cwiseAbs().maxCoeff());
-  Eigen::EigenSolver<Eigen::MatrixXd> es(R.balanced_transition, false);
-  if (es.info() != Eigen::Success) throw RunError("theory: eigenvalue computation failed");
+  const Eigen::VectorXcd eig = eigenvalues_isolated(R.balanced_transition);
   for (long i = 0; i < dim; ++i) {
-    const std::complex<double> z = es.eigenvalues()(i);
+    const std::complex<double> z = eig(i);
     if (std::abs(z) <= 1e-13 * scale) {
       ++R.delay_roots;
       continue;
@@ -278,22 +319,27 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
   R.stable = !R.marginal && R.max_abs_root < 1.0;
 
   // The ideal loop: the patch closed through the linearised tables without sampling.
+  // The built-in loop names its a and zeta, and its ideal roots are -zeta a +- i a
+  // sqrt(1 - zeta^2) (F is linear); a loop file's come from an eigen solve of A + B J C,
+  // balanced first (it holds a^2 next to 1).
   const long n = static_cast<long>(spec.patch.n());
-  Eigen::MatrixXd C(nch, n);
-  for (long k = 0; k < nch; ++k) C.row(k) = spec.channels[static_cast<std::size_t>(k)].row;
-  const Eigen::MatrixXd Ac = spec.patch.A + spec.patch.B * J * C;
-  // A loop file's ideal a and zeta come from these roots: balance first (Ac holds a^2
-  // next to 1). The built-in loop names its own a and zeta.
   const bool named = std::isfinite(spec.a) && std::isfinite(spec.zeta) && spec.zeta < 1;
-  Eigen::EigenSolver<Eigen::MatrixXd> ideal;
-  if (named) {
-    ideal.compute(Ac, false);
+  // A built-in loop given its own table (use_table) has its own ideal roots.
+  const bool builtin_f = named && n == 2 && J.rows() == 1 && J.cols() == 2 &&
+                         std::abs(J(0, 0) - spec.a * spec.a) <= 1e-12 * spec.a * spec.a &&
+                         std::abs(J(0, 1) - 2 * spec.zeta * spec.a) <= 1e-12 * spec.a;
+  if (builtin_f) {
+    const std::complex<double> s(-spec.zeta * spec.a, spec.a * std::sqrt(1 - spec.zeta * spec.zeta));
+    R.ideal_roots = {s, std::conj(s)};
   } else {
+    Eigen::MatrixXd C(nch, n);
+    for (long k = 0; k < nch; ++k) C.row(k) = spec.channels[static_cast<std::size_t>(k)].row;
+    const Eigen::MatrixXd Ac = spec.patch.A + spec.patch.B * J * C;
     const Eigen::VectorXd dc = balance_scaling(Ac);
-    ideal.compute(dc.cwiseInverse().asDiagonal() * Ac * dc.asDiagonal(), false);
+    Eigen::EigenSolver<Eigen::MatrixXd> ideal(dc.cwiseInverse().asDiagonal() * Ac * dc.asDiagonal(), false);
+    if (ideal.info() != Eigen::Success) throw RunError("theory: eigenvalue computation failed (ideal loop)");
+    for (long i = 0; i < n; ++i) R.ideal_roots.push_back(ideal.eigenvalues()(i));
   }
-  if (ideal.info() != Eigen::Success) throw RunError("theory: eigenvalue computation failed (ideal loop)");
-  for (long i = 0; i < n; ++i) R.ideal_roots.push_back(ideal.eigenvalues()(i));
   // The dominant ideal pair: the oscillatory root (Im > 0) decaying slowest; without one,
   // the slowest real root.
   std::complex<double> s_ideal;
