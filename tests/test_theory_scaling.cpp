@@ -385,3 +385,22 @@ TEST(TheoryScaling, FastFilteredLoopIsStable) {
   EXPECT_NEAR(fast.max_abs_root, 0.97715, 5e-6);
   EXPECT_NEAR(fast.max_abs_root, slow.max_abs_root, 1e-12);
 }
+
+// A loop given without a single a (a loop file: a and zeta NaN, the ideal pair read off
+// A + B J C) is scaled from its model and frame alone: the same figures at every a.
+TEST(TheoryScaling, LoopWithoutANamedFrequencyIsInvariantToo) {
+  for (Mechanism m : all_mechanisms())
+    for (double zeta : {0.05, 0.5}) {
+      Case c;
+      c.mech = m, c.zeta = zeta, c.aT = 0.2;
+      const Figures ref = reference(c);
+      for (double a : kA) {
+        LoopSpec s = spec_at(c, a);
+        s.a = s.zeta = NAN;
+        const TheoryResult t = analyse(s);
+        EXPECT_NEAR(t.a, a, 1e-12 * a);
+        EXPECT_NEAR(t.zeta, zeta, 1e-12);
+        expect_same(figures_of_product(t, zeta), ref, c.name() + " unnamed, a " + std::to_string(a));
+      }
+    }
+}
