@@ -53,6 +53,9 @@ TEST(TheorySplit, JsonSaysNotOscillatoryFreqRatioNullAndListsTheRealRoots) {
   EXPECT_GT(std::abs(z1), std::abs(z2));
   EXPECT_NEAR(e["real_roots"][0]["sigma"].get<double>(), std::log(std::abs(z1)) / (0.1 / (2 * M_PI)), 1e-9);
   EXPECT_NEAR(e["zeta_hat"].get<double>(), -e["real_roots"][0]["sigma"].get<double>() / (2 * M_PI), 1e-12);
+  int principal = 0;
+  for (const auto& root : e["roots"]) principal += root["kind"] == "principal";
+  EXPECT_EQ(principal, 2);  // both real roots of the split pair
 }
 
 TEST(TheorySplit, TextPrintsADashAndTheRealRoots) {

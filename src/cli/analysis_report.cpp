@@ -45,8 +45,11 @@ nlohmann::json exact_json(const TheoryResult& t) {
   if (t.split) {
     j["freq_ratio"] = nullptr;
     nlohmann::json rr = nlohmann::json::array();
-    for (int i : t.real_roots)
+    for (int i : t.real_roots) {
       rr.push_back({{"z", t.roots[static_cast<std::size_t>(i)].z.real()}, {"sigma", t.roots[static_cast<std::size_t>(i)].sigma}});
+      // Both roots the pair split into are the pair's, not extraneous.
+      if (static_cast<std::size_t>(i) < j["roots"].size()) j["roots"][static_cast<std::size_t>(i)]["kind"] = "principal";
+    }
     j["real_roots"] = std::move(rr);
   }
   return j;
