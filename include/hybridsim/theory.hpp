@@ -47,7 +47,7 @@ struct TheoryOptions {
 inline constexpr double kMarginalBand = 1e-9;
 /// Within this of 1, analyse() computes the largest roots' condition numbers and widens
 /// the marginal band to 100 kappa eps |Psi~| where that exceeds kMarginalBand.
-inline constexpr double kConditionCheckBand = 1e-3;
+inline constexpr double kConditionCheckBand = 1e-4;
 
 /// What the theory predicts for a loop.
 struct TheoryResult {

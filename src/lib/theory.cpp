@@ -304,14 +304,22 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
     return a.abs != b.abs ? a.abs > b.abs : a.z.imag() > b.z.imag();
   });
   R.max_abs_root = R.roots.empty() ? 0.0 : R.roots.front().abs;
-  // max|z| is known to about kappa eps |Psi~| (first order). At 1e-3 from 1 even a Jordan
-  // block of four (error ~ eps^(1/4) ~ 1e-4) cannot turn the verdict, so the condition
-  // numbers are only computed nearer 1, where the band may need widening.
+  // max|z| is known to about kappa eps |Psi~| (first order). At 1e-4 from 1 neither a
+  // simple root with kappa |Psi~| < 4e9 nor a Jordan block of three (error ~ eps^(1/3) ~
+  // 6e-6) can turn the verdict, so the condition numbers are only computed nearer 1,
+  // where the band may need widening.
   if (std::abs(R.max_abs_root - 1.0) < kConditionCheckBand) {
     double cond_max = 1.0;
-    for (auto& r : R.roots)
-      if (std::abs(r.abs - R.max_abs_root) <= 1e-6 * R.max_abs_root)
-        cond_max = std::max(cond_max, r.condition = eigen_condition(R.balanced_transition, r.z));
+    for (std::size_t i = 0; i < R.roots.size(); ++i) {
+      ZRoot& r = R.roots[i];
+      if (std::abs(r.abs - R.max_abs_root) > 1e-6 * R.max_abs_root) continue;
+      // A real matrix's conjugate roots share one condition number (sorted Im > 0 first).
+      if (i > 0 && r.z.imag() < 0 && R.roots[i - 1].z == std::conj(r.z))
+        r.condition = R.roots[i - 1].condition;
+      else
+        r.condition = eigen_condition(R.balanced_transition, r.z);
+      cond_max = std::max(cond_max, r.condition);
+    }
     R.max_abs_root_error = cond_max * std::numeric_limits<double>::epsilon() * R.balanced_transition.norm();
   }
   R.marginal_band = std::isnan(R.max_abs_root_error) ? kMarginalBand : std::max(kMarginalBand, 100 * R.max_abs_root_error);
