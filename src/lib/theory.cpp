@@ -264,12 +264,13 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
       }
     }
     if (instants[i].compute_after) {
-      Eigen::MatrixXd upd = W;
       if (digital) {
-        upd = (1 + g) * W - g * Psi.middleRows(iq, nch);
+        const Eigen::MatrixXd upd = (1 + g) * W - g * Psi.middleRows(iq, nch);
         Psi.middleRows(iq, nch) = W;
+        Psi.middleRows(ip, m).noalias() = Js * upd;
+      } else {
+        Psi.middleRows(ip, m).noalias() = Js * W;
       }
-      Psi.middleRows(ip, m) = Js * upd;
     }
     const double seg = schedule.segment(i);
     if (seg > 0) {
