@@ -270,7 +270,7 @@ TEST(SweepJson, StableKeys) {
   EXPECT_TRUE(p["exact"].contains("freq_err_pct"));
   EXPECT_TRUE(p["series"].contains("zeta_err"));
   EXPECT_EQ(p["measured"]["status"], "ok");
-  EXPECT_TRUE(p["measured"]["uncertainty"].contains("freq_err_pct"));
+  EXPECT_TRUE(p["measured"]["fit_resolution"].contains("freq_err_pct"));
   EXPECT_TRUE(j["points"][1]["series"].is_null());
 }
 

@@ -146,7 +146,7 @@ SweepPoint sweep_point(double zeta, double aT, Mechanism m, const SweepOptions& 
     Emulator em(spec);
     ResponseRecorder rec(em.spec());
     const RunStats run = em.run(&rec);
-    const Measurement meas = measure(rec.samples(), spec.frame(), spec.a, spec.zeta);
+    const Measurement meas = measure(rec, spec.frame(), spec.a, spec.zeta);
     if (meas.divergent) {
       p.measured_status = "unstable";
       p.measured_message = "the response diverged";
@@ -258,7 +258,7 @@ nlohmann::json sweep_json(const SweepOptions& o, const std::vector<SweepPoint>& 
                 {"integrator", to_string(o.integrator)}};
   j["conventions"] = {{"freq_err_pct", "100 (freq_ratio - 1), freq_ratio = omega_hat / (a sqrt(1 - zeta^2)) (damped frequency)"},
                       {"zeta_err", "zeta_hat - zeta, zeta_hat = -sigma_hat / a (paper's convention)"},
-                      {"uncertainty", "1 sigma, from the mode fit's residual"}};
+                      {"fit_resolution", "the mode fit's resolution on this one record (from its residual); not a calibrated 1-sigma over noise seeds"}};
   nlohmann::json pts = nlohmann::json::array();
   for (const auto& p : points) {
     nlohmann::json e = {{"zeta", p.zeta},
@@ -289,7 +289,7 @@ nlohmann::json sweep_json(const SweepOptions& o, const std::vector<SweepPoint>& 
       e["measured"] = {{"status", p.measured_status},
                        {"freq_err_pct", num(p.measured_freq_err_pct)},
                        {"zeta_err", num(p.measured_zeta_err)},
-                       {"uncertainty", {{"freq_err_pct", num(p.measured_freq_err_pct_unc)}, {"zeta_err", num(p.measured_zeta_err_unc)}}},
+                       {"fit_resolution", {{"freq_err_pct", num(p.measured_freq_err_pct_unc)}, {"zeta_err", num(p.measured_zeta_err_unc)}}},
                        {"message", p.measured_message}};
     }
     pts.push_back(std::move(e));
