@@ -1,6 +1,7 @@
 #include "lcm_options.hpp"
 
 #include <cmath>
+#include <string>
 
 #include "hybridsim/spec/errors.hpp"
 
@@ -17,10 +18,12 @@ void add_lcm_options(CLI::App& app, LcmOptions& o) {
                      "Publish frames and run messages over LCM at URL (udpm://GROUP:PORT?ttl=N, file://LOG, ...); "
                      "default LCM's own (LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0). "
                      "On by default in real-time runs; virtual runs publish only when this is given")
-                 ->group(g);
+                 ->group(g)
+                 ->type_name("URL");
   app.add_flag("--no-lcm", o.no_lcm, "Do not publish over LCM")->group(g)->excludes(url);
   app.add_option("--lcm-channel", o.channel, "Channel prefix: PREFIX_FRAME, PREFIX_FRAMES, PREFIX_RUN (default HYBRIDSIM)")
-      ->group(g);
+      ->group(g)
+      ->type_name("PREFIX");
   app.add_option("--publish-every", o.publish_every, "Publish every N-th frame (default 1: all)")
       ->group(g)
       ->check(CLI::PositiveNumber);
@@ -54,12 +57,29 @@ LcmSettings make_lcm_settings(const LcmOptions& o, Clock clock) {
   return s;
 }
 
+namespace {
+
+// "st" for 1, 21, ...; "th" for 11-13 and the rest.
+const char* ordinal_suffix(long long n) {
+  if (n % 100 >= 11 && n % 100 <= 13) return "th";
+  switch (n % 10) {
+    case 1: return "st";
+    case 2: return "nd";
+    case 3: return "rd";
+    default: return "th";
+  }
+}
+
+}  // namespace
+
 void print_lcm_summary(std::FILE* out, const nlohmann::json& l) {
   if (!l.is_object() || !l.value("enabled", false)) return;
   const auto i = [&](const char* k) { return static_cast<long long>(l.value(k, std::int64_t{0})); };
-  std::fprintf(out, "  lcm: %lld frames published to %s on %s in %lld messages (batch %lld, every %lld-th frame)",
-               i("frames_published"), l.value("url", std::string()).c_str(),
-               l["channels"].value("frame", std::string()).c_str(), i("messages"), i("batch"), i("publish_every"));
+  const long long every = i("publish_every");
+  const std::string which = every == 1 ? "every frame" : "every " + std::to_string(every) + ordinal_suffix(every) + " frame";
+  std::fprintf(out, "  lcm: %lld frames published to %s on %s in %lld messages (batch %lld, %s)", i("frames_published"),
+               l.value("url", std::string()).c_str(), l["channels"].value("frame", std::string()).c_str(), i("messages"),
+               i("batch"), which.c_str());
   if (i("frames_dropped")) std::fprintf(out, ", %lld DROPPED (queue full)", i("frames_dropped"));
   if (i("publish_errors")) std::fprintf(out, ", %lld messages FAILED to send", i("publish_errors"));
   std::fprintf(out, "\n");

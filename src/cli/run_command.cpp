@@ -3,10 +3,11 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "commands.hpp"
-#include "json_output.hpp"
+#include "output_file.hpp"
 #include "realtime_options.hpp"
 #include "hybridsim/telemetry/csv_writer.hpp"
 #include "hybridsim/emulator/emulator.hpp"
@@ -51,11 +52,14 @@ int run_command(const RunOptions& o) {
   LoopOptions loop = o.loop;
   const bool forever = take_duration_inf(loop, o.clock);  // --duration inf (realtime_options.hpp)
   if (o.csv == "-" && o.json == "-") throw InputError("--csv: --csv - and --json - cannot both write to stdout");
+  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}}, {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
+  // Opened before the run, so that a bad path fails before the work, not after it.
+  std::optional<OutputFile> json_out;
+  if (!o.json.empty()) json_out.emplace(o.json, "--json");
   Emulator em(make_spec(loop));
   const TheoryResult theory = analyse(em.spec());
   TeeSink sinks;
   ResponseRecorder response(em.spec());
-  sinks.add(&response);
   std::unique_ptr<CsvFrameWriter> csv;
   if (!o.csv.empty()) sinks.add((csv = std::make_unique<CsvFrameWriter>(o.csv, em)).get());
   std::unique_ptr<LcmPublisher> lcm;  // LCM telemetry (lcm_options.hpp decides when)
@@ -72,17 +76,30 @@ int run_command(const RunOptions& o) {
       std::fprintf(stderr, "hybridsim: warning: %s; running without LCM\n", e.what());
     }
   }
+  // Last: it stops a diverging run by throwing, after the CSV and LCM got that frame.
+  sinks.add(&response);
   const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt, o.quiet, forever);
   if (csv) csv->close();
-  Measurement measured = measure(response.samples(), em.spec().frame(), theory.a, theory.zeta);
+  Measurement measured = measure(response, em.spec().frame(), theory.a, theory.zeta);
   if (measured.diverged_frame < 0 && (measured.divergent || !r.completed)) measured.diverged_frame = response.left_adc_range_at();
   if (!r.completed) measured.divergent = true;
+  // A response that grows without reaching the divergence bound is diverging too (README:
+  // divergence exits 1): the fitted mode is outside the unit circle.
+  std::string diverged;
+  if (r.completed && measured.divergent) {
+    const std::int64_t at = measured.diverged_frame >= 0 ? measured.diverged_frame : r.frames - 1;
+    diverged = "diverged at frame " + std::to_string(at) + ": " + measured.message;
+  }
   auto summary = summary_json(em.spec(), r);
+  if (!diverged.empty()) summary["run"]["error"] = diverged;
   summary["measured"] = measured_json(measured);
   summary["theory"] = theory_json(em.spec(), theory);
   if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
   summary["lcm"] = lcm ? lcm->finish(summary, RunOutcome::of(r, measured, theory)) : nlohmann::json{{"enabled", false}};
-  if (!o.json.empty()) write_json_output(o.json, summary);
+  if (json_out) {
+    json_out->stream() << summary.dump(2) << '\n';
+    json_out->finish();
+  }
   if (!o.quiet) {
     std::FILE* out = o.json == "-" || o.csv == "-" ? stderr : stdout;
     print_summary(out, em.spec(), r);
@@ -92,6 +109,10 @@ int run_command(const RunOptions& o) {
   }
   if (!r.completed) {
     std::fprintf(stderr, "hybridsim: error: %s\n", r.error.c_str());
+    return 1;
+  }
+  if (!diverged.empty()) {
+    std::fprintf(stderr, "hybridsim: error: %s\n", diverged.c_str());
     return 1;
   }
   return 0;
