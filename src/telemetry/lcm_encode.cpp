@@ -7,8 +7,8 @@
 
 namespace hybridsim {
 
-void LcmPublisher::encode(frame_t& one, std::size_t i) const {
-  const Slot& s = slots_[i];
+void LcmPublisher::encode(frame_t& one) const {
+  const QueuedFrame& s = queue_.frame(0);
   one.seq = s.seq;
   one.frame = s.frame;
   one.t = s.t;
@@ -20,11 +20,11 @@ void LcmPublisher::encode(frame_t& one, std::size_t i) const {
   one.nstates = static_cast<int16_t>(layout_.nstates);
   one.nchannels = static_cast<int16_t>(layout_.nchannels);
   one.nfunctions = static_cast<int16_t>(layout_.nfunctions);
-  layout_.unpack(values_.data() + i * width_,
+  layout_.unpack(queue_.values(0),
                  {&one.state, &one.raw, &one.adc, &one.updated, &one.function_value, &one.dac});
 }
 
-void LcmPublisher::encode(frame_batch_t& many, std::size_t first, std::size_t k) const {
+void LcmPublisher::encode(frame_batch_t& many, std::size_t k) const {
   many.batch_seq = batch_seq_;
   many.count = static_cast<int32_t>(k);
   many.nstates = static_cast<int16_t>(layout_.nstates);
@@ -36,8 +36,7 @@ void LcmPublisher::encode(frame_batch_t& many, std::size_t first, std::size_t k)
   many.computed.resize(k);
   for (auto* a : {&many.state, &many.raw, &many.adc, &many.updated, &many.function_value, &many.dac}) a->resize(k);
   for (std::size_t m = 0; m < k; ++m) {
-    const std::size_t i = (first + m) % capacity_;
-    const Slot& s = slots_[i];
+    const QueuedFrame& s = queue_.frame(m);
     many.seq[m] = s.seq;
     many.frame[m] = s.frame;
     many.t[m] = s.t;
@@ -46,7 +45,7 @@ void LcmPublisher::encode(frame_batch_t& many, std::size_t first, std::size_t k)
     many.compute_us[m] = s.timing.compute_us;
     many.overrun[m] = s.timing.overrun;
     many.computed[m] = s.timing.computed;
-    layout_.unpack(values_.data() + i * width_, {&many.state[m], &many.raw[m], &many.adc[m], &many.updated[m],
+    layout_.unpack(queue_.values(m), {&many.state[m], &many.raw[m], &many.adc[m], &many.updated[m],
                                                 &many.function_value[m], &many.dac[m]});
   }
 }

@@ -51,7 +51,6 @@ LcmPublisher::LcmPublisher(const LcmSettings& settings, const Emulator& em, cons
   if (settings_.batch < 0) throw InputError("--lcm-batch: must be 0 (automatic) or more");
   if (settings_.channel_prefix.empty()) throw InputError("--lcm-channel: the channel prefix cannot be empty");
   if (settings_.channel_prefix.size() > 50) throw InputError("--lcm-channel: the channel prefix is longer than 50 characters");
-  width_ = layout_.width();
   batch_ = settings_.batch > 0 ? settings_.batch
                                : lcm_auto_batch(settings_.clock == Clock::Realtime ? 1.0 / (frame_s_ * settings_.publish_every) : 0.0);
   if (!lcm_) {
@@ -60,9 +59,7 @@ LcmPublisher::LcmPublisher(const LcmSettings& settings, const Emulator& em, cons
     if (!lcm_->good())
       throw InputError("--lcm-url: '" + url_ + "': LCM could not open it (see LCM's message above; --no-lcm runs without LCM)");
   }
-  capacity_ = std::max<std::size_t>(settings_.queue_frames, static_cast<std::size_t>(2 * batch_));
-  slots_.resize(capacity_);
-  values_.resize(capacity_ * width_);
+  queue_.reset(std::max<std::size_t>(settings_.queue_frames, static_cast<std::size_t>(2 * batch_)), layout_.width());
   wake_hist_ = std::make_unique<LatencyHistogram>();
   compute_hist_ = std::make_unique<LatencyHistogram>();
   thread_ = std::thread([this] { thread_main(); });
@@ -82,17 +79,16 @@ void LcmPublisher::on_frame(const FrameRecord& r) {
   }
   const std::int64_t seq = next_seq_++;
   offered_.store(offered_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
-  const std::size_t h = head_.load(std::memory_order_relaxed);
-  if (h - tail_.load(std::memory_order_acquire) >= capacity_) {
+  std::size_t h = queue_.reserve();
+  if (h == FrameQueue::kFull) {
     if (!settings_.block_when_full) {
       dropped_.store(dropped_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
       frames_done_.store(r.frame + 1, std::memory_order_relaxed);
       return;
     }
-    while (h - tail_.load(std::memory_order_acquire) >= capacity_) std::this_thread::sleep_for(std::chrono::microseconds(20));
+    while ((h = queue_.reserve()) == FrameQueue::kFull) std::this_thread::sleep_for(std::chrono::microseconds(20));
   }
-  const std::size_t i = h % capacity_;
-  Slot& s = slots_[i];
+  QueuedFrame& s = queue_.slot(h);
   s.seq = seq;
   s.frame = r.frame;
   s.t = r.t;
@@ -105,8 +101,8 @@ void LcmPublisher::on_frame(const FrameRecord& r) {
     s.timing.wake_latency_us = s.timing.compute_us = 0;
   }
   if (s.timing.wall_time_ns == 0) s.timing.wall_time_ns = wall_time_now_ns();
-  layout_.pack(r, values_.data() + i * width_);
-  head_.store(h + 1, std::memory_order_release);
+  layout_.pack(r, queue_.values(h));
+  queue_.push(h);
   frames_done_.store(r.frame + 1, std::memory_order_relaxed);
 }
 
@@ -115,8 +111,7 @@ std::size_t LcmPublisher::drain(std::size_t max_frames, bool partial) {
   static thread_local frame_t one;
   static thread_local frame_batch_t many;
   while (total < max_frames) {
-    const std::size_t t = tail_.load(std::memory_order_relaxed);
-    const std::size_t avail = head_.load(std::memory_order_acquire) - t;
+    const std::size_t avail = queue_.waiting();
     high_water_ = std::max(high_water_, avail);
     if (avail == 0) break;
     const std::size_t b = static_cast<std::size_t>(batch_);
@@ -124,22 +119,21 @@ std::size_t LcmPublisher::drain(std::size_t max_frames, bool partial) {
     const std::size_t k = std::min(avail, b);
     int rc = 0;
     if (b == 1) {
-      const std::size_t i = t % capacity_;
-      encode(one, i);
+      encode(one);
       rc = lcm_->publish(channels_.frame, &one);
     } else {
-      encode(many, t, k);
+      encode(many, k);
       ++batch_seq_;
       rc = lcm_->publish(channels_.frames, &many);
     }
     for (std::size_t m = 0; m < k; ++m) {
-      const Slot& s = slots_[(t + m) % capacity_];
+      const QueuedFrame& s = queue_.frame(m);
       overruns_ += s.timing.overrun ? 1 : 0;
       if (!s.realtime || !s.timing.computed) continue;
       if (std::isfinite(s.timing.wake_latency_us)) wake_hist_->add(s.timing.wake_latency_us);
       if (std::isfinite(s.timing.compute_us)) compute_hist_->add(s.timing.compute_us);
     }
-    tail_.store(t + k, std::memory_order_release);
+    queue_.pop(k);
     if (rc < 0) {
       ++errors_;
     } else {
@@ -181,7 +175,7 @@ void LcmPublisher::thread_main() {
       publish_run("running", nullptr, nullptr);
       last_run = clock::now();
     }
-    if (stopping && head_.load(std::memory_order_acquire) == tail_.load(std::memory_order_relaxed)) break;
+    if (stopping && queue_.waiting() == 0) break;
     if (n == 0) std::this_thread::sleep_for(idle);
   }
   publish_run("end", have_summary_ ? &final_summary_ : nullptr, final_outcome_ ? &*final_outcome_ : nullptr);

@@ -83,7 +83,7 @@ nlohmann::json LcmPublisher::lcm_json_now() const {
           {"channels", {{"frame", batch_ == 1 ? channels_.frame : channels_.frames}, {"run", channels_.run}}},
           {"publish_every", settings_.publish_every},
           {"batch", batch_},
-          {"queue_frames", capacity_},
+          {"queue_frames", queue_.capacity()},
           {"blocking", settings_.block_when_full},
           {"publisher_period_s", lcm_publisher_period_s(settings_, frame_s_, batch_)},
           {"publisher_nice", settings_.clock == Clock::Realtime ? settings_.publisher_nice : 0},

@@ -21,6 +21,7 @@
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/emulator/frame_timing.hpp"
 #include "hybridsim/telemetry/frame_layout.hpp"
+#include "hybridsim/telemetry/frame_queue.hpp"
 #include "hybridsim/telemetry/lcm_url.hpp"
 #include "hybridsim/realtime/timing_stats.hpp"
 
@@ -133,17 +134,11 @@ class LcmPublisher final : public FrameSink {
   const std::string& url() const { return url_; }
 
  private:
-  struct Slot {
-    std::int64_t seq, frame;
-    double t;
-    FrameTiming timing;
-    bool realtime;  ///< timing was measured (else a virtual run's zeros)
-  };
   void thread_main();
   std::size_t drain(std::size_t max_frames, bool partial);
-  /// The queued frame in slot i; the k queued frames from position first (lcm_encode.cpp).
-  void encode(frame_t& one, std::size_t i) const;
-  void encode(frame_batch_t& many, std::size_t first, std::size_t k) const;
+  /// The oldest queued frame; the k oldest (lcm_encode.cpp).
+  void encode(frame_t& one) const;
+  void encode(frame_batch_t& many, std::size_t k) const;
   void publish_run(const char* status, const nlohmann::json* summary, const RunOutcome* outcome);
   nlohmann::json lcm_json_now() const;
 
@@ -157,21 +152,14 @@ class LcmPublisher final : public FrameSink {
   std::int64_t frames_total_;
   std::string loop_name_;
   FrameLayout layout_;
-  std::size_t width_;
   int batch_ = 1;
 
-  // The queue: slots_ and values_ (width_ doubles per slot), head_ written by the
-  // producer only, tail_ by the publisher thread only.
-  std::size_t capacity_;
-  std::vector<Slot> slots_;
-  std::vector<double> values_;
-  // One cache line per writer: the producer's index and counters, the publisher's index,
-  // and the stop flag (which the publisher polls at every wake-up), so that neither thread
-  // invalidates a line the other writes.
-  alignas(64) std::atomic<std::size_t> head_{0};
-  std::int64_t next_seq_ = 0;  // producer only
+  // One cache line per writer: the producer's counters, the queue (which keeps its two
+  // indices apart the same way), and the stop flag (which the publisher polls at every
+  // wake-up), so that neither thread invalidates a line the other writes.
+  alignas(64) std::int64_t next_seq_ = 0;  // producer only
   std::atomic<std::int64_t> offered_{0}, dropped_{0}, frames_done_{0};
-  alignas(64) std::atomic<std::size_t> tail_{0};
+  FrameQueue queue_;
   alignas(64) std::atomic<bool> stop_{false};
 
   // Publisher thread only (read after join).
