@@ -17,6 +17,7 @@
 #include "hybridsim/telemetry/report.hpp"
 #include "hybridsim/theory/theory.hpp"
 #include "analysis_report.hpp"
+#include "progress_sink.hpp"
 
 namespace hybridsim::cli {
 
@@ -76,9 +77,14 @@ int run_command(const RunOptions& o) {
       std::fprintf(stderr, "hybridsim: warning: %s; running without LCM\n", e.what());
     }
   }
+  // A long virtual run on a terminal shows how far it is (real-time runs have a status line).
+  std::unique_ptr<ProgressSink> progress;
+  if (!o.quiet && o.clock == Clock::Virtual && ProgressSink::wanted(stderr))
+    sinks.add((progress = std::make_unique<ProgressSink>(em.spec().frames(), stderr)).get());
   // Last: it stops a diverging run by throwing, after the CSV and LCM got that frame.
   sinks.add(&response);
   const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt, o.quiet, forever);
+  if (progress) progress->finish();
   if (csv) csv->close();
   Measurement measured = measure(response, em.spec().frame(), theory.a, theory.zeta);
   if (measured.diverged_frame < 0 && (measured.divergent || !r.completed)) measured.diverged_frame = response.left_adc_range_at();
