@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/input_file.hpp"
 #include "hybridsim/spec/table_io.hpp"
 
 namespace hybridsim {
@@ -141,11 +142,11 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
 }
 
 void load_loop_file(const std::string& path, LoopSpec& spec) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open loop file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  loop_from_text(read_input_file(path, "loop file", InputCaps::kLoopFile), path, dir.empty() ? "." : dir, spec);
+}
+
+void loop_from_text(const std::string& text, const std::string& path, const std::string& base_dir, LoopSpec& spec) {
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(path + ": empty loop file");
   json j;
   try {
@@ -155,8 +156,7 @@ void load_loop_file(const std::string& path, LoopSpec& spec) {
     const long line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(pos ? pos - 1 : 0), '\n');
     throw InputError(path + ":" + std::to_string(line) + ": malformed JSON (" + e.what() + ")");
   }
-  const std::string dir = std::filesystem::path(path).parent_path().string();
-  loop_from_json(j, path, dir.empty() ? "." : dir, spec);
+  loop_from_json(j, path, base_dir, spec);
 }
 
 }  // namespace hybridsim

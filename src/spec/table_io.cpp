@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/input_file.hpp"
 #include "hybridsim/spec/units.hpp"
 
 namespace hybridsim {
@@ -492,18 +493,10 @@ FunctionTable table_from_json(const nlohmann::json& j, const std::string& origin
 }
 
 FunctionTable load_table_file(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec))
-    throw InputError(path + ": is a directory, not a table file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    const int err = errno;
-    throw InputError(path + ": cannot open table file (" +
-                     (err ? std::string(std::strerror(err)) : std::string("unknown error")) + ")");
-  }
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw InputError(path + ": cannot read table file");
+  return table_from_text(read_input_file(path, "table file", InputCaps::kTable), path);
+}
 
+FunctionTable table_from_text(const std::string& text, const std::string& path) {
   if (!is_json_path(path)) return table_from_csv(text, path);
 
   if (trim(text).empty()) throw InputError(path + ":1: empty file");

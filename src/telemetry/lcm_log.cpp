@@ -12,6 +12,7 @@
 #include <numeric>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/input_file.hpp"
 #include "hybridsim/frame_batch_t.hpp"
 #include "hybridsim/frame_t.hpp"
 #include "hybridsim/realtime/timing_stats.hpp"
@@ -28,6 +29,55 @@ std::uint32_t be32(const unsigned char* p) {
   return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | p[3];
 }
 
+std::int16_t be16(const unsigned char* p) { return static_cast<std::int16_t>((std::uint16_t{p[0]} << 8) | p[1]); }
+
+// LCM's generated decoders resize every array to the size the message claims before
+// reading it: a negative size throws, a huge one allocates gigabytes for a 100-byte
+// event. So the sizes are read first and checked against the bytes the event has.
+constexpr std::size_t kFingerprint = 8;
+
+/// Whether a frame_t of `len` bytes holds the arrays its sizes promise.
+bool frame_fits(const unsigned char* d, std::size_t len) {
+  std::size_t pos = kFingerprint + 6 * 8 + 2;  // seq .. compute_us, overrun, computed
+  for (const std::size_t arrays : {1, 3, 2}) {  // state; raw, adc, updated; function_value, dac
+    if (len < pos + 2) return false;
+    const std::int16_t size = be16(d + pos);
+    if (size < 0) return false;
+    pos += 2 + arrays * 8 * static_cast<std::size_t>(size);
+  }
+  return pos <= len;
+}
+
+/// Whether a frame_batch_t of `len` bytes holds the arrays its count and sizes promise.
+bool batch_fits(const unsigned char* d, std::size_t len) {
+  const std::size_t head = kFingerprint + 8 + 4 + 3 * 2;  // batch_seq, count, nstates, nchannels, nfunctions
+  if (len < head) return false;
+  const auto count = static_cast<std::int32_t>(be32(d + kFingerprint + 8));
+  const std::int16_t ns = be16(d + kFingerprint + 12), nc = be16(d + kFingerprint + 14), nf = be16(d + kFingerprint + 16);
+  if (count < 0 || ns < 0 || nc < 0 || nf < 0) return false;
+  // Per frame: 6 eight-byte scalars, 2 booleans, the value rows. At most 2^31 * 2^22: no overflow.
+  const std::uint64_t per = 6 * 8 + 2 + 8 * (std::uint64_t(ns) + 3 * std::uint64_t(nc) + 2 * std::uint64_t(nf));
+  return head + std::uint64_t(count) * per <= len;
+}
+
+/// A frame's numbering is possible: a sequence number counts published frames, so
+/// 0 <= seq <= frame, and below the frames offered when the end message says how many.
+bool plausible(std::int64_t seq, std::int64_t frame, std::int64_t offered) {
+  return seq >= 0 && frame >= seq && (offered < 0 || seq < offered);
+}
+
+/// frames_offered from the end message's summary JSON, -1 when it does not say.
+std::int64_t frames_offered(const std::optional<run_t>& last_run) {
+  if (!last_run || last_run->status != "end" || last_run->summary_json.empty()) return -1;
+  const auto s = nlohmann::json::parse(last_run->summary_json, nullptr, false);
+  if (!s.is_object()) return -1;
+  const auto lcm = s.find("lcm");
+  if (lcm == s.end() || !lcm->is_object()) return -1;
+  const auto v = lcm->find("frames_offered");
+  if (v == lcm->end() || !v->is_number_integer()) return -1;
+  const auto offered = v->get<std::int64_t>();
+  return offered >= 0 ? offered : -1;
+}
 
 std::string offset_text(std::uint64_t o) { return "byte " + std::to_string(o); }
 
@@ -43,13 +93,17 @@ struct RawFrame {
 }  // namespace
 
 LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
+  return parse_lcm_log(read_input_file(path, "recording", InputCaps::kRecording), path, prefix);
+}
+
+LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std::string& prefix) {
   LcmLog log;
   log.path = path;
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw InputError(path + ": " + std::strerror(errno));
-  std::vector<unsigned char> buf((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  log.bytes = buf.size();
-  if (buf.empty()) {
+  if (bytes.size() > InputCaps::kRecording)
+    throw InputError(path + ": recording is " + std::to_string(bytes.size()) + " bytes, over the cap for a recording");
+  const auto* buf = reinterpret_cast<const unsigned char*>(bytes.data());
+  log.bytes = bytes.size();
+  if (bytes.empty()) {
     log.problems.push_back({0, -1, "the file is empty"});
     return log;
   }
@@ -64,7 +118,7 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
     raw.push_back(r);
   };
 
-  const std::size_t n = buf.size();
+  const std::size_t n = bytes.size();
   std::size_t o = 0;
   std::int64_t index = 0;
   while (o < n) {
@@ -117,7 +171,7 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
     };
     if (channel == ch.frame) {
       frame_t m;
-      if (m.decode(data, 0, static_cast<int>(dlen)) < 0) {
+      if (!frame_fits(data, dlen) || m.decode(data, 0, static_cast<int>(dlen)) < 0) {
         undecodable("frame_t");
         continue;
       }
@@ -128,7 +182,7 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
                 parts);
     } else if (channel == ch.frames) {
       frame_batch_t m;
-      if (m.decode(data, 0, static_cast<int>(dlen)) < 0 || m.count < 0) {
+      if (!batch_fits(data, dlen) || m.decode(data, 0, static_cast<int>(dlen)) < 0) {
         undecodable("frame_batch_t");
         continue;
       }
@@ -154,9 +208,29 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
     }
   }
 
+  // Frames whose numbering cannot be right are damaged: they are reported and left out,
+  // so that one corrupt sequence number cannot claim billions of missing frames.
+  const std::int64_t offered = frames_offered(log.last_run);
+  std::vector<std::size_t> order;
+  order.reserve(raw.size());
+  std::int64_t damaged = 0;
+  std::size_t first_damaged = 0;
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    if (plausible(raw[i].seq, raw[i].frame, offered)) {
+      order.push_back(i);
+    } else if (damaged++ == 0) {
+      first_damaged = i;
+    }
+  }
+  if (damaged > 0)
+    log.problems.push_back({0, -1, std::to_string(damaged) + " frame" + (damaged == 1 ? "" : "s") +
+                                       " with impossible numbering (the first: seq " + std::to_string(raw[first_damaged].seq) +
+                                       ", frame " + std::to_string(raw[first_damaged].frame) +
+                                       "; a sequence number is at least 0, at most the frame index" +
+                                       (offered >= 0 ? ", below the " + std::to_string(offered) + " frames offered" : std::string()) +
+                                       "), skipped"});
+
   // Order by sequence number, drop duplicates, check the shape and the gaps.
-  std::vector<std::size_t> order(raw.size());
-  std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return raw[a].seq < raw[b].seq; });
   auto& F = log.frames;
   if (!raw.empty()) {
@@ -189,15 +263,12 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
     log.missing += F.seq.front();
   }
   // Frames published at the end but not in the log: the end message knows how many were offered.
-  if (log.last_run && log.last_run->status == "end" && !log.last_run->summary_json.empty()) {
-    const auto s = nlohmann::json::parse(log.last_run->summary_json, nullptr, false);
-    if (s.is_object() && s.contains("lcm") && s["lcm"].is_object() && s["lcm"].contains("frames_offered")) {
-      const std::int64_t offered = s["lcm"]["frames_offered"].get<std::int64_t>();
-      const std::int64_t last = F.seq.empty() ? -1 : F.seq.back();
-      if (offered > last + 1) {
-        log.gaps.push_back({last, offered - last - 1, F.frame.empty() ? -1 : F.frame.back(), -1});
-        log.missing += offered - last - 1;
-      }
+  // Every kept seq is below offered, so offered - last - 1 cannot overflow.
+  if (offered >= 0) {
+    const std::int64_t last = F.seq.empty() ? -1 : F.seq.back();
+    if (offered - 1 > last) {
+      log.gaps.push_back({last, offered - last - 1, F.frame.empty() ? -1 : F.frame.back(), -1});
+      log.missing += offered - last - 1;
     }
   }
   return log;

@@ -9,8 +9,13 @@
 namespace hybridsim {
 
 /// Loads a table from `path`: ".json" files as JSON, anything else as CSV.
-/// Throws InputError "PATH:LINE: problem" for a missing, empty or malformed file.
+/// Throws InputError "PATH:LINE: problem" for a missing, empty or malformed file, and
+/// "PATH: problem" for one that is not a regular file or is over InputCaps::kTable.
 FunctionTable load_table_file(const std::string& path);
+
+/// The table in `text`, the contents of the file `path` (".json": JSON, else CSV), with
+/// the same messages as load_table_file.
+FunctionTable table_from_text(const std::string& text, const std::string& path);
 
 /// Parses the JSON table object (the same schema a loop file embeds under "table").
 /// `origin` prefixes error messages (file name).

@@ -7,6 +7,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -61,9 +62,14 @@ struct LcmLog {
   bool mixed_shapes = false;       ///< frames of different sizes (several runs in one log?)
 };
 
-/// Reads `path`. Throws InputError when it cannot be opened; everything wrong inside the
-/// file is reported in problems and the rest is read.
+/// Reads `path`. Throws InputError when it cannot be opened, is not a regular file or is
+/// over InputCaps::kRecording; everything wrong inside the file is reported in problems
+/// and the rest is read.
 LcmLog read_lcm_log(const std::string& path, const std::string& channel_prefix = "HYBRIDSIM");
+
+/// The same from the file's bytes (`path` names it). Every length in the log is bounded
+/// by the bytes present: a damaged event costs no more memory than its own bytes.
+LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std::string& channel_prefix = "HYBRIDSIM");
 
 /// The analysis of a log, the run's own numbers beside it.
 struct LogAnalysis {

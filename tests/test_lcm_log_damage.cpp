@@ -1,0 +1,172 @@
+// A recording from another machine may be damaged anywhere. The log reader bounds every
+// length by the bytes present, skips what is damaged (reporting where) and keeps the rest:
+// no gigabyte allocation from a 100-byte event, no exception that stops the analysis, no
+// overflowing arithmetic on a corrupt sequence number.
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "hybridsim/frame_batch_t.hpp"
+#include "hybridsim/frame_t.hpp"
+#include "hybridsim/telemetry/lcm_log.hpp"
+
+namespace {
+
+using namespace hybridsim;
+
+void put_be(std::string& out, std::uint64_t v, int bytes) {
+  for (int k = bytes - 1; k >= 0; --k) out.push_back(static_cast<char>((v >> (8 * k)) & 0xFF));
+}
+
+/// One LCM log event (the lcm-logger file format) carrying `data` on `channel`.
+std::string event(std::int64_t number, const std::string& channel, const std::string& data) {
+  std::string e;
+  put_be(e, 0xEDA1DA01u, 4);
+  put_be(e, static_cast<std::uint64_t>(number), 8);
+  put_be(e, 0, 8);  // timestamp
+  put_be(e, channel.size(), 4);
+  put_be(e, data.size(), 4);
+  return e + channel + data;
+}
+
+template <class M>
+std::string encoded(const M& m) {
+  std::string s(static_cast<std::size_t>(m.getEncodedSize()), '\0');
+  m.encode(s.data(), 0, static_cast<int>(s.size()));
+  return s;
+}
+
+frame_t frame(std::int64_t seq) {
+  frame_t m{};
+  m.seq = seq;
+  m.frame = seq;
+  m.t = 0.01 * static_cast<double>(seq);
+  m.computed = true;
+  m.nstates = 1;
+  m.state = {1.0};
+  m.nchannels = 1;
+  m.raw = m.adc = m.updated = {0.5};
+  m.nfunctions = 1;
+  m.function_value = m.dac = {0.25};
+  return m;
+}
+
+frame_batch_t batch(std::int64_t first_seq, int count) {
+  frame_batch_t b{};
+  b.count = count;
+  b.nstates = b.nchannels = b.nfunctions = 1;
+  for (int i = 0; i < count; ++i) {
+    b.seq.push_back(first_seq + i);
+    b.frame.push_back(first_seq + i);
+    b.t.push_back(0.01 * static_cast<double>(first_seq + i));
+    b.wall_time_ns.push_back(0);
+    b.wake_latency_us.push_back(0);
+    b.compute_us.push_back(0);
+    b.overrun.push_back(false);
+    b.computed.push_back(true);
+    b.state.push_back({1.0});
+    b.raw.push_back({0.5});
+    b.adc.push_back({0.5});
+    b.updated.push_back({0.5});
+    b.function_value.push_back({0.25});
+    b.dac.push_back({0.25});
+  }
+  return b;
+}
+
+/// Overwrites the big-endian int32 at byte `at` of an encoded message.
+std::string with_be32(std::string data, std::size_t at, std::uint32_t v) {
+  for (int k = 0; k < 4; ++k) data[at + k] = static_cast<char>((v >> (8 * (3 - k))) & 0xFF);
+  return data;
+}
+
+constexpr std::size_t kBatchCount = 8 + 8;  // fingerprint, batch_seq
+
+bool has_problem(const LcmLog& log, const std::string& text) {
+  for (const auto& p : log.problems)
+    if (p.what.find(text) != std::string::npos) return true;
+  return false;
+}
+
+TEST(LcmLogDamage, AHugeBatchCountInATinyEventIsSkippedWithoutAllocatingIt) {
+  // Under an address-space limit of 8 GiB, believing 0x7fffffff frames (16 GiB per array)
+  // throws bad_alloc. Sanitizers reserve terabytes of shadow memory, so there the limit is
+  // left off and the test checks only that the event is skipped.
+  const std::string bad = with_be32(encoded(batch(2, 1)), kBatchCount, 0x7fffffffu);
+  ASSERT_LT(bad.size(), 200u);
+  const std::string log_bytes = event(0, "HYBRIDSIM_FRAMES", encoded(batch(0, 2))) + event(1, "HYBRIDSIM_FRAMES", bad) +
+                                event(2, "HYBRIDSIM_FRAMES", encoded(batch(3, 2)));
+  rlimit old{};
+  getrlimit(RLIMIT_AS, &old);
+  rlimit tight = old;
+  tight.rlim_cur = std::min<rlim_t>(old.rlim_max, rlim_t{8} << 30);  // far below 7.7 GB of frames
+#if !defined(__SANITIZE_ADDRESS__) && !defined(__SANITIZE_THREAD__)
+  setrlimit(RLIMIT_AS, &tight);
+#endif
+  LcmLog log;
+  bool threw = false;
+  try {
+    log = parse_lcm_log(log_bytes, "damaged.lcmlog");
+  } catch (...) {
+    threw = true;
+  }
+  setrlimit(RLIMIT_AS, &old);
+  ASSERT_FALSE(threw);
+  EXPECT_TRUE(has_problem(log, "event 1 on HYBRIDSIM_FRAMES does not decode as hybridsim.frame_batch_t")) << log.problems.size();
+  EXPECT_EQ(log.frames.size(), 4u);  // the events around it are kept
+  EXPECT_EQ(log.missing, 1);         // seq 2 was in the damaged event
+}
+
+TEST(LcmLogDamage, ANegativeBatchCountSkipsThatEventAndTheAnalysisGoesOn) {
+  const std::string bad = with_be32(encoded(batch(2, 1)), kBatchCount, 0xfffffff0u);
+  const std::string log_bytes = event(0, "HYBRIDSIM_FRAMES", encoded(batch(0, 2))) + event(1, "HYBRIDSIM_FRAMES", bad);
+  LcmLog log;
+  ASSERT_NO_THROW(log = parse_lcm_log(log_bytes, "negative.lcmlog"));
+  EXPECT_TRUE(has_problem(log, "event 1 on HYBRIDSIM_FRAMES does not decode"));
+  EXPECT_EQ(log.frames.size(), 2u);
+  EXPECT_NO_THROW(analyze_lcm_log(log));
+}
+
+TEST(LcmLogDamage, ANegativeArraySizeInAFrameIsSkipped) {
+  std::string bad = encoded(frame(1));
+  const std::size_t nstates_at = 8 + 6 * 8 + 2;
+  bad[nstates_at] = '\xff';  // nstates = -1 (0xff01)
+  const std::string log_bytes = event(0, "HYBRIDSIM_FRAME", encoded(frame(0))) + event(1, "HYBRIDSIM_FRAME", bad) +
+                                event(2, "HYBRIDSIM_FRAME", encoded(frame(2)));
+  LcmLog log;
+  ASSERT_NO_THROW(log = parse_lcm_log(log_bytes, "frame.lcmlog"));
+  EXPECT_TRUE(has_problem(log, "event 1 on HYBRIDSIM_FRAME does not decode as hybridsim.frame_t"));
+  EXPECT_EQ(log.frames.size(), 2u);
+}
+
+TEST(LcmLogDamage, ACorruptSequenceNumberIsSkippedNotCountedAsBillionsMissing) {
+  std::string log_bytes;
+  for (int i = 0; i < 5; ++i) {
+    frame_t f = frame(i);
+    if (i == 2) f.seq = INT64_MIN + 17;  // the kind of value a flipped high byte gives
+    if (i == 3) f.seq = INT64_MAX;       // and its positive twin: more than the frame index
+    log_bytes += event(i, "HYBRIDSIM_FRAME", encoded(f));
+  }
+  const LcmLog log = parse_lcm_log(log_bytes, "seq.lcmlog");
+  EXPECT_TRUE(has_problem(log, "2 frames with impossible numbering (the first: seq -9223372036854775791, frame 2"))
+      << (log.problems.empty() ? "" : log.problems.back().what);
+  EXPECT_EQ(log.frames.size(), 3u);
+  EXPECT_EQ(log.missing, 2);  // seq 2 and 3: a gap of two, not a negative or astronomical count
+  ASSERT_EQ(log.gaps.size(), 1u);
+  EXPECT_EQ(log.gaps[0].after_seq, 1);
+}
+
+TEST(LcmLogDamage, ALengthPastTheEndOfTheFileIsReportedAsTruncated) {
+  std::string e = event(0, "HYBRIDSIM_FRAME", encoded(frame(0)));
+  e = e.substr(0, e.size() - 10);
+  const LcmLog log = parse_lcm_log(e, "cut.lcmlog");
+  EXPECT_TRUE(has_problem(log, "event 0 is truncated"));
+  EXPECT_EQ(log.frames.size(), 0u);
+}
+
+}  // namespace
