@@ -13,6 +13,7 @@
 
 #include "hybridsim/frame_batch_t.hpp"
 #include "hybridsim/frame_t.hpp"
+#include "hybridsim/run_t.hpp"
 #include "hybridsim/telemetry/lcm_log.hpp"
 
 namespace {
@@ -167,6 +168,69 @@ TEST(LcmLogDamage, ALengthPastTheEndOfTheFileIsReportedAsTruncated) {
   const LcmLog log = parse_lcm_log(e, "cut.lcmlog");
   EXPECT_TRUE(has_problem(log, "event 0 is truncated"));
   EXPECT_EQ(log.frames.size(), 0u);
+}
+
+run_t end_run(const std::string& summary_json) {
+  run_t r{};
+  r.status = "end";
+  r.clock = "realtime";
+  r.loop = "builtin";
+  r.frame_s = 0.01;
+  r.a = 6.283185307179586;
+  r.zeta = 0.2;
+  r.frames_total = r.frames_done = 4;
+  r.completed = true;
+  r.publish_every = 1;
+  r.batch = 1;
+  r.config_json = R"({"adc_range": "ten volts"})";  // not a number: left out, not thrown
+  r.summary_json = summary_json;
+  return r;
+}
+
+TEST(LcmLogDamage, FramesWithoutAChannelAreNotMeasuredAndOddSummaryFieldsAreIgnored) {
+  std::string log_bytes;
+  for (int i = 0; i < 4; ++i) {
+    frame_t f = frame(i);
+    f.nchannels = 0;
+    f.raw.clear(), f.adc.clear(), f.updated.clear();
+    log_bytes += event(i, "HYBRIDSIM_FRAME", encoded(f));
+  }
+  // A startup grace of 1e300 and a frames_offered that is a string: neither may be converted.
+  log_bytes += event(4, "HYBRIDSIM_RUN",
+                     encoded(end_run(R"({"timing": {"startup_grace": 1e300}, "lcm": {"frames_offered": "4"}})")));
+  const LcmLog log = parse_lcm_log(log_bytes, "nochannel.lcmlog");
+  ASSERT_EQ(log.frames.size(), 4u);
+  LogAnalysis a;
+  ASSERT_NO_THROW(a = analyze_lcm_log(log));
+  EXPECT_TRUE(a.json["measured"].is_null());
+  EXPECT_EQ(a.json["measured_note"], "the frames have no ADC channel (channel 0's raw value is what is measured)");
+  EXPECT_EQ(a.json["timing"]["startup_grace"], 0);
+}
+
+TEST(LcmLogDamage, ARunMessageWithAZeroStringLengthIsSkipped) {
+  // Found by fuzz_lcm_log: LCM's decoder assigns (length - 1) characters, so a length of 0
+  // threw basic_string::_M_replace out of the whole analysis.
+  std::string run = encoded(end_run("{}"));
+  const std::size_t status_len = 8 + 8 + 8;  // fingerprint, seq, wall_time_ns
+  run = with_be32(run, status_len, 0);
+  const std::string log_bytes = event(0, "HYBRIDSIM_FRAME", encoded(frame(0))) + event(1, "HYBRIDSIM_RUN", run) +
+                                event(2, "HYBRIDSIM_FRAME", encoded(frame(1)));
+  LcmLog log;
+  ASSERT_NO_THROW(log = parse_lcm_log(log_bytes, "run.lcmlog"));
+  EXPECT_TRUE(has_problem(log, "event 1 on HYBRIDSIM_RUN does not decode as hybridsim.run_t"));
+  EXPECT_FALSE(log.last_run.has_value());
+  EXPECT_EQ(log.frames.size(), 2u);
+}
+
+TEST(LcmLogDamage, FramesPastTheEndMessagesCountAreLeftOut) {
+  std::string log_bytes;
+  for (int i = 0; i < 6; ++i) log_bytes += event(i, "HYBRIDSIM_FRAME", encoded(frame(i)));
+  log_bytes += event(6, "HYBRIDSIM_RUN", encoded(end_run(R"({"lcm": {"frames_offered": 4}})")));
+  const LcmLog log = parse_lcm_log(log_bytes, "past.lcmlog");
+  EXPECT_EQ(log.frames.size(), 4u);
+  EXPECT_EQ(log.missing, 0);
+  EXPECT_TRUE(has_problem(log, "2 frames with impossible numbering (the first: seq 4, frame 4; a sequence number is at "
+                               "least 0, at most the frame index, below the 4 frames offered), skipped"));
 }
 
 }  // namespace

@@ -98,6 +98,20 @@ TEST(LoopFile, BadFilesNameTheKeyAndProblem) {
   expect_rejected(R"({"states": [{"name": "x", "initial": "one"}], "A": [[0]]})", "states[0].initial");
 }
 
+TEST(LoopFile, ANumberTooLargeForADoubleIsAMessageNotAnException) {
+  // Found by fuzz_loop_file: nlohmann throws out_of_range (not parse_error) for 6e6666,
+  // which escaped as "terminate called after throwing ...".
+  expect_rejected(R"({"states": [{"name": "x", "initial": 6e6666}]})",
+                  "bad-loop.json: malformed JSON (number overflow parsing '6e6666')");
+}
+
+TEST(LoopFile, ANameThatIsNotAStringIsRejectedNamingTheKey) {
+  // Was nlohmann's raw "[json.exception.type_error.302] type must be string, but is null".
+  for (const char* name : {"null", "3", "\"\"", "[\"a\"]"})
+    expect_rejected(std::string(R"({"name": )") + name + R"(, "states": [{"name": "x"}], "A": [[0]]})",
+                    "bad-loop.json: name: expected a non-empty string");
+}
+
 TEST(NonlinearRhs, LinearRhsThroughTheCallbackMatchesThePatch) {
   LoopSpec s = make_builtin_loop({});
   s.timing.frame_s = 0.01;

@@ -541,3 +541,14 @@ TEST_F(TableIoTest, JsonAcceptsIntegersAndDescription) {
 
 }  // namespace
 }  // namespace hybridsim
+
+TEST(TableIoText, AJsonNumberTooLargeForADoubleNamesTheFile) {
+  // Found by fuzz_table_json: nlohmann throws out_of_range for 1e999 (not parse_error),
+  // which escaped without a file name, or terminated the process.
+  try {
+    hybridsim::table_from_text(R"({"inputs": ["x"], "breakpoints": [[0, 1e999]], "values": [0, 1]})", "big.json");
+    ADD_FAILURE() << "accepted 1e999";
+  } catch (const hybridsim::InputError& e) {
+    EXPECT_STREQ(e.what(), "big.json: invalid JSON: number overflow parsing '1e999'");
+  }
+}

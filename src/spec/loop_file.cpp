@@ -56,7 +56,11 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
   const Ctx c{origin};
   if (!j.is_object()) c.fail("top level", "expected an object");
   LoopSpec out = spec;
-  out.name = j.value("name", std::filesystem::path(origin).stem().string());
+  out.name = std::filesystem::path(origin).stem().string();
+  if (const auto it = j.find("name"); it != j.end()) {
+    if (!it->is_string() || it->get_ref<const std::string&>().empty()) c.fail("name", "expected a non-empty string");
+    out.name = it->get<std::string>();
+  }
   out.a = out.zeta = std::numeric_limits<double>::quiet_NaN();
 
   const json& states = member(c, j, "states", "top level");
@@ -154,7 +158,10 @@ void loop_from_text(const std::string& text, const std::string& path, const std:
   } catch (const json::parse_error& e) {
     const std::size_t pos = std::min<std::size_t>(e.byte, text.size());
     const long line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(pos ? pos - 1 : 0), '\n');
-    throw InputError(path + ":" + std::to_string(line) + ": malformed JSON (" + e.what() + ")");
+    throw InputError(path + ":" + std::to_string(line) + ": malformed JSON (" + json_reason(e.what()) + ")");
+  } catch (const json::out_of_range& e) {
+    // A number too large for a double ("1e999") is reported so, not as a parse error.
+    throw InputError(path + ": malformed JSON (" + json_reason(e.what()) + ")");
   }
   loop_from_json(j, path, base_dir, spec);
 }

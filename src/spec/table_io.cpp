@@ -472,17 +472,20 @@ bool is_json_path(const std::string& path) {
 }
 
 /// One-line reason from a nlohmann parse error ("syntax error while parsing ...").
-std::string parse_reason(const json::parse_error& e) {
-  std::string what = e.what();
-  const auto colon = what.find(": ");
-  if (what.rfind("[json.exception.", 0) == 0 && colon != std::string::npos)
+std::string parse_reason(const json::parse_error& e) { return json_reason(e.what()); }
+
+}  // namespace
+
+std::string json_reason(std::string what) {
+  if (const auto tag = what.find("] "); what.rfind("[json.exception.", 0) == 0 && tag != std::string::npos)
+    what = what.substr(tag + 2);
+  // A parse error's position ("parse error at line 4, column 2: ") is given by the caller.
+  if (const auto colon = what.find(": "); what.rfind("parse error", 0) == 0 && colon != std::string::npos)
     what = what.substr(colon + 2);
   for (char& c : what)
     if (c == '\n' || c == '\r') c = ' ';
   return what;
 }
-
-}  // namespace
 
 FunctionTable table_from_csv(const std::string& text, const std::string& origin) {
   return CsvParser(text, origin).parse();
@@ -503,6 +506,9 @@ FunctionTable table_from_text(const std::string& text, const std::string& path) 
   json j;
   try {
     j = json::parse(text);
+  } catch (const json::out_of_range& e) {
+    // A number too large for a double ("1e999") is reported so, not as a parse error.
+    throw InputError(path + ": invalid JSON: " + json_reason(e.what()));
   } catch (const json::parse_error& e) {
     // e.byte counts the bytes read, the offending one included; at the end of the
     // input, report the line of the last non-blank character.

@@ -20,9 +20,19 @@ std::pair<double, std::string> split(const std::string& text, const std::string&
   const char* b = t.data();
   const char* e = t.data() + t.size();
   auto r = std::from_chars(b, e, v);
+  if (r.ec == std::errc::result_out_of_range)
+    throw InputError(flag + ": '" + text + "' is out of range (a number's magnitude must be within about 1e-308 to 1e308)");
   if (r.ec != std::errc() || r.ptr == b) throw InputError(flag + ": '" + text + "' is not a number with a unit");
   if (!std::isfinite(v)) throw InputError(flag + ": '" + text + "' is not finite");
   return {v, trim_blanks(std::string(r.ptr, e))};
+}
+
+/// v * scale, refused when the unit's scale takes a finite value past the largest double
+/// ("1e308min" is not infinity).
+double scaled(double v, double scale, const std::string& text, const std::string& flag) {
+  const double r = v * scale;
+  if (!std::isfinite(r)) throw InputError(flag + ": '" + text + "' is too large (overflows a double in its unit)");
+  return r;
 }
 
 }  // namespace
@@ -40,7 +50,7 @@ double parse_duration(const std::string& text, const std::string& flag, bool all
   static const std::vector<std::pair<std::string, double>> units = {
       {"", 1.0}, {"s", 1.0}, {"ms", 1e-3}, {"us", 1e-6}, {"\xC2\xB5s", 1e-6}, {"ns", 1e-9}, {"min", 60.0}};
   for (const auto& [name, scale] : units)
-    if (unit == name) return v * scale;
+    if (unit == name) return scaled(v, scale, text, flag);
   throw InputError(flag + ": unknown unit '" + unit + "' in '" + text + "' (use s, ms, us, ns or min)");
 }
 
@@ -51,7 +61,7 @@ double parse_frequency(const std::string& text, const std::string& flag) {
       {"Hz", two_pi}, {"hz", two_pi}, {"kHz", two_pi * 1e3}, {"rad/s", 1.0}};
   if (unit.empty()) throw InputError(flag + ": '" + text + "' needs a unit: Hz, kHz or rad/s");
   for (const auto& [name, scale] : units)
-    if (unit == name) return v * scale;
+    if (unit == name) return scaled(v, scale, text, flag);
   throw InputError(flag + ": unknown unit '" + unit + "' in '" + text + "' (use Hz, kHz or rad/s)");
 }
 

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <map>
 #include <numeric>
+#include <stdexcept>
 
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/input_file.hpp"
@@ -58,6 +59,18 @@ bool batch_fits(const unsigned char* d, std::size_t len) {
   // Per frame: 6 eight-byte scalars, 2 booleans, the value rows. At most 2^31 * 2^22: no overflow.
   const std::uint64_t per = 6 * 8 + 2 + 8 * (std::uint64_t(ns) + 3 * std::uint64_t(nc) + 2 * std::uint64_t(nf));
   return head + std::uint64_t(count) * per <= len;
+}
+
+/// Decodes `m` from the event's data; false when it does not decode. A string's length of
+/// 0 or less makes LCM's decoder throw length_error (bounded by the event's bytes, so it
+/// allocates nothing large): that is damage too, not a reason to stop the analysis.
+template <class M>
+bool decode(M& m, const unsigned char* data, std::uint32_t len) {
+  try {
+    return m.decode(data, 0, static_cast<int>(len)) >= 0;
+  } catch (const std::length_error&) {
+    return false;
+  }
 }
 
 /// A frame's numbering is possible: a sequence number counts published frames, so
@@ -171,7 +184,7 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
     };
     if (channel == ch.frame) {
       frame_t m;
-      if (!frame_fits(data, dlen) || m.decode(data, 0, static_cast<int>(dlen)) < 0) {
+      if (!frame_fits(data, dlen) || !decode(m, data, dlen)) {
         undecodable("frame_t");
         continue;
       }
@@ -182,7 +195,7 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
                 parts);
     } else if (channel == ch.frames) {
       frame_batch_t m;
-      if (!batch_fits(data, dlen) || m.decode(data, 0, static_cast<int>(dlen)) < 0) {
+      if (!batch_fits(data, dlen) || !decode(m, data, dlen)) {
         undecodable("frame_batch_t");
         continue;
       }
@@ -196,7 +209,7 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
       }
     } else if (channel == ch.run) {
       run_t m;
-      if (m.decode(data, 0, static_cast<int>(dlen)) < 0) {
+      if (!decode(m, data, dlen)) {
         undecodable("run_t");
         continue;
       }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 
@@ -34,7 +35,9 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
               {"events", log.events},
               {"frame_messages", log.frame_messages},
               {"other_events", log.other_events},
-              {"run_messages", log.last_run ? nlohmann::json(log.last_run->seq + 1) : nlohmann::json(0)},
+              {"run_messages", !log.last_run ? nlohmann::json(0)
+                               : log.last_run->seq >= 0 && log.last_run->seq < INT64_MAX ? nlohmann::json(log.last_run->seq + 1)
+                                                                                         : nlohmann::json()},
               {"end_message", log.last_run && log.last_run->status == "end"},
               {"frames", F.size()},
               {"first_frame", F.size() ? nlohmann::json(F.frame.front()) : nlohmann::json()},
@@ -66,7 +69,8 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
   const nlohmann::json live_timing = summary.is_object() && summary.contains("timing") ? summary["timing"] : nlohmann::json();
   if (run && log.clock == Clock::Realtime) {
     std::int64_t grace = 0;
-    if (live_timing.is_object() && live_timing.contains("startup_grace") && live_timing["startup_grace"].is_number())
+    // An integer only: a recorded 1e300 would overflow the conversion.
+    if (live_timing.is_object() && live_timing.contains("startup_grace") && live_timing["startup_grace"].is_number_integer())
       grace = live_timing["startup_grace"].get<std::int64_t>();
     auto wake = std::make_unique<LatencyHistogram>(), comp = std::make_unique<LatencyHistogram>();
     std::int64_t overruns = 0, slips = 0, counted = 0;
@@ -109,6 +113,9 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
   } else if (F.size() == 0) {
     j["measured"] = nullptr;
     j["measured_note"] = "no frames in the log";
+  } else if (F.nchannels == 0) {
+    j["measured"] = nullptr;
+    j["measured_note"] = "the frames have no ADC channel (channel 0's raw value is what is measured)";
   } else {
     std::size_t best = 0, best_len = 0;
     for (std::size_t i = 0; i < F.size();) {
@@ -120,7 +127,9 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
     const int every = std::max(1, run->publish_every);
     std::vector<double> y(best_len);
     std::int64_t left_range = -1;
-    const double range = j["config"].is_object() ? j["config"].value("adc_range", kNaN) : kNaN;
+    const double range = j["config"].is_object() && j["config"].contains("adc_range") && j["config"]["adc_range"].is_number()
+                             ? j["config"]["adc_range"].get<double>()
+                             : kNaN;
     for (std::size_t i = 0; i < best_len; ++i) {
       y[i] = F.raw(best + i, 0);
       if (left_range < 0 && std::isfinite(range))
@@ -134,13 +143,16 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
     out.segment_frames = static_cast<std::int64_t>(best_len);
     const bool has_end = run->status == "end";
     const std::int64_t frames_done = run->frames_done;
-    const std::int64_t expected = (frames_done + every - 1) / every;
+    const std::int64_t expected = frames_done / every + (frames_done % every > 0 ? 1 : 0);  // rounded up, no overflow
     out.measured_whole = has_end && F.frame[best] == 0 && static_cast<std::int64_t>(best_len) == expected;
     Measurement m = measure(y, run->frame_s * every, run->a, run->zeta);
     // As the live run does (run_command): a run that stopped early is divergent, and the
     // frame its channels left the ADC range is reported.
     const bool completed = has_end ? run->completed : true;
-    if (m.diverged_frame >= 0) m.diverged_frame = F.frame[best] + m.diverged_frame * every;
+    // Recorded frame indices may be anything up to INT64_MAX: an overflowing one is not known.
+    if (m.diverged_frame >= 0 && (__builtin_mul_overflow(m.diverged_frame, std::int64_t{every}, &m.diverged_frame) ||
+                                  __builtin_add_overflow(m.diverged_frame, F.frame[best], &m.diverged_frame)))
+      m.diverged_frame = -1;
     if (m.diverged_frame < 0 && (m.divergent || !completed)) m.diverged_frame = left_range;
     if (!completed) m.divergent = true;
     out.measured = m;

@@ -24,4 +24,8 @@ FunctionTable table_from_json(const nlohmann::json& j, const std::string& origin
 /// Parses CSV table text; `origin` is the file name used in messages.
 FunctionTable table_from_csv(const std::string& text, const std::string& origin);
 
+/// A JSON library error's text on one line, without its "[json.exception...] " tag
+/// ("syntax error while parsing value ...", "number overflow parsing '1e999'").
+std::string json_reason(std::string what);
+
 }  // namespace hybridsim
