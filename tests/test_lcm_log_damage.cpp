@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "hybridsim/frame_batch_t.hpp"
@@ -209,17 +210,26 @@ TEST(LcmLogDamage, FramesWithoutAChannelAreNotMeasuredAndOddSummaryFieldsAreIgno
 
 TEST(LcmLogDamage, ARunMessageWithAZeroStringLengthIsSkipped) {
   // Found by fuzz_lcm_log: LCM's decoder assigns (length - 1) characters, so a length of 0
-  // threw basic_string::_M_replace out of the whole analysis.
-  std::string run = encoded(end_run("{}"));
+  // threw basic_string::_M_replace out of the whole analysis, and INT_MIN overflowed the
+  // subtraction (UBSan). The last string (summary_json) is checked too.
+  const std::string good = encoded(end_run("{}"));
   const std::size_t status_len = 8 + 8 + 8;  // fingerprint, seq, wall_time_ns
-  run = with_be32(run, status_len, 0);
-  const std::string log_bytes = event(0, "HYBRIDSIM_FRAME", encoded(frame(0))) + event(1, "HYBRIDSIM_RUN", run) +
-                                event(2, "HYBRIDSIM_FRAME", encoded(frame(1)));
-  LcmLog log;
-  ASSERT_NO_THROW(log = parse_lcm_log(log_bytes, "run.lcmlog"));
-  EXPECT_TRUE(has_problem(log, "event 1 on HYBRIDSIM_RUN does not decode as hybridsim.run_t"));
-  EXPECT_FALSE(log.last_run.has_value());
-  EXPECT_EQ(log.frames.size(), 2u);
+  const std::size_t summary_len = good.size() - 4 - 3;  // its length, then "{}" and the NUL
+  for (const auto& [at, value] : {std::pair{status_len, 0u}, std::pair{status_len, 0x80000000u},
+                                  std::pair{summary_len, 0x80000000u}, std::pair{summary_len, 4u}}) {
+    const std::string log_bytes = event(0, "HYBRIDSIM_FRAME", encoded(frame(0))) +
+                                  event(1, "HYBRIDSIM_RUN", with_be32(good, at, value)) +
+                                  event(2, "HYBRIDSIM_FRAME", encoded(frame(1)));
+    LcmLog log;
+    ASSERT_NO_THROW(log = parse_lcm_log(log_bytes, "run.lcmlog"));
+    EXPECT_TRUE(has_problem(log, "event 1 on HYBRIDSIM_RUN does not decode as hybridsim.run_t")) << at << " " << value;
+    EXPECT_FALSE(log.last_run.has_value());
+    EXPECT_EQ(log.frames.size(), 2u);
+  }
+  // The same message whole decodes.
+  const LcmLog whole = parse_lcm_log(event(0, "HYBRIDSIM_RUN", good), "run.lcmlog");
+  ASSERT_TRUE(whole.last_run.has_value());
+  EXPECT_EQ(whole.last_run->summary_json, "{}");
 }
 
 TEST(LcmLogDamage, FramesPastTheEndMessagesCountAreLeftOut) {

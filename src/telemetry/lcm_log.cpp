@@ -61,9 +61,28 @@ bool batch_fits(const unsigned char* d, std::size_t len) {
   return head + std::uint64_t(count) * per <= len;
 }
 
-/// Decodes `m` from the event's data; false when it does not decode. A string's length of
-/// 0 or less makes LCM's decoder throw length_error (bounded by the event's bytes, so it
-/// allocates nothing large): that is damage too, not a reason to stop the analysis.
+/// Whether a run_t of `len` bytes holds its five strings, each a 32-bit length (its NUL
+/// included) and that many bytes. LCM's decoder computes length - 1 in int (INT_MIN
+/// overflows) and assigns that many characters (0 throws length_error). The layout is
+/// lcm/run_t.lcm's; a valid message that stopped fitting would fail the LcmAnalyze tests.
+bool run_fits(const unsigned char* d, std::size_t len) {
+  std::size_t pos = kFingerprint + 8 + 8;  // seq, wall_time_ns
+  auto string_fits = [&] {
+    if (len < pos + 4) return false;
+    const auto n = static_cast<std::int32_t>(be32(d + pos));
+    pos += 4;
+    if (n < 1 || static_cast<std::size_t>(n) > len - pos) return false;
+    pos += static_cast<std::size_t>(n);
+    return true;
+  };
+  if (!string_fits() || !string_fits() || !string_fits()) return false;  // status, loop, clock
+  pos += 3 * 8 + 2 * 8 + 1 + 2 * 4 + 4 * 8 + 1 + 4 * 8 + 6 * 8 + 8;       // frame_s .. overruns
+  return string_fits() && string_fits();                                    // config_json, summary_json
+}
+
+/// Decodes `m` from the event's data; false when it does not decode. The sizes were
+/// checked first (*_fits); a length_error from the decoder would still be damage, not a
+/// reason to stop the analysis.
 template <class M>
 bool decode(M& m, const unsigned char* data, std::uint32_t len) {
   try {
@@ -209,7 +228,7 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
       }
     } else if (channel == ch.run) {
       run_t m;
-      if (!decode(m, data, dlen)) {
+      if (!run_fits(data, dlen) || !decode(m, data, dlen)) {
         undecodable("run_t");
         continue;
       }
