@@ -163,6 +163,18 @@ TEST(LcmLogDamage, ACorruptSequenceNumberIsSkippedNotCountedAsBillionsMissing) {
   EXPECT_EQ(log.gaps[0].after_seq, 1);
 }
 
+TEST(LcmLogDamage, ALogWhoseOnlyFrameIsDamagedHasNoFrames) {
+  // Found by fuzz_lcm_log: with every frame left out, the layout was taken from a frame
+  // that was not there (an index past the end, UBSan).
+  frame_t f = frame(0);
+  f.seq = -5;
+  const LcmLog log = parse_lcm_log(event(0, "HYBRIDSIM_FRAME", encoded(f)), "one.lcmlog");
+  EXPECT_EQ(log.frames.size(), 0u);
+  EXPECT_EQ(log.frames.width(), 0u);
+  EXPECT_TRUE(has_problem(log, "1 frame with impossible numbering (the first: seq -5, frame 0"));
+  EXPECT_NO_THROW(analyze_lcm_log(log));
+}
+
 TEST(LcmLogDamage, ALengthPastTheEndOfTheFileIsReportedAsTruncated) {
   std::string e = event(0, "HYBRIDSIM_FRAME", encoded(frame(0)));
   e = e.substr(0, e.size() - 10);

@@ -265,7 +265,7 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
   // Order by sequence number, drop duplicates, check the shape and the gaps.
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return raw[a].seq < raw[b].seq; });
   auto& F = log.frames;
-  if (!raw.empty()) {
+  if (!order.empty()) {  // raw may hold only damaged frames
     static_cast<FrameLayout&>(F) = raw[order[0]].layout;
   }
   const std::size_t w = F.width();
