@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/input_file.hpp"
 #include "hybridsim/spec/table_io.hpp"
 
 namespace hybridsim {
@@ -55,7 +56,11 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
   const Ctx c{origin};
   if (!j.is_object()) c.fail("top level", "expected an object");
   LoopSpec out = spec;
-  out.name = j.value("name", std::filesystem::path(origin).stem().string());
+  out.name = std::filesystem::path(origin).stem().string();
+  if (const auto it = j.find("name"); it != j.end()) {
+    if (!it->is_string() || it->get_ref<const std::string&>().empty()) c.fail("name", "expected a non-empty string");
+    out.name = it->get<std::string>();
+  }
   out.a = out.zeta = std::numeric_limits<double>::quiet_NaN();
 
   const json& states = member(c, j, "states", "top level");
@@ -141,11 +146,11 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
 }
 
 void load_loop_file(const std::string& path, LoopSpec& spec) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path + ": cannot open loop file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  loop_from_text(read_input_file(path, "loop file", InputCaps::kLoopFile), path, dir.empty() ? "." : dir, spec);
+}
+
+void loop_from_text(const std::string& text, const std::string& path, const std::string& base_dir, LoopSpec& spec) {
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(path + ": empty loop file");
   json j;
   try {
@@ -153,10 +158,12 @@ void load_loop_file(const std::string& path, LoopSpec& spec) {
   } catch (const json::parse_error& e) {
     const std::size_t pos = std::min<std::size_t>(e.byte, text.size());
     const long line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(pos ? pos - 1 : 0), '\n');
-    throw InputError(path + ":" + std::to_string(line) + ": malformed JSON (" + e.what() + ")");
+    throw InputError(path + ":" + std::to_string(line) + ": malformed JSON (" + json_reason(e.what()) + ")");
+  } catch (const json::out_of_range& e) {
+    // A number too large for a double ("1e999") is reported so, not as a parse error.
+    throw InputError(path + ": malformed JSON (" + json_reason(e.what()) + ")");
   }
-  const std::string dir = std::filesystem::path(path).parent_path().string();
-  loop_from_json(j, path, dir.empty() ? "." : dir, spec);
+  loop_from_json(j, path, base_dir, spec);
 }
 
 }  // namespace hybridsim

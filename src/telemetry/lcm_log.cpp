@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/input_file.hpp"
 #include "hybridsim/frame_batch_t.hpp"
 #include "hybridsim/frame_t.hpp"
 #include "hybridsim/realtime/timing_stats.hpp"
@@ -30,6 +31,88 @@ std::uint32_t be32(const unsigned char* p) {
   return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | p[3];
 }
 
+std::int16_t be16(const unsigned char* p) { return static_cast<std::int16_t>((std::uint16_t{p[0]} << 8) | p[1]); }
+
+// LCM's generated decoders resize every array to the size the message claims before
+// reading it: a negative size throws, a huge one allocates gigabytes for a 100-byte
+// event. So the sizes are read first and checked against the bytes the event has.
+constexpr std::size_t kFingerprint = 8;
+
+/// Whether a frame_t of `len` bytes holds the arrays its sizes promise.
+bool frame_fits(const unsigned char* d, std::size_t len) {
+  std::size_t pos = kFingerprint + 6 * 8 + 2;  // seq .. compute_us, overrun, computed
+  for (const std::size_t arrays : {1, 3, 2}) {  // state; raw, adc, updated; function_value, dac
+    if (len < pos + 2) return false;
+    const std::int16_t size = be16(d + pos);
+    if (size < 0) return false;
+    pos += 2 + arrays * 8 * static_cast<std::size_t>(size);
+  }
+  return pos <= len;
+}
+
+/// Whether a frame_batch_t of `len` bytes holds the arrays its count and sizes promise.
+bool batch_fits(const unsigned char* d, std::size_t len) {
+  const std::size_t head = kFingerprint + 8 + 4 + 3 * 2;  // batch_seq, count, nstates, nchannels, nfunctions
+  if (len < head) return false;
+  const auto count = static_cast<std::int32_t>(be32(d + kFingerprint + 8));
+  const std::int16_t ns = be16(d + kFingerprint + 12), nc = be16(d + kFingerprint + 14), nf = be16(d + kFingerprint + 16);
+  if (count < 0 || ns < 0 || nc < 0 || nf < 0) return false;
+  // Per frame: 6 eight-byte scalars, 2 booleans, the value rows. At most 2^31 * 2^22: no overflow.
+  const std::uint64_t per = 6 * 8 + 2 + 8 * (std::uint64_t(ns) + 3 * std::uint64_t(nc) + 2 * std::uint64_t(nf));
+  return head + std::uint64_t(count) * per <= len;
+}
+
+/// Whether a run_t of `len` bytes holds its five strings, each a 32-bit length (its NUL
+/// included) and that many bytes. LCM's decoder computes length - 1 in int (INT_MIN
+/// overflows) and assigns that many characters (0 throws length_error). The layout is
+/// lcm/run_t.lcm's; a valid message that stopped fitting would fail the LcmAnalyze tests.
+bool run_fits(const unsigned char* d, std::size_t len) {
+  std::size_t pos = kFingerprint + 8 + 8;  // seq, wall_time_ns
+  auto string_fits = [&] {
+    if (len < pos + 4) return false;
+    const auto n = static_cast<std::int32_t>(be32(d + pos));
+    pos += 4;
+    if (n < 1 || static_cast<std::size_t>(n) > len - pos) return false;
+    pos += static_cast<std::size_t>(n);
+    return true;
+  };
+  if (!string_fits() || !string_fits() || !string_fits()) return false;  // status, loop, clock
+  pos += 3 * 8 + 2 * 8 + 1 + 2 * 4 + 4 * 8 + 1 + 4 * 8 + 6 * 8 + 8;       // frame_s .. overruns
+  return string_fits() && string_fits();                                    // config_json, summary_json
+}
+
+/// Decodes `m` from the event's data; false when it does not decode. The sizes were
+/// checked first (*_fits); a length_error from the decoder would still be damage, not a
+/// reason to stop the analysis.
+template <class M>
+bool decode(M& m, const unsigned char* data, std::uint32_t len) {
+  try {
+    return m.decode(data, 0, static_cast<int>(len)) >= 0;
+  } catch (const std::length_error&) {
+    return false;
+  } catch (const std::bad_alloc&) {
+    return false;
+  }
+}
+
+/// A frame's numbering is possible: a sequence number counts published frames, so
+/// 0 <= seq <= frame, and below the frames offered when the end message says how many.
+bool plausible(std::int64_t seq, std::int64_t frame, std::int64_t offered) {
+  return seq >= 0 && frame >= seq && (offered < 0 || seq < offered);
+}
+
+/// frames_offered from the end message's summary JSON, -1 when it does not say.
+std::int64_t frames_offered(const std::optional<run_t>& last_run) {
+  if (!last_run || last_run->status != "end" || last_run->summary_json.empty()) return -1;
+  const auto s = nlohmann::json::parse(last_run->summary_json, nullptr, false);
+  if (!s.is_object()) return -1;
+  const auto lcm = s.find("lcm");
+  if (lcm == s.end() || !lcm->is_object()) return -1;
+  const auto v = lcm->find("frames_offered");
+  if (v == lcm->end() || !v->is_number_integer()) return -1;
+  const auto offered = v->get<std::int64_t>();
+  return offered >= 0 ? offered : -1;
+}
 
 std::string offset_text(std::uint64_t o) { return "byte " + std::to_string(o); }
 
@@ -45,13 +128,17 @@ struct RawFrame {
 }  // namespace
 
 LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
+  return parse_lcm_log(read_input_file(path, "recording", InputCaps::kRecording), path, prefix);
+}
+
+LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std::string& prefix) {
   LcmLog log;
   log.path = path;
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw InputError(path + ": " + std::strerror(errno));
-  std::vector<unsigned char> buf((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
-  log.bytes = buf.size();
-  if (buf.empty()) {
+  if (bytes.size() > InputCaps::kRecording)
+    throw InputError(path + ": recording is " + std::to_string(bytes.size()) + " bytes, over the cap for a recording");
+  const auto* buf = reinterpret_cast<const unsigned char*>(bytes.data());
+  log.bytes = bytes.size();
+  if (bytes.empty()) {
     log.problems.push_back({0, -1, "the file is empty"});
     return log;
   }
@@ -66,7 +153,7 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
     raw.push_back(r);
   };
 
-  const std::size_t n = buf.size();
+  const std::size_t n = bytes.size();
   std::size_t o = 0;
   std::int64_t index = 0;
   while (o < n) {
@@ -117,20 +204,9 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
       log.problems.push_back({at, ev, offset_text(at) + ": event " + std::to_string(ev) + " on " + channel +
                                           " does not decode as hybridsim." + type + " (corrupt or another type), skipped"});
     };
-    // A corrupt length field makes the generated decode resize a vector past max_size
-    // (std::length_error) or run out of memory: that is an undecodable event too.
-    auto decodes = [&](auto& m) {
-      try {
-        return m.decode(data, 0, static_cast<int>(dlen)) >= 0;
-      } catch (const std::length_error&) {
-        return false;
-      } catch (const std::bad_alloc&) {
-        return false;
-      }
-    };
     if (channel == ch.frame) {
       frame_t m;
-      if (!decodes(m)) {
+      if (!frame_fits(data, dlen) || !decode(m, data, dlen)) {
         undecodable("frame_t");
         continue;
       }
@@ -141,7 +217,7 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
                 parts);
     } else if (channel == ch.frames) {
       frame_batch_t m;
-      if (!decodes(m) || m.count < 0) {
+      if (!batch_fits(data, dlen) || !decode(m, data, dlen)) {
         undecodable("frame_batch_t");
         continue;
       }
@@ -155,7 +231,7 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
       }
     } else if (channel == ch.run) {
       run_t m;
-      if (!decodes(m)) {
+      if (!run_fits(data, dlen) || !decode(m, data, dlen)) {
         undecodable("run_t");
         continue;
       }
@@ -167,12 +243,32 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
     }
   }
 
+  // Frames whose numbering cannot be right are damaged: they are reported and left out,
+  // so that one corrupt sequence number cannot claim billions of missing frames.
+  const std::int64_t offered = frames_offered(log.last_run);
+  std::vector<std::size_t> order;
+  order.reserve(raw.size());
+  std::int64_t damaged = 0;
+  std::size_t first_damaged = 0;
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    if (plausible(raw[i].seq, raw[i].frame, offered)) {
+      order.push_back(i);
+    } else if (damaged++ == 0) {
+      first_damaged = i;
+    }
+  }
+  if (damaged > 0)
+    log.problems.push_back({0, -1, std::to_string(damaged) + " frame" + (damaged == 1 ? "" : "s") +
+                                       " with impossible numbering (the first: seq " + std::to_string(raw[first_damaged].seq) +
+                                       ", frame " + std::to_string(raw[first_damaged].frame) +
+                                       "; a sequence number is at least 0, at most the frame index" +
+                                       (offered >= 0 ? ", below the " + std::to_string(offered) + " frames offered" : std::string()) +
+                                       "), skipped"});
+
   // Order by sequence number, drop duplicates, check the shape and the gaps.
-  std::vector<std::size_t> order(raw.size());
-  std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return raw[a].seq < raw[b].seq; });
   auto& F = log.frames;
-  if (!raw.empty()) {
+  if (!order.empty()) {  // raw may hold only damaged frames
     static_cast<FrameLayout&>(F) = raw[order[0]].layout;
   }
   const std::size_t w = F.width();
@@ -202,15 +298,12 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
     log.missing += F.seq.front();
   }
   // Frames published at the end but not in the log: the end message knows how many were offered.
-  if (log.last_run && log.last_run->status == "end" && !log.last_run->summary_json.empty()) {
-    const auto s = nlohmann::json::parse(log.last_run->summary_json, nullptr, false);
-    if (s.is_object() && s.contains("lcm") && s["lcm"].is_object() && s["lcm"].contains("frames_offered")) {
-      const std::int64_t offered = s["lcm"]["frames_offered"].get<std::int64_t>();
-      const std::int64_t last = F.seq.empty() ? -1 : F.seq.back();
-      if (offered > last + 1) {
-        log.gaps.push_back({last, offered - last - 1, F.frame.empty() ? -1 : F.frame.back(), -1});
-        log.missing += offered - last - 1;
-      }
+  // Every kept seq is below offered, so offered - last - 1 cannot overflow.
+  if (offered >= 0) {
+    const std::int64_t last = F.seq.empty() ? -1 : F.seq.back();
+    if (offered - 1 > last) {
+      log.gaps.push_back({last, offered - last - 1, F.frame.empty() ? -1 : F.frame.back(), -1});
+      log.missing += offered - last - 1;
     }
   }
   return log;
