@@ -106,3 +106,24 @@ TEST(Cli, UserTableDrivesTheBuiltinLoop) {
 }
 
 }  // namespace
+
+namespace {
+
+// theory runs nothing: a slow loop (a = 0.01 rad/s) at aT 0.2 has a 20 s frame, longer
+// than the default 10 s run, and is still analysed; run keeps refusing it.
+TEST(Cli, TheoryAcceptsAFrameLongerThanTheDefaultRun) {
+  const auto t = run_cli("theory --a 0.01 --zeta 0.2 --aT 0.2 --json - -q");
+  ASSERT_EQ(t.code, 0) << t.err;
+  const auto j = nlohmann::json::parse(t.out);
+  EXPECT_DOUBLE_EQ(j["config"]["frame_s"].get<double>(), 20.0);
+  // Same figures as the same aT at a = 1 rad/s (the theory depends on aT only).
+  const auto u = run_cli("theory --a 1 --zeta 0.2 --aT 0.2 --json - -q");
+  ASSERT_EQ(u.code, 0) << u.err;
+  EXPECT_NEAR(j["theory"]["exact"]["zeta_hat"].get<double>(),
+              nlohmann::json::parse(u.out)["theory"]["exact"]["zeta_hat"].get<double>(), 1e-9);
+  const auto r = run_cli("run --clock virtual --no-lcm --a 0.01 --zeta 0.2 --aT 0.2 -q");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("longer than the run"), std::string::npos) << r.err;
+}
+
+}  // namespace

@@ -1,5 +1,6 @@
 #include "loop_options.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "choice.hpp"
@@ -90,7 +91,7 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
   app.add_option("--atol", o.atol, "CVODE absolute tolerance (default rtol/100)")->group(sol)->type_name(kNumber);
 }
 
-LoopSpec make_spec(const LoopOptions& o) {
+LoopSpec make_spec(const LoopOptions& o, bool runs) {
   InputSpec input;
   input.kind = o.input;
   input.amplitude = parse_number(o.amplitude, "--amplitude");
@@ -128,6 +129,9 @@ LoopSpec make_spec(const LoopOptions& o) {
                        "); give a unit, e.g. " + o.frame + "ms");
   }
   spec.timing.duration_s = parse_duration(o.duration, "--duration");
+  // Nothing is run (theory): the duration is only the spec's nominal one, and a frame
+  // longer than it (a slow loop at a large aT) is still a loop to analyse.
+  if (!runs) spec.timing.duration_s = std::max(spec.timing.duration_s, spec.timing.frame_s);
   if (!o.dac_delay.empty()) spec.timing.dac_delay_s = parse_duration(o.dac_delay, "--dac-delay");
 
   spec.update.enabled = o.update;

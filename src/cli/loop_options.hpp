@@ -34,7 +34,8 @@ struct LoopOptions {
 /// --aT, --loop excludes the built-in loop's flags, the updating flags need --update).
 void add_loop_options(CLI::App& app, LoopOptions& o);
 
-/// Builds and validates the LoopSpec; throws InputError naming the flag.
-LoopSpec make_spec(const LoopOptions& o);
+/// Builds and validates the LoopSpec; throws InputError naming the flag. runs = false
+/// (theory): the frame may exceed the duration, which nothing uses.
+LoopSpec make_spec(const LoopOptions& o, bool runs = true);
 
 }  // namespace hybridsim::cli

@@ -34,7 +34,7 @@ std::vector<double> parse_operating_point(const std::string& text, const LoopSpe
 
 int theory_command(const TheoryCommandOptions& o) {
   check_distinct_files({{"--json", o.json}}, {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
-  const LoopSpec spec = make_spec(o.loop);
+  const LoopSpec spec = make_spec(o.loop, /*runs=*/false);
   TheoryOptions topt;
   if (!o.op.empty()) topt.operating_point = parse_operating_point(o.op, spec);
   const TheoryResult t = analyse(spec, topt);
