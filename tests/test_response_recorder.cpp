@@ -166,6 +166,29 @@ TEST(RunDivergence, ExitsOneWithDivergedAtFrameAndEveryFrameWritten) {
   EXPECT_EQ(static_cast<long>(lines_of(slurp(csv)).size()), n + 2) << "header + frames 0..N";  // frames 0..N
 }
 
+TEST(RunDivergence, AGrowingFittedModeSaysSoAndThatTheRunWentOn) {
+  // Unstable (aT 0.41 past the limit at zeta 0.2), but within 30 s the response stays
+  // under the divergence bound: the run completes and the fit finds the growing mode.
+  const std::string csv = ::testing::TempDir() + "/diverging.csv";
+  const auto r = run_cli("run --clock virtual --no-lcm --integrator exact --a 1 --zeta 0.2 --aT 0.41 --duration 30s --csv " +
+                         csv + " -q");
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_EQ(r.err.find("diverged at frame"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("diverging: the fitted mode grows (sigma "), std::string::npos) << r.err;
+  const long rows = static_cast<long>(lines_of(slurp(csv)).size()) - 1;
+  EXPECT_EQ(rows, 73);  // frames 0..72: 30 s / (0.41 s)
+  EXPECT_NE(r.err.find("all " + std::to_string(rows) + " frames written"), std::string::npos) << r.err;
+  const auto at = r.err.find("first left the ADC range at frame ");
+  ASSERT_NE(at, std::string::npos) << r.err;
+  EXPECT_LT(std::stol(r.err.substr(at + 34)), rows);
+  // |z| of the fitted mode agrees with the theory's max|z| for this loop.
+  const auto jz = r.err.find("|z| ");
+  ASSERT_NE(jz, std::string::npos);
+  const auto t = run_cli("theory --a 1 --zeta 0.2 --aT 0.41 --json - -q");
+  const double theory_max = nlohmann::json::parse(t.out)["theory"]["exact"]["max_abs_root"].get<double>();
+  EXPECT_NEAR(std::stod(r.err.substr(jz + 4)), theory_max, 1e-3);
+}
+
 TEST(RunDivergence, AStableRunStillExitsZero) {
   const auto r = run_cli("run --clock virtual --no-lcm --aT 0.1 --zeta 0.2 --integrator exact --json - -q");
   EXPECT_EQ(r.code, 0) << r.err;

@@ -4,6 +4,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <vector>
 
 #include "commands.hpp"
@@ -93,8 +94,19 @@ int run_command(const RunOptions& o) {
   // divergence exits 1): the fitted mode is outside the unit circle.
   std::string diverged;
   if (r.completed && measured.divergent) {
-    const std::int64_t at = measured.diverged_frame >= 0 ? measured.diverged_frame : r.frames - 1;
-    diverged = "diverged at frame " + std::to_string(at) + ": " + measured.message;
+    if (response.diverged_at() >= 0) {
+      diverged = "diverged at frame " + std::to_string(measured.diverged_frame) + ": " + measured.message;
+    } else {
+      // No bound stopped the run: it went on to its end, and the verdict comes from the
+      // fitted growing mode, so say that and where the response first left the range.
+      std::ostringstream os;
+      os << "diverging: the fitted mode grows (sigma " << measured.sigma << " 1/s, |z| "
+         << std::exp(measured.sigma * em.spec().frame()) << ")";
+      if (response.left_adc_range_at() >= 0)
+        os << "; the response first left the ADC range at frame " << response.left_adc_range_at();
+      os << "; all " << r.frames << " frames written";
+      diverged = os.str();
+    }
   }
   auto summary = summary_json(em.spec(), r);
   if (!diverged.empty()) summary["run"]["error"] = diverged;
