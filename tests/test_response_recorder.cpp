@@ -189,6 +189,21 @@ TEST(RunDivergence, AGrowingFittedModeSaysSoAndThatTheRunWentOn) {
   EXPECT_NEAR(std::stod(r.err.substr(jz + 4)), theory_max, 1e-3);
 }
 
+TEST(RunSplitPair, AnUnresolvedSecondRealRootIsSaidNotSilentlyDropped) {
+  // Filtered derivative, D < T: the pair has split; the faster real root sits near the
+  // filter pole and the fit sees only the slower one.
+  const auto r = run_cli("run --a 91.82991942220681 --zeta 0.5697785744328171 --frame 0.006861280086903886s "
+                         "--dac-delay 0.0022496337923128195s --update --derivative filtered --tf 0.012704563914322196s "
+                         "--clock virtual --no-lcm --integrator exact --duration 2.058384026071166s --json - -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["theory"]["exact"]["real_roots"].size(), 2u);
+  if (j["measured"]["real_roots"].size() == 1)
+    EXPECT_NE(j["measured"].value("note", "").find("second real root not resolved"), std::string::npos);
+  else
+    EXPECT_EQ(j["measured"]["real_roots"].size(), 2u);
+}
+
 TEST(RunDivergence, AStableRunStillExitsZero) {
   const auto r = run_cli("run --clock virtual --no-lcm --aT 0.1 --zeta 0.2 --integrator exact --json - -q");
   EXPECT_EQ(r.code, 0) << r.err;

@@ -78,8 +78,13 @@ void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t,
       row(out, "measured", m->figures.freq_ratio, m->figures.zeta_hat, m->figures.a_hat_ratio, m->figures.zeta_std);
       row(out, "  +/- (fit)", m->freq_ratio_uncertainty, m->zeta_hat_uncertainty, nan, nan, "", " %14.2e");
     } else if (m->ok) {
+      // The fit may see only the slower root of a split pair (the faster one decays
+      // quickly, and may sit next to the filter pole): say so rather than list one.
+      const bool unresolved = m->real_roots.size() == 1 && t.split && t.real_roots.size() == 2;
       row(out, "measured", nan, m->figures.zeta_hat, nan, nan,
-          m->real_roots.size() > 1 ? "(real dominant mode: split pair, slower root)" : "(real dominant mode)");
+          m->real_roots.size() > 1 ? "(real dominant mode: split pair, slower root)"
+          : unresolved             ? "(real dominant mode; second real root not resolved by the fit)"
+                                   : "(real dominant mode)");
     } else {
       std::fprintf(out, "  %-16s %s\n", "measured", m->divergent ? "unstable: the response diverged" : m->message.c_str());
       if (m->divergent && m->diverged_frame >= 0)

@@ -111,6 +111,8 @@ int run_command(const RunOptions& o) {
   auto summary = summary_json(em.spec(), r);
   if (!diverged.empty()) summary["run"]["error"] = diverged;
   summary["measured"] = measured_json(measured);
+  if (measured.ok && !measured.oscillatory && measured.real_roots.size() == 1 && theory.split && theory.real_roots.size() == 2)
+    summary["measured"]["note"] = "second real root not resolved by the fit (the theory has two)";
   summary["theory"] = theory_json(em.spec(), theory);
   if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
   summary["lcm"] = lcm ? lcm->finish(summary, RunOutcome::of(r, measured, theory)) : nlohmann::json{{"enabled", false}};
