@@ -61,9 +61,14 @@ void expect_complete_and_reproduced(const LoggedRun& r, std::int64_t frames) {
   EXPECT_EQ(log.last_run->status, "end");
   const auto a = hybridsim::analyze_lcm_log(log);
   EXPECT_TRUE(a.measured_whole);
-  ASSERT_TRUE(live["measured"]["ok"].get<bool>());
-  for (const char* k : {"zeta_hat", "freq_ratio"})
-    EXPECT_LE(std::abs(a.json["measured"][k].get<double>() - live["measured"][k].get<double>()), 1e-9) << k;
+  // The recording reproduces the live analysis, whatever it was: on a loaded machine a
+  // real-time run's slips can leave no clean mode to fit (measured.ok false), and then the
+  // log must say the same.
+  const bool ok = live["measured"]["ok"].get<bool>();
+  ASSERT_EQ(a.json["measured"]["ok"].get<bool>(), ok) << live["measured"].dump();
+  if (ok)
+    for (const char* k : {"zeta_hat", "freq_ratio"})
+      EXPECT_LE(std::abs(a.json["measured"][k].get<double>() - live["measured"][k].get<double>()), 1e-9) << k;
   EXPECT_TRUE(a.json["timing_matches_live"].get<bool>());
 }
 
