@@ -26,5 +26,8 @@ add_test(NAME Layers.IncludesFollowTheLayerOrder
   COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/check-layers ${PROJECT_SOURCE_DIR})
 add_test(NAME Layers.CheckerRejectsAnUpwardInclude
   COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/check-layers ${CMAKE_CURRENT_SOURCE_DIR}/data/layers/breach)
+# Every C++ file is as clang-format (.clang-format) makes it; skipped without clang-format.
+add_test(NAME Format.SourcesAreClangFormatted COMMAND ${PROJECT_SOURCE_DIR}/tools/check-format)
+set_tests_properties(Format.SourcesAreClangFormatted PROPERTIES SKIP_RETURN_CODE 77)
 set_tests_properties(Layers.CheckerRejectsAnUpwardInclude PROPERTIES
   PASS_REGULAR_EXPRESSION "src/low/low.cpp:2: includes hybridsim/high/high.hpp: 'low' does not depend on 'high'")

@@ -37,7 +37,8 @@ inline CliResult run_cli(const std::string& args) {
   // LCM's default transport is UDP multicast on the host network, which tests must never
   // use: every CLI run in the tests defaults to the in-process memq:// provider instead
   // (tests that need udpm make their own network namespace).
-  const std::string cmd = "LCM_DEFAULT_URL=memq:// " + std::string(HYBRIDSIM_CLI) + " " + args + " >" + dir + "/out 2>" + dir + "/err";
+  const std::string cmd = "LCM_DEFAULT_URL=memq:// " + std::string(HYBRIDSIM_CLI) + " " + args + " >" + dir +
+                          "/out 2>" + dir + "/err";
   CliResult r;
   const int st = std::system(cmd.c_str());
   r.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);

@@ -28,26 +28,26 @@ TEST_P(CliBadInput, ExitsTwoWithOneLineNamingTheProblem) {
 
 INSTANTIATE_TEST_SUITE_P(
     Cases, CliBadInput,
-    ::testing::Values(BadInput{"--frme 1ms", "--frme"}, BadInput{"--frame 1.6parsec", "unknown unit 'parsec'"},
-                      BadInput{"--frame 0", "--frame"}, BadInput{"--frame=-1ms", "--frame"},
-                      BadInput{"--duration 0s", "--duration"}, BadInput{"--frame 20s --duration 10s", "longer than the run"},
-                      BadInput{"--freq 1", "needs a unit"}, BadInput{"--freq 1furlong/s", "unknown unit"},
-                      BadInput{"--update --horizon=-1ms", "--horizon"},
-                      BadInput{"--update --derivative filtered --tf=-1ms", "--tf"},
-                      BadInput{"--update --derivative filtered", "--tf"},
-                      BadInput{"--update --derivative magic", "--derivative"},
-                      BadInput{"--adc-bits 40", "--adc-bits"}, BadInput{"--dac-bits -3", "--dac-bits"},
-                      BadInput{"--dac-delay 5ms --frame 1ms", "--dac-delay"},
-                      BadInput{"--no-sample-hold --conversion-time 1ms --frame 1ms", "--conversion-time"},
-                      BadInput{"--integrator rk4", "--integrator"}, BadInput{"--solver euler", "--solver"},
-                      BadInput{"--rtol 0", "--rtol"}, BadInput{"--clock sundial", "--clock"},
-                      BadInput{"--input sine", "--input-freq"},
-                      BadInput{"--table /nonexistent/F.csv", "/nonexistent/F.csv"},
-                      BadInput{"--table " + data + "/cli/empty.csv", "empty.csv"},
-                      BadInput{"--table " + data + "/cli/nonmonotonic.csv", "nonmonotonic.csv:4"},
-                      BadInput{"--loop " + data + "/cli/malformed.json", "malformed.json:4"},
-                      BadInput{"--loop /nonexistent/loop.json", "/nonexistent/loop.json"},
-                      BadInput{"--zeta abc", "--zeta"}));
+    ::testing::Values(
+        BadInput{"--frme 1ms", "--frme"}, BadInput{"--frame 1.6parsec", "unknown unit 'parsec'"},
+        BadInput{"--frame 0", "--frame"}, BadInput{"--frame=-1ms", "--frame"},
+        BadInput{"--duration 0s", "--duration"},
+        BadInput{"--frame 20s --duration 10s", "longer than the run"}, BadInput{"--freq 1", "needs a unit"},
+        BadInput{"--freq 1furlong/s", "unknown unit"}, BadInput{"--update --horizon=-1ms", "--horizon"},
+        BadInput{"--update --derivative filtered --tf=-1ms", "--tf"},
+        BadInput{"--update --derivative filtered", "--tf"},
+        BadInput{"--update --derivative magic", "--derivative"}, BadInput{"--adc-bits 40", "--adc-bits"},
+        BadInput{"--dac-bits -3", "--dac-bits"}, BadInput{"--dac-delay 5ms --frame 1ms", "--dac-delay"},
+        BadInput{"--no-sample-hold --conversion-time 1ms --frame 1ms", "--conversion-time"},
+        BadInput{"--integrator rk4", "--integrator"}, BadInput{"--solver euler", "--solver"},
+        BadInput{"--rtol 0", "--rtol"}, BadInput{"--clock sundial", "--clock"},
+        BadInput{"--input sine", "--input-freq"},
+        BadInput{"--table /nonexistent/F.csv", "/nonexistent/F.csv"},
+        BadInput{"--table " + data + "/cli/empty.csv", "empty.csv"},
+        BadInput{"--table " + data + "/cli/nonmonotonic.csv", "nonmonotonic.csv:4"},
+        BadInput{"--loop " + data + "/cli/malformed.json", "malformed.json:4"},
+        BadInput{"--loop /nonexistent/loop.json", "/nonexistent/loop.json"},
+        BadInput{"--zeta abc", "--zeta"}));
 
 TEST(Cli, DefaultRunPrintsASummaryAndSucceeds) {
   const auto r = run_cli("--frame 1.6ms --update --duration 1s");
@@ -75,7 +75,8 @@ TEST(Cli, JsonSummaryHasStableKeys) {
   for (const char* k : {"frame_s", "a", "zeta", "update", "horizon_s", "derivative", "tf_s", "sample_hold",
                         "conversion_time_s", "dac_delay_s", "integrator", "solver", "rtol", "atol"})
     EXPECT_TRUE(j["config"].contains(k)) << k;
-  for (const char* k : {"frames", "wall_s", "frames_per_s", "cvode_steps", "rhs_evals"}) EXPECT_TRUE(j["run"].contains(k)) << k;
+  for (const char* k : {"frames", "wall_s", "frames_per_s", "cvode_steps", "rhs_evals"})
+    EXPECT_TRUE(j["run"].contains(k)) << k;
   for (const char* k : {"measured", "theory", "timing", "lcm"}) EXPECT_TRUE(j.contains(k)) << k;
   EXPECT_EQ(j["run"]["frames"], 500);
   EXPECT_DOUBLE_EQ(j["config"]["frame_s"].get<double>(), 1e-3);
@@ -92,7 +93,8 @@ TEST(Cli, HelpShowsExamplesAndExitsZero) {
 TEST(Cli, DivergentLoopStopsWithExitOneAndKeepsTheFramesSoFar) {
   const std::string path = ::testing::TempDir() + "/diverge.csv";
   // aT = 2.5 without updating is far past the stability limit: the loop blows up.
-  const auto r = run_cli("--clock virtual --frame 0.4s --duration 2000s --integrator exact --csv " + path + " -q");
+  const auto r =
+      run_cli("--clock virtual --frame 0.4s --duration 2000s --integrator exact --csv " + path + " -q");
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_NE(r.err.find("diverged"), std::string::npos) << r.err;
   const std::string csv = slurp(path);

@@ -24,11 +24,14 @@ TEST(CliInputFiles, DevicesDirectoriesAndFifosExitTwoWithOneLineNamingTheFile) {
   const Case cases[] = {
       {"analyze /dev/zero", "hybridsim: error: /dev/zero: is a device, not a recording; give a regular file"},
       {"analyze " + dir, "hybridsim: error: " + dir + ": is a directory, not a recording"},
-      {"analyze " + fifo, "hybridsim: error: " + fifo + ": is a FIFO (named pipe), not a recording; give a regular file"},
-      {"--clock virtual --table /dev/zero", "hybridsim: error: /dev/zero: is a device, not a table file; give a regular file"},
+      {"analyze " + fifo,
+       "hybridsim: error: " + fifo + ": is a FIFO (named pipe), not a recording; give a regular file"},
+      {"--clock virtual --table /dev/zero",
+       "hybridsim: error: /dev/zero: is a device, not a table file; give a regular file"},
       {"--clock virtual --table " + fifo,
        "hybridsim: error: " + fifo + ": is a FIFO (named pipe), not a table file; give a regular file"},
-      {"--clock virtual --loop /dev/zero", "hybridsim: error: /dev/zero: is a device, not a loop file; give a regular file"},
+      {"--clock virtual --loop /dev/zero",
+       "hybridsim: error: /dev/zero: is a device, not a loop file; give a regular file"},
   };
   for (const auto& c : cases) {
     const auto t0 = std::chrono::steady_clock::now();

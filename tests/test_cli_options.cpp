@@ -30,7 +30,8 @@ TEST_P(CliRefuses, ExitsTwoWithOneLineNamingTheFlagAndWhatIsValid) {
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_EQ(r.err.rfind("hybridsim: error: ", 0), 0u) << r.err;
-  for (const auto& m : c.must_mention) EXPECT_NE(r.err.find(m), std::string::npos) << "'" << m << "' not in: " << r.err;
+  for (const auto& m : c.must_mention)
+    EXPECT_NE(r.err.find(m), std::string::npos) << "'" << m << "' not in: " << r.err;
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -46,28 +47,32 @@ INSTANTIATE_TEST_SUITE_P(
                       Refused{"sweep --integrator rk4", {"--integrator", "exact, cvode"}},
                       Refused{"require --damping-error percent", {"--damping-error", "relative, absolute"}}));
 
-INSTANTIATE_TEST_SUITE_P(
-    Relations, CliRefuses,
-    ::testing::Values(Refused{"--freq 1Hz --a 6", {"--freq", "--a"}}, Refused{"--frame 1ms --aT 0.1", {"--frame", "--aT"}},
-                      Refused{"--loop x.json --freq 1Hz", {"--loop", "--freq"}},
-                      Refused{"--loop x.json --table F.csv", {"--loop", "--table"}},
-                      Refused{"--loop x.json --x0 2", {"--loop", "--x0"}},
-                      Refused{"--loop x.json --aT 0.1", {"--loop", "--aT"}},
-                      Refused{"--tf 1ms", {"--tf", "--update"}}, Refused{"--horizon 1ms", {"--horizon", "--update"}},
-                      Refused{"--derivative filtered", {"--derivative", "--update"}},
-                      Refused{"--update --tf 1ms", {"--tf", "filtered"}},
-                      Refused{"sweep --no-measure --freq 1Hz --a 6", {"--freq", "--a"}},
-                      Refused{"require --freq 1Hz --a 6", {"--freq", "--a"}}));
+INSTANTIATE_TEST_SUITE_P(Relations, CliRefuses,
+                         ::testing::Values(Refused{"--freq 1Hz --a 6", {"--freq", "--a"}},
+                                           Refused{"--frame 1ms --aT 0.1", {"--frame", "--aT"}},
+                                           Refused{"--loop x.json --freq 1Hz", {"--loop", "--freq"}},
+                                           Refused{"--loop x.json --table F.csv", {"--loop", "--table"}},
+                                           Refused{"--loop x.json --x0 2", {"--loop", "--x0"}},
+                                           Refused{"--loop x.json --aT 0.1", {"--loop", "--aT"}},
+                                           Refused{"--tf 1ms", {"--tf", "--update"}},
+                                           Refused{"--horizon 1ms", {"--horizon", "--update"}},
+                                           Refused{"--derivative filtered", {"--derivative", "--update"}},
+                                           Refused{"--update --tf 1ms", {"--tf", "filtered"}},
+                                           Refused{"sweep --no-measure --freq 1Hz --a 6", {"--freq", "--a"}},
+                                           Refused{"require --freq 1Hz --a 6", {"--freq", "--a"}}));
 
-INSTANTIATE_TEST_SUITE_P(
-    Ranges, CliRefuses,
-    ::testing::Values(Refused{"--seed -1", {"--seed", ">= 0"}}, Refused{"--zeta 1e308", {"--zeta", "too large"}},
-                      Refused{"--freq 1e308Hz", {"--freq", "too large"}}, Refused{"--a 1e308", {"--a", "too large"}},
-                      Refused{"sweep --no-measure --freq 1e308Hz", {"--freq", "too large"}},
-                      Refused{"require --a 1e200", {"--a", "too large"}}));
+INSTANTIATE_TEST_SUITE_P(Ranges, CliRefuses,
+                         ::testing::Values(Refused{"--seed -1", {"--seed", ">= 0"}},
+                                           Refused{"--zeta 1e308", {"--zeta", "too large"}},
+                                           Refused{"--freq 1e308Hz", {"--freq", "too large"}},
+                                           Refused{"--a 1e308", {"--a", "too large"}},
+                                           Refused{"sweep --no-measure --freq 1e308Hz",
+                                                   {"--freq", "too large"}},
+                                           Refused{"require --a 1e200", {"--a", "too large"}}));
 
 TEST(CliOptions, EnumNamesReachTheRun) {
-  const auto r = run_cli("--clock virtual --duration 0.2s --solver bdf --input step --update --derivative digital --json - -q");
+  const auto r = run_cli(
+      "--clock virtual --duration 0.2s --solver bdf --input step --update --derivative digital --json - -q");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["config"]["solver"], "bdf");
@@ -96,7 +101,8 @@ TEST(CliOptions, HelpNamesWhatEachValueIs) {
                         "--input-freq FREQUENCY", "--loop FILE", "--table FILE", "--csv FILE", "--json FILE",
                         "--solver adams|bdf", "--derivative analog|filtered|digital"})
     EXPECT_NE(r.out.find(s), std::string::npos) << s;
-  for (const char* s : {"--frame TEXT", "--freq TEXT", "--loop TEXT", "--csv TEXT"}) EXPECT_EQ(r.out.find(s), std::string::npos) << s;
+  for (const char* s : {"--frame TEXT", "--freq TEXT", "--loop TEXT", "--csv TEXT"})
+    EXPECT_EQ(r.out.find(s), std::string::npos) << s;
 }
 
 TEST(CliOptions, TopLevelHelpListsEverySubcommandOnALine) {
@@ -134,7 +140,8 @@ TEST(CliOptions, CvodeFailureIsOneLineNamingCvodesFlag) {
 namespace {
 
 TEST(CliOptions, TheoryRefusesFlagsTheoryDoesNotUse) {
-  for (const char* flag : {"--adc-bits 8", "--noise 0.1", "--duration 5s", "--solver bdf", "--input step", "--x0 2"}) {
+  for (const char* flag :
+       {"--adc-bits 8", "--noise 0.1", "--duration 5s", "--solver bdf", "--input step", "--x0 2"}) {
     const auto r = run_cli(std::string("theory --aT 0.1 ") + flag);
     EXPECT_EQ(r.code, 2) << flag << ": " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
@@ -142,8 +149,9 @@ TEST(CliOptions, TheoryRefusesFlagsTheoryDoesNotUse) {
     EXPECT_EQ(r.err.rfind("hybridsim: error: " + name + ": not used by theory", 0), 0u) << r.err;
   }
   // What the prediction does depend on stays accepted.
-  const auto ok = run_cli("theory --frame 10ms --update --derivative filtered --tf 2ms --dac-delay 5ms --no-sample-hold "
-                          "--conversion-time 1ms -q");
+  const auto ok = run_cli(
+      "theory --frame 10ms --update --derivative filtered --tf 2ms --dac-delay 5ms --no-sample-hold "
+      "--conversion-time 1ms -q");
   EXPECT_EQ(ok.code, 0) << ok.err;
 }
 
@@ -151,9 +159,12 @@ TEST(CliOptions, LcmSummarySaysWhichFramesWerePublishedInWords) {
   const auto all = run_cli("--clock virtual --duration 0.2s --lcm-url memq://");
   ASSERT_EQ(all.code, 0) << all.err;
   EXPECT_NE(all.out.find("every frame)"), std::string::npos) << all.out;
-  for (const auto& [n, words] : {std::pair{2, "every 2nd frame"}, {3, "every 3rd frame"}, {11, "every 11th frame"},
+  for (const auto& [n, words] : {std::pair{2, "every 2nd frame"},
+                                 {3, "every 3rd frame"},
+                                 {11, "every 11th frame"},
                                  {21, "every 21st frame"}}) {
-    const auto r = run_cli("--clock virtual --duration 0.2s --lcm-url memq:// --publish-every " + std::to_string(n));
+    const auto r =
+        run_cli("--clock virtual --duration 0.2s --lcm-url memq:// --publish-every " + std::to_string(n));
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_NE(r.out.find(words), std::string::npos) << r.out;
   }
@@ -166,7 +177,8 @@ namespace {
 TEST(CliOptions, BadJsonPathFailsBeforeTheRun) {
   const std::string csv = ::testing::TempDir() + "/early-json-" + std::to_string(::getpid()) + ".csv";
   std::remove(csv.c_str());
-  const auto r = run_cli("--clock virtual --duration 100s --csv " + csv + " --json /nonexistent/dir/s.json -q");
+  const auto r =
+      run_cli("--clock virtual --duration 100s --csv " + csv + " --json /nonexistent/dir/s.json -q");
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
   EXPECT_NE(r.err.find("--json: /nonexistent/dir/s.json"), std::string::npos) << r.err;

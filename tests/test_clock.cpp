@@ -12,5 +12,6 @@ TEST(Clock, NamesRoundTrip) {
 }
 
 TEST(Clock, UnknownTextIsNoClock) {
-  for (const char* s : {"", "Realtime", "real time", "1", "virtual "}) EXPECT_FALSE(parse_clock(s).has_value()) << s;
+  for (const char* s : {"", "Realtime", "real time", "1", "virtual "})
+    EXPECT_FALSE(parse_clock(s).has_value()) << s;
 }

@@ -24,7 +24,8 @@ struct Trajectory final : FrameSink {
   explicit Trajectory(std::size_t n) : states(n) {}
   void on_frame(const FrameRecord& r) override {
     for (std::size_t i = 0; i < states; ++i) bits.push_back(std::bit_cast<std::uint64_t>(r.state[i]));
-    for (std::size_t j = 0; j < r.digital->functions(); ++j) bits.push_back(std::bit_cast<std::uint64_t>(r.dac[j]));
+    for (std::size_t j = 0; j < r.digital->functions(); ++j)
+      bits.push_back(std::bit_cast<std::uint64_t>(r.dac[j]));
   }
 };
 
@@ -76,9 +77,9 @@ TEST_P(CvodeVectorOps, ProjectKernelsGiveSundialsTrajectoryBitForBit) {
   std::size_t first_diff = own.bits.size();
   for (std::size_t i = 0; i < own.bits.size() && first_diff == own.bits.size(); ++i)
     if (own.bits[i] != sundials.bits[i]) first_diff = i;
-  EXPECT_EQ(first_diff, own.bits.size()) << "first difference at value " << first_diff << ": "
-                                         << std::bit_cast<double>(own.bits[first_diff]) << " vs "
-                                         << std::bit_cast<double>(sundials.bits[first_diff]);
+  EXPECT_EQ(first_diff, own.bits.size())
+      << "first difference at value " << first_diff << ": " << std::bit_cast<double>(own.bits[first_diff])
+      << " vs " << std::bit_cast<double>(sundials.bits[first_diff]);
   // The same steps, not only the same frame values: a kernel that rounds differently
   // changes the error estimates, hence the step sequence, before it shows in a state.
   EXPECT_EQ(own.stats.integrator.steps, sundials.stats.integrator.steps);
@@ -91,14 +92,15 @@ using K = InputSpec::Kind;
 
 INSTANTIATE_TEST_SUITE_P(
     Settings, CvodeVectorOps,
-    ::testing::Values(Setting{"AdamsDefaultRtol", M::Adams, kDefault, false, Derivative::Analog, K::Initial},
-                      Setting{"AdamsLooseRtol", M::Adams, 1e-6, false, Derivative::Analog, K::Initial},
-                      Setting{"AdamsAnalogUpdating", M::Adams, kDefault, true, Derivative::Analog, K::Initial},
-                      Setting{"AdamsFilteredUpdatingStep", M::Adams, 1e-8, true, Derivative::Filtered, K::Step},
-                      Setting{"BdfDefaultRtol", M::Bdf, kDefault, false, Derivative::Analog, K::Initial},
-                      Setting{"BdfLooseRtol", M::Bdf, 1e-6, false, Derivative::Analog, K::Step},
-                      Setting{"BdfAnalogUpdating", M::Bdf, kDefault, true, Derivative::Analog, K::Initial},
-                      Setting{"BdfFilteredUpdating", M::Bdf, 1e-9, true, Derivative::Filtered, K::Initial}),
+    ::testing::Values(
+        Setting{"AdamsDefaultRtol", M::Adams, kDefault, false, Derivative::Analog, K::Initial},
+        Setting{"AdamsLooseRtol", M::Adams, 1e-6, false, Derivative::Analog, K::Initial},
+        Setting{"AdamsAnalogUpdating", M::Adams, kDefault, true, Derivative::Analog, K::Initial},
+        Setting{"AdamsFilteredUpdatingStep", M::Adams, 1e-8, true, Derivative::Filtered, K::Step},
+        Setting{"BdfDefaultRtol", M::Bdf, kDefault, false, Derivative::Analog, K::Initial},
+        Setting{"BdfLooseRtol", M::Bdf, 1e-6, false, Derivative::Analog, K::Step},
+        Setting{"BdfAnalogUpdating", M::Bdf, kDefault, true, Derivative::Analog, K::Initial},
+        Setting{"BdfFilteredUpdating", M::Bdf, 1e-9, true, Derivative::Filtered, K::Initial}),
     [](const auto& info) { return info.param.name; });
 
 }  // namespace

@@ -23,7 +23,8 @@ struct Collect final : FrameSink {
 };
 
 // Frame recurrence of the paper's timing: samples at nT just before the DAC takes c_{n-1}.
-void reference(double a, double zeta, double T, bool update, int frames, std::vector<double>& xs, std::vector<double>& vs) {
+void reference(double a, double zeta, double T, bool update, int frames, std::vector<double>& xs,
+               std::vector<double>& vs) {
   Eigen::Matrix3d M = Eigen::Matrix3d::Zero();  // [x, v, u]
   M(0, 1) = 1;
   M(1, 2) = -1;
@@ -87,7 +88,8 @@ TEST_P(EmulatorExact, MatchesIndependentDiscretization) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.3g", worst);
   RecordProperty("worst_relative_deviation", buf);
-  EXPECT_LE(worst, 1e-9) << "worst relative deviation " << worst << " at frame " << worst_n << " x " << got.x[worst_n] << " ref " << xs[worst_n];
+  EXPECT_LE(worst, 1e-9) << "worst relative deviation " << worst << " at frame " << worst_n << " x "
+                         << got.x[worst_n] << " ref " << xs[worst_n];
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -103,7 +105,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{SolverSpec::Integrator::Cvode, SolverSpec::Method::Bdf, true, 0.1}),
     [](const auto& info) {
       const Case& c = info.param;
-      return std::string(to_string(c.integrator)) + "_" + to_string(c.method) + (c.update ? "_update" : "_plain") + "_aT" +
+      return std::string(to_string(c.integrator)) + "_" + to_string(c.method) +
+             (c.update ? "_update" : "_plain") + "_aT" +
              std::to_string(static_cast<int>(std::round(c.aT * 1000)));
     });
 

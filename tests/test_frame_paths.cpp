@@ -73,7 +73,8 @@ TEST_P(FramePaths, RunIsBitIdenticalToStepByStep) {
       if (differ++ == 0) first = i;
     }
   }
-  EXPECT_EQ(differ, 0u) << "first difference at value " << first << ": " << a.v[first] << " vs " << b.v[first];
+  EXPECT_EQ(differ, 0u) << "first difference at value " << first << ": " << a.v[first] << " vs "
+                        << b.v[first];
   EXPECT_EQ(ra.frames, rb.frames);
   EXPECT_EQ(ra.integrator.restarts, rb.integrator.restarts);
   EXPECT_EQ(ra.adc_saturations, rb.adc_saturations);
@@ -102,21 +103,25 @@ void two_dacs(LoopSpec& s) {
 const Case kCases[] = {
     {"paper_no_update", [](LoopSpec&) {}},
     {"analog_update", [](LoopSpec& s) { s.update.enabled = true; }},
-    {"filtered_update", [](LoopSpec& s) {
+    {"filtered_update",
+     [](LoopSpec& s) {
        s.update.enabled = true;
        s.update.derivative = Derivative::Filtered;
        s.update.tf_s = 0.5 * s.timing.frame_s;
      }},
-    {"digital_update", [](LoopSpec& s) {
+    {"digital_update",
+     [](LoopSpec& s) {
        s.update.enabled = true;
        s.update.derivative = Derivative::Digital;
      }},
-    {"skewed_channels", [](LoopSpec& s) {
+    {"skewed_channels",
+     [](LoopSpec& s) {
        s.adc.sample_hold = false;
        s.adc.conversion_time_s = 0.2 * s.timing.frame_s;
      }},
     {"dac_delay_inside_frame", [](LoopSpec& s) { s.timing.dac_delay_s = 0.3 * s.timing.frame_s; }},
-    {"quantized_noisy_converters", [](LoopSpec& s) {
+    {"quantized_noisy_converters",
+     [](LoopSpec& s) {
        s.adc.bits = 10;
        s.adc.range = 1.0;  // x(0) = 1 saturates at first
        s.adc.noise_rms = 1e-3;
@@ -124,12 +129,14 @@ const Case kCases[] = {
      }},
     {"step_input", [](LoopSpec& s) { s.input.kind = InputSpec::Kind::Step; }},
     {"two_dacs_1d_tables_clamped", two_dacs},
-    {"two_dacs_step_input_analog_update", [](LoopSpec& s) {
+    {"two_dacs_step_input_analog_update",
+     [](LoopSpec& s) {
        two_dacs(s);
        s.input.kind = InputSpec::Kind::Step;
        s.update.enabled = true;
      }},
-    {"sine_input_filtered_skewed", [](LoopSpec& s) {
+    {"sine_input_filtered_skewed",
+     [](LoopSpec& s) {
        s.input.kind = InputSpec::Kind::Sine;
        s.input.freq_rad_s = 3.0;
        s.update.enabled = true;

@@ -64,8 +64,8 @@ TEST(InputFiles, AFifoIsRefusedWithoutBlocking) {
 }
 
 TEST(InputFiles, ADeviceIsRefusedInsteadOfReadForever) {
-  for (const auto& msg : {error_of([] { load_table_file("/dev/zero"); }), error_of([] { read_lcm_log("/dev/zero"); }),
-                          error_of([] {
+  for (const auto& msg : {error_of([] { load_table_file("/dev/zero"); }),
+                          error_of([] { read_lcm_log("/dev/zero"); }), error_of([] {
                             LoopSpec s;
                             load_loop_file("/dev/zero", s);
                           })})
@@ -79,7 +79,8 @@ TEST(InputFiles, AFileOverItsCapIsRefusedNamingTheFileAndTheCap) {
             table + ": table file is 67108865 bytes, over the cap of 64 MiB for a table file");
   const std::string loop = sparse_file(d, "big.json", InputCaps::kLoopFile + 1);
   LoopSpec spec;
-  EXPECT_NE(error_of([&] { load_loop_file(loop, spec); }).find("over the cap of 16 MiB for a loop file"), std::string::npos);
+  EXPECT_NE(error_of([&] { load_loop_file(loop, spec); }).find("over the cap of 16 MiB for a loop file"),
+            std::string::npos);
   const std::string log = sparse_file(d, "big.lcmlog", InputCaps::kRecording + 1);
   EXPECT_EQ(error_of([&] { read_lcm_log(log); }),
             log + ": recording is 2147483648 bytes, over the cap of 2048 MiB - 1 byte for a recording");

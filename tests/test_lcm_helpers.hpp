@@ -51,7 +51,9 @@ inline NetnsResult run_in_netns(const std::function<int()>& body) {
   }
   if (pid == 0) {
     if (unshare(CLONE_NEWNET) != 0) _exit(77);
-    if (std::system("ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo") != 0) _exit(78);
+    if (std::system("ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo") !=
+        0)
+      _exit(78);
     int code = 1;
     try {
       code = body();
@@ -66,8 +68,9 @@ inline NetnsResult run_in_netns(const std::function<int()>& body) {
   waitpid(pid, &st, 0);
   const int code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
   if (code == 77) {
-    r.why = "cannot create a private network namespace (unshare(CLONE_NEWNET) needs root or CAP_SYS_ADMIN); "
-            "udpm:// tests run only inside one";
+    r.why =
+        "cannot create a private network namespace (unshare(CLONE_NEWNET) needs root or CAP_SYS_ADMIN); "
+        "udpm:// tests run only inside one";
     return r;
   }
   if (code == 78) {

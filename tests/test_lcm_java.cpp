@@ -15,17 +15,18 @@
 namespace {
 
 void java_decodes(const std::string& extra, std::size_t frames_expected) {
-  if (!*HYBRIDSIM_LCM_JAR || !*HYBRIDSIM_JAVAC || !*HYBRIDSIM_JAVA) GTEST_SKIP() << "no JDK or no liblcm-java: the Java types were not built";
+  if (!*HYBRIDSIM_LCM_JAR || !*HYBRIDSIM_JAVAC || !*HYBRIDSIM_JAVA)
+    GTEST_SKIP() << "no JDK or no liblcm-java: the Java types were not built";
   const std::string dir = lcmtest::temp_dir();
   const std::string log = dir + "/run.lcmlog";
   const auto c = run_cli("--clock virtual --duration 0.5s --lcm-url file://" + log + " -q " + extra);
   ASSERT_EQ(c.code, 0) << c.err;
   const std::string cp = std::string(HYBRIDSIM_LCM_JAVA_CLASSPATH) + ":" + HYBRIDSIM_LCM_JAR;
-  const std::string javac = std::string(HYBRIDSIM_JAVAC) + " -nowarn -cp " + cp + " -d " + dir + " " + HYBRIDSIM_SOURCE_DIR +
-                            "/tests/java/DecodeHybridsim.java 2>" + dir + "/javac.err";
+  const std::string javac = std::string(HYBRIDSIM_JAVAC) + " -nowarn -cp " + cp + " -d " + dir + " " +
+                            HYBRIDSIM_SOURCE_DIR + "/tests/java/DecodeHybridsim.java 2>" + dir + "/javac.err";
   ASSERT_EQ(std::system(javac.c_str()), 0) << slurp(dir + "/javac.err");
-  const std::string java = std::string(HYBRIDSIM_JAVA) + " -cp " + cp + ":" + dir + " DecodeHybridsim " + log + " >" + dir +
-                           "/java.out 2>" + dir + "/java.err";
+  const std::string java = std::string(HYBRIDSIM_JAVA) + " -cp " + cp + ":" + dir + " DecodeHybridsim " +
+                           log + " >" + dir + "/java.out 2>" + dir + "/java.err";
   ASSERT_EQ(std::system(java.c_str()), 0) << slurp(dir + "/java.err");
 
   const auto L = hybridsim::read_lcm_log(log);

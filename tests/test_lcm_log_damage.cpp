@@ -101,7 +101,8 @@ TEST(LcmLogDamage, AHugeBatchCountInATinyEventIsSkippedWithoutAllocatingIt) {
   // left off and the test checks only that the event is skipped.
   const std::string bad = with_be32(encoded(batch(2, 1)), kBatchCount, 0x7fffffffu);
   ASSERT_LT(bad.size(), 200u);
-  const std::string log_bytes = event(0, "HYBRIDSIM_FRAMES", encoded(batch(0, 2))) + event(1, "HYBRIDSIM_FRAMES", bad) +
+  const std::string log_bytes = event(0, "HYBRIDSIM_FRAMES", encoded(batch(0, 2))) +
+                                event(1, "HYBRIDSIM_FRAMES", bad) +
                                 event(2, "HYBRIDSIM_FRAMES", encoded(batch(3, 2)));
   rlimit old{};
   getrlimit(RLIMIT_AS, &old);
@@ -119,14 +120,16 @@ TEST(LcmLogDamage, AHugeBatchCountInATinyEventIsSkippedWithoutAllocatingIt) {
   }
   setrlimit(RLIMIT_AS, &old);
   ASSERT_FALSE(threw);
-  EXPECT_TRUE(has_problem(log, "event 1 on HYBRIDSIM_FRAMES does not decode as hybridsim.frame_batch_t")) << log.problems.size();
+  EXPECT_TRUE(has_problem(log, "event 1 on HYBRIDSIM_FRAMES does not decode as hybridsim.frame_batch_t"))
+      << log.problems.size();
   EXPECT_EQ(log.frames.size(), 4u);  // the events around it are kept
   EXPECT_EQ(log.missing, 1);         // seq 2 was in the damaged event
 }
 
 TEST(LcmLogDamage, ANegativeBatchCountSkipsThatEventAndTheAnalysisGoesOn) {
   const std::string bad = with_be32(encoded(batch(2, 1)), kBatchCount, 0xfffffff0u);
-  const std::string log_bytes = event(0, "HYBRIDSIM_FRAMES", encoded(batch(0, 2))) + event(1, "HYBRIDSIM_FRAMES", bad);
+  const std::string log_bytes =
+      event(0, "HYBRIDSIM_FRAMES", encoded(batch(0, 2))) + event(1, "HYBRIDSIM_FRAMES", bad);
   LcmLog log;
   ASSERT_NO_THROW(log = parse_lcm_log(log_bytes, "negative.lcmlog"));
   EXPECT_TRUE(has_problem(log, "event 1 on HYBRIDSIM_FRAMES does not decode"));
@@ -138,7 +141,8 @@ TEST(LcmLogDamage, ANegativeArraySizeInAFrameIsSkipped) {
   std::string bad = encoded(frame(1));
   const std::size_t nstates_at = 8 + 6 * 8 + 2;
   bad[nstates_at] = '\xff';  // nstates = -1 (0xff01)
-  const std::string log_bytes = event(0, "HYBRIDSIM_FRAME", encoded(frame(0))) + event(1, "HYBRIDSIM_FRAME", bad) +
+  const std::string log_bytes = event(0, "HYBRIDSIM_FRAME", encoded(frame(0))) +
+                                event(1, "HYBRIDSIM_FRAME", bad) +
                                 event(2, "HYBRIDSIM_FRAME", encoded(frame(2)));
   LcmLog log;
   ASSERT_NO_THROW(log = parse_lcm_log(log_bytes, "frame.lcmlog"));
@@ -155,7 +159,8 @@ TEST(LcmLogDamage, ACorruptSequenceNumberIsSkippedNotCountedAsBillionsMissing) {
     log_bytes += event(i, "HYBRIDSIM_FRAME", encoded(f));
   }
   const LcmLog log = parse_lcm_log(log_bytes, "seq.lcmlog");
-  EXPECT_TRUE(has_problem(log, "2 frames with impossible numbering (the first: seq -9223372036854775791, frame 2"))
+  EXPECT_TRUE(
+      has_problem(log, "2 frames with impossible numbering (the first: seq -9223372036854775791, frame 2"))
       << (log.problems.empty() ? "" : log.problems.back().what);
   EXPECT_EQ(log.frames.size(), 3u);
   EXPECT_EQ(log.missing, 2);  // seq 2 and 3: a gap of two, not a negative or astronomical count
@@ -209,14 +214,16 @@ TEST(LcmLogDamage, FramesWithoutAChannelAreNotMeasuredAndOddSummaryFieldsAreIgno
     log_bytes += event(i, "HYBRIDSIM_FRAME", encoded(f));
   }
   // A startup grace of 1e300 and a frames_offered that is a string: neither may be converted.
-  log_bytes += event(4, "HYBRIDSIM_RUN",
-                     encoded(end_run(R"({"timing": {"startup_grace": 1e300}, "lcm": {"frames_offered": "4"}})")));
+  log_bytes +=
+      event(4, "HYBRIDSIM_RUN",
+            encoded(end_run(R"({"timing": {"startup_grace": 1e300}, "lcm": {"frames_offered": "4"}})")));
   const LcmLog log = parse_lcm_log(log_bytes, "nochannel.lcmlog");
   ASSERT_EQ(log.frames.size(), 4u);
   LogAnalysis a;
   ASSERT_NO_THROW(a = analyze_lcm_log(log));
   EXPECT_TRUE(a.json["measured"].is_null());
-  EXPECT_EQ(a.json["measured_note"], "the frames have no ADC channel (channel 0's raw value is what is measured)");
+  EXPECT_EQ(a.json["measured_note"],
+            "the frames have no ADC channel (channel 0's raw value is what is measured)");
   EXPECT_EQ(a.json["timing"]["startup_grace"], 0);
 }
 
@@ -225,7 +232,7 @@ TEST(LcmLogDamage, ARunMessageWithAZeroStringLengthIsSkipped) {
   // threw basic_string::_M_replace out of the whole analysis, and INT_MIN overflowed the
   // subtraction (UBSan). The last string (summary_json) is checked too.
   const std::string good = encoded(end_run("{}"));
-  const std::size_t status_len = 8 + 8 + 8;  // fingerprint, seq, wall_time_ns
+  const std::size_t status_len = 8 + 8 + 8;             // fingerprint, seq, wall_time_ns
   const std::size_t summary_len = good.size() - 4 - 3;  // its length, then "{}" and the NUL
   for (const auto& [at, value] : {std::pair{status_len, 0u}, std::pair{status_len, 0x80000000u},
                                   std::pair{summary_len, 0x80000000u}, std::pair{summary_len, 4u}}) {
@@ -234,7 +241,8 @@ TEST(LcmLogDamage, ARunMessageWithAZeroStringLengthIsSkipped) {
                                   event(2, "HYBRIDSIM_FRAME", encoded(frame(1)));
     LcmLog log;
     ASSERT_NO_THROW(log = parse_lcm_log(log_bytes, "run.lcmlog"));
-    EXPECT_TRUE(has_problem(log, "event 1 on HYBRIDSIM_RUN does not decode as hybridsim.run_t")) << at << " " << value;
+    EXPECT_TRUE(has_problem(log, "event 1 on HYBRIDSIM_RUN does not decode as hybridsim.run_t"))
+        << at << " " << value;
     EXPECT_FALSE(log.last_run.has_value());
     EXPECT_EQ(log.frames.size(), 2u);
   }
@@ -251,8 +259,10 @@ TEST(LcmLogDamage, FramesPastTheEndMessagesCountAreLeftOut) {
   const LcmLog log = parse_lcm_log(log_bytes, "past.lcmlog");
   EXPECT_EQ(log.frames.size(), 4u);
   EXPECT_EQ(log.missing, 0);
-  EXPECT_TRUE(has_problem(log, "2 frames with impossible numbering (the first: seq 4, frame 4; a sequence number is at "
-                               "least 0, at most the frame index, below the 4 frames offered), skipped"));
+  EXPECT_TRUE(
+      has_problem(log,
+                  "2 frames with impossible numbering (the first: seq 4, frame 4; a sequence number is at "
+                  "least 0, at most the frame index, below the 4 frames offered), skipped"));
 }
 
 }  // namespace

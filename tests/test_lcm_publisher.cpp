@@ -47,7 +47,8 @@ struct Received {
 
 /// A typed LCM handler that keeps a copy of each message.
 template <class Message>
-void keep_message(const lcm::ReceiveBuffer*, const std::string&, const Message* m, std::vector<Message>* into) {
+void keep_message(const lcm::ReceiveBuffer*, const std::string&, const Message* m,
+                  std::vector<Message>* into) {
   into->push_back(*m);
 }
 
@@ -63,7 +64,8 @@ void keep_message(const lcm::ReceiveBuffer*, const std::string&, const Message* 
 // without LCM: struct B { virtual ~B(); }; struct S : B { H* h; void (H::*f)(); };
 // (s->h->*s->f)(); compiled with g++-12 -fsanitize=undefined.
 
-Received publish_over_memq(const LcmSettings& settings, Emulator& em, std::vector<std::vector<double>>* raw = nullptr) {
+Received publish_over_memq(const LcmSettings& settings, Emulator& em,
+                           std::vector<std::vector<double>>* raw = nullptr) {
   auto bus = std::make_shared<lcm::LCM>("memq://");
   EXPECT_TRUE(bus->good());
   Received got;
@@ -205,10 +207,10 @@ TEST(LcmUrl, ChecksTheFormBeforeOpening) {
 TEST(LcmPublisher, WakesEveryFewMessagesAndRunsBelowTheLoopsPriorityInRealTime) {
   LcmSettings rt;
   rt.clock = Clock::Realtime;
-  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 100e-6, 10), 5e-3);   // 10 kHz, batch 10
-  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 1e-3, 1), 5e-3);      // 1 kHz, one per message
-  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 50e-6, 1), 0.5e-3);   // never busier than 2 kHz
-  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 0.1, 1), 5e-3);       // never lazier than 5 ms
+  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 100e-6, 10), 5e-3);  // 10 kHz, batch 10
+  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 1e-3, 1), 5e-3);     // 1 kHz, one per message
+  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 50e-6, 1), 0.5e-3);  // never busier than 2 kHz
+  EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 0.1, 1), 5e-3);      // never lazier than 5 ms
   rt.publisher_period_s = 2e-3;
   EXPECT_DOUBLE_EQ(lcm_publisher_period_s(rt, 100e-6, 10), 2e-3);
   LcmSettings virt;
@@ -237,8 +239,8 @@ Recorded record(const std::string& extra = "") {
   r.log = r.dir + "/run.lcmlog";
   r.json = r.dir + "/summary.json";
   r.csv = r.dir + "/frames.csv";
-  const auto c = run_cli("--clock virtual --frame 1.6ms --update --duration 3s --lcm-url file://" + r.log + " --json " + r.json + " --csv " + r.csv +
-                         " -q " + extra);
+  const auto c = run_cli("--clock virtual --frame 1.6ms --update --duration 3s --lcm-url file://" + r.log +
+                         " --json " + r.json + " --csv " + r.csv + " -q " + extra);
   EXPECT_EQ(c.code, 0) << c.err;
   r.summary = nlohmann::json::parse(slurp(r.json));
   return r;
@@ -299,7 +301,8 @@ TEST(LcmAnalyze, ATruncatedLogIsReportedWithItsOffsetAndTheWholePartAnalysed) {
   EXPECT_GT(j["log"]["frames"].get<int>(), 100);
   EXPECT_FALSE(j["measured_segment"]["whole_run"].get<bool>());
   EXPECT_TRUE(j["measured"].is_object());
-  EXPECT_NE(a.err.find("truncated"), std::string::npos) << a.err;  // the human report goes to stderr with --json -
+  EXPECT_NE(a.err.find("truncated"), std::string::npos)
+      << a.err;  // the human report goes to stderr with --json -
 }
 
 TEST(LcmAnalyze, ACorruptRegionIsSkippedReportedAndTheFramesAroundItKept) {
@@ -335,7 +338,8 @@ TEST(LcmAnalyze, NotALogOrMissingFileIsBadInput) {
 }
 
 TEST(LcmCli, BadUrlsExitTwoWithOneLine) {
-  for (const std::string& url : {"bogus://x", "udpm://10.1.2.3:7667", "udpm://239.255.76.67:99999", "notaurl"}) {
+  for (const std::string& url :
+       {"bogus://x", "udpm://10.1.2.3:7667", "udpm://239.255.76.67:99999", "notaurl"}) {
     const auto r = run_cli("--clock virtual --duration 0.1s --lcm-url '" + url + "'");
     EXPECT_EQ(r.code, 2) << url << ": " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
@@ -356,7 +360,8 @@ TEST(LcmCli, NoLcmRunsOnAndVirtualRunsDoNotPublishByDefault) {
   EXPECT_FALSE(nlohmann::json::parse(d.out)["lcm"]["enabled"].get<bool>());
   const auto both = run_cli("--clock virtual --duration 0.2s --no-lcm --lcm-url memq://");
   EXPECT_EQ(both.code, 2) << both.err;
-  const auto rt = run_cli("--clock realtime --duration 0.2s --json -");  // on by default: LCM_DEFAULT_URL (memq:// here)
+  const auto rt =
+      run_cli("--clock realtime --duration 0.2s --json -");  // on by default: LCM_DEFAULT_URL (memq:// here)
   ASSERT_EQ(rt.code, 0) << rt.err;
   const auto l = nlohmann::json::parse(rt.out)["lcm"];
   EXPECT_TRUE(l["enabled"].get<bool>());
@@ -366,8 +371,8 @@ TEST(LcmCli, NoLcmRunsOnAndVirtualRunsDoNotPublishByDefault) {
 
 TEST(LcmAnalyze, ARealTimeRunsLogReproducesItsMeasurementAndTiming) {
   const std::string dir = lcmtest::temp_dir();
-  const auto c = run_cli("--clock realtime --frame 1ms --duration 0.5s --integrator exact --lcm-url file://" + dir +
-                         "/rt.lcmlog --json " + dir + "/rt.json -q");
+  const auto c = run_cli("--clock realtime --frame 1ms --duration 0.5s --integrator exact --lcm-url file://" +
+                         dir + "/rt.lcmlog --json " + dir + "/rt.json -q");
   ASSERT_EQ(c.code, 0) << c.err;
   const auto live = nlohmann::json::parse(slurp(dir + "/rt.json"));
   ASSERT_EQ(live["lcm"]["frames_dropped"], 0);
@@ -378,7 +383,8 @@ TEST(LcmAnalyze, ARealTimeRunsLogReproducesItsMeasurementAndTiming) {
   EXPECT_EQ(j["measured"], live["measured"]);
   EXPECT_TRUE(j["timing_matches_live"].get<bool>()) << j["timing"].dump() << "\n" << live["timing"].dump();
   for (const char* k : {"wake_latency_us", "compute_us"})
-    for (const char* q : {"count", "p50", "p99", "max", "mean"}) EXPECT_EQ(j["timing"][k][q], live["timing"][k][q]) << k << " " << q;
+    for (const char* q : {"count", "p50", "p99", "max", "mean"})
+      EXPECT_EQ(j["timing"][k][q], live["timing"][k][q]) << k << " " << q;
 }
 
 }  // namespace

@@ -82,18 +82,22 @@ void expect_rejected(const std::string& text, const std::string& what) {
 }
 
 TEST(LoopFile, BadFilesNameTheKeyAndProblem) {
-  const std::string table = R"("table": {"name": "F", "inputs": ["x"], "breakpoints": [[-1, 1]], "values": [-1, 1]})";
+  const std::string table =
+      R"("table": {"name": "F", "inputs": ["x"], "breakpoints": [[-1, 1]], "values": [-1, 1]})";
   expect_rejected("", "empty loop file");
   expect_rejected("[1, 2]", "expected an object");
   expect_rejected(R"({"A": [[0]]})", "missing \"states\"");
   expect_rejected(R"({"states": [{"name": "x"}], "A": [[0, 1]]})", "A[0]");
   expect_rejected(R"({"states": [{"name": "x"}, {"name": "x"}], "A": [[0]]})", "duplicate state");
-  expect_rejected(R"({"states": [{"name": "x"}], "A": [[0]], "channels": [{"name": "x", "state": "y"}]})", "channels[0].state");
+  expect_rejected(R"({"states": [{"name": "x"}], "A": [[0]], "channels": [{"name": "x", "state": "y"}]})",
+                  "channels[0].state");
   expect_rejected(R"({"states": [{"name": "x"}], "A": [[0]], "channels": [{"name": "x", "state": "x"}],
-                      "functions": [{"dac": {"y": 1}, )" + table + "}]}",
+                      "functions": [{"dac": {"y": 1}, )" +
+                      table + "}]}",
                   "functions[0].dac.y: no such state");
   expect_rejected(R"({"states": [{"name": "x"}], "A": [[0]], "channels": [{"name": "v", "state": "x"}],
-                      "functions": [{"dac": {"x": 1}, )" + table + "}]}",
+                      "functions": [{"dac": {"x": 1}, )" +
+                      table + "}]}",
                   "input 'x' is not a channel");
   expect_rejected(R"({"states": [{"name": "x", "initial": "one"}], "A": [[0]]})", "states[0].initial");
 }

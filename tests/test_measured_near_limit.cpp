@@ -21,10 +21,14 @@ enum class Mech { None, Analog, Filtered, Digital };
 
 const char* name(Mech m) {
   switch (m) {
-    case Mech::None: return "none";
-    case Mech::Analog: return "analog";
-    case Mech::Filtered: return "filtered";
-    case Mech::Digital: return "digital";
+    case Mech::None:
+      return "none";
+    case Mech::Analog:
+      return "analog";
+    case Mech::Filtered:
+      return "filtered";
+    case Mech::Digital:
+      return "digital";
   }
   return "?";
 }
@@ -73,7 +77,8 @@ struct Expected {
 Expected expected_of(const TheoryResult& t, double T) {
   const auto& p = t.roots.at(static_cast<std::size_t>(t.principal));
   if (p.z.imag() > 0) return {true, t.figures.freq_ratio, t.figures.zeta_hat};
-  const std::complex<double> zi = std::exp(std::complex<double>(-t.zeta * t.a, t.a * std::sqrt(1 - t.zeta * t.zeta)) * T);
+  const std::complex<double> zi =
+      std::exp(std::complex<double>(-t.zeta * t.a, t.a * std::sqrt(1 - t.zeta * t.zeta)) * T);
   double zmax = p.z.real(), dbest = INFINITY;
   for (const auto& r : t.roots) {
     if (r.z.imag() != 0 || &r == &p || r.z.real() <= 0) continue;
@@ -105,7 +110,8 @@ void expect_principal(LoopSpec s, const std::string& what, double tol = 1e-6) {
   const Measurement m = measure(rec, s.frame(), s.a, s.zeta);
   ASSERT_TRUE(m.ok) << what << ": " << m.message;
   const Expected e = expected_of(t, s.frame());
-  ASSERT_EQ(m.oscillatory, e.oscillatory) << what << " zeta_hat measured " << m.figures.zeta_hat << " theory " << e.zeta_hat;
+  ASSERT_EQ(m.oscillatory, e.oscillatory)
+      << what << " zeta_hat measured " << m.figures.zeta_hat << " theory " << e.zeta_hat;
   EXPECT_NEAR(m.figures.zeta_hat, e.zeta_hat, tol) << what << " freq_ratio measured " << m.figures.freq_ratio;
   if (e.oscillatory) EXPECT_NEAR(m.figures.freq_ratio / e.freq_ratio, 1.0, tol) << what;
   if (!e.oscillatory) {
@@ -123,14 +129,16 @@ TEST_P(NearTheLimit, PrincipalModeUpTo99PercentOfTheLimit) {
     ASSERT_TRUE(std::isfinite(lim)) << name(mech) << " zeta " << zeta << ": no stability limit below aT 64";
     for (double frac : {0.5, 0.9, 0.97, 0.99}) {
       const std::string what = std::string(name(mech)) + " zeta " + std::to_string(zeta) + " aT " +
-                               std::to_string(frac * lim) + " (" + std::to_string(frac) + " x limit " + std::to_string(lim) + ")";
+                               std::to_string(frac * lim) + " (" + std::to_string(frac) + " x limit " +
+                               std::to_string(lim) + ")";
       expect_principal(make(2 * M_PI, zeta, frac * lim, mech), what);
     }
   }
   RecordProperty("split_cases_so_far", g_split_cases);
 }
 
-INSTANTIATE_TEST_SUITE_P(Mechanisms, NearTheLimit, ::testing::Values(Mech::None, Mech::Analog, Mech::Filtered, Mech::Digital),
+INSTANTIATE_TEST_SUITE_P(Mechanisms, NearTheLimit,
+                         ::testing::Values(Mech::None, Mech::Analog, Mech::Filtered, Mech::Digital),
                          [](const auto& info) { return std::string(name(info.param)); });
 
 TEST(NearTheLimitIssueRepro, FilteredAt97PercentFindsThePrincipalPair) {
@@ -163,7 +171,8 @@ TEST(SixDecadesOfA, MeasuredFiguresDependOnlyOnAT) {
         ResponseRecorder rec(em.spec());
         ASSERT_TRUE(em.run(&rec).completed);
         const Measurement m = measure(rec, s.frame(), s.a, s.zeta);
-        const std::string what = std::string(name(mech)) + " aT " + std::to_string(aT) + " a " + std::to_string(a);
+        const std::string what =
+            std::string(name(mech)) + " aT " + std::to_string(aT) + " a " + std::to_string(a);
         ASSERT_TRUE(m.ok && m.oscillatory) << what << ": " << m.message;
         EXPECT_NEAR(m.figures.zeta_hat, t1.figures.zeta_hat, 1e-6) << what;
         EXPECT_NEAR(m.figures.freq_ratio / t1.figures.freq_ratio, 1.0, 1e-6) << what;

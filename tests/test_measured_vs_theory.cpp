@@ -19,10 +19,14 @@ enum class Mech { None, Analog, Filtered, Digital };
 
 const char* name(Mech m) {
   switch (m) {
-    case Mech::None: return "none";
-    case Mech::Analog: return "analog";
-    case Mech::Filtered: return "filtered";
-    case Mech::Digital: return "digital";
+    case Mech::None:
+      return "none";
+    case Mech::Analog:
+      return "analog";
+    case Mech::Filtered:
+      return "filtered";
+    case Mech::Digital:
+      return "digital";
   }
   return "?";
 }
@@ -72,7 +76,8 @@ void expect_agreement(const LoopSpec& s, const std::string& what) {
   const Outcome o = run_and_measure(s);
   if (!o.theory.stable) {
     // Unstable: the run must not be fitted as a stable loop.
-    EXPECT_FALSE(o.measured.ok && !o.measured.divergent && o.measured.sigma < 0) << what << " theory unstable";
+    EXPECT_FALSE(o.measured.ok && !o.measured.divergent && o.measured.sigma < 0)
+        << what << " theory unstable";
     return;
   }
   ASSERT_TRUE(o.run.completed) << what << ": " << o.run.error;
@@ -96,13 +101,15 @@ TEST_P(MeasuredVsTheory, AgreesToOneMillionthOverTheGridExactIntegrator) {
     for (double aT : {0.005, 0.01, 0.05, 0.1, 0.2}) {
       const LoopSpec s = make(zeta, aT, mech);
       stable += analyse(s).stable;
-      expect_agreement(s, std::string(name(mech)) + " zeta " + std::to_string(zeta) + " aT " + std::to_string(aT));
+      expect_agreement(
+          s, std::string(name(mech)) + " zeta " + std::to_string(zeta) + " aT " + std::to_string(aT));
     }
   RecordProperty("stable_cases", stable);
   EXPECT_GT(stable, 20);
 }
 
-INSTANTIATE_TEST_SUITE_P(Mechanisms, MeasuredVsTheory, ::testing::Values(Mech::None, Mech::Analog, Mech::Filtered, Mech::Digital),
+INSTANTIATE_TEST_SUITE_P(Mechanisms, MeasuredVsTheory,
+                         ::testing::Values(Mech::None, Mech::Analog, Mech::Filtered, Mech::Digital),
                          [](const auto& info) { return std::string(name(info.param)); });
 
 TEST(MeasuredVsTheoryCvode, RepresentativeSubsetOnTheCvodePath) {
@@ -110,7 +117,8 @@ TEST(MeasuredVsTheoryCvode, RepresentativeSubsetOnTheCvodePath) {
     for (auto [zeta, aT] : {std::pair{0.2, 0.1}, std::pair{0.5, 0.01}, std::pair{0.05, 0.05}}) {
       LoopSpec s = make(zeta, aT, mech);
       s.solver.integrator = SolverSpec::Integrator::Cvode;
-      expect_agreement(s, std::string("cvode ") + name(mech) + " zeta " + std::to_string(zeta) + " aT " + std::to_string(aT));
+      expect_agreement(s, std::string("cvode ") + name(mech) + " zeta " + std::to_string(zeta) + " aT " +
+                              std::to_string(aT));
     }
 }
 

@@ -62,8 +62,7 @@ std::vector<cplx> poly_roots(const std::vector<double>& c) {
 /// The loop's modes from a characteristic polynomial: the principal root (nearest
 /// exp(s T), Im > 0) with amplitude 1, the others (one of each conjugate pair) with
 /// amplitude ~0.3. Returns false if a root is on or outside the unit circle.
-bool loop_modes(const std::vector<double>& poly, double zeta, double aT, std::vector<Mode>& modes,
-                cplx& z1) {
+bool loop_modes(const std::vector<double>& poly, double zeta, double aT, std::vector<Mode>& modes, cplx& z1) {
   const std::vector<cplx> r = poly_roots(poly);
   const cplx nominal = std::exp(cplx(-zeta * aT, aT * std::sqrt(1 - zeta * zeta)));
   std::size_t ip = r.size();
@@ -143,8 +142,7 @@ TEST(ModeFitExact, PrincipalPairWithRealExtraneousRootA1) {
       if (!loop_modes(poly_a1(zeta, aT), zeta, aT, modes, z1)) continue;  // unstable
       const double T = aT / kA;
       const ModeFit f = fit_dominant_mode(synth(modes, samples_for(aT)), T);
-      SCOPED_TRACE("aT=" + std::to_string(aT) + " zeta=" + std::to_string(zeta) + " " +
-                   describe(f));
+      SCOPED_TRACE("aT=" + std::to_string(aT) + " zeta=" + std::to_string(zeta) + " " + describe(f));
       ASSERT_TRUE(f.ok);
       EXPECT_TRUE(f.oscillatory);
       EXPECT_FALSE(f.divergent);
@@ -167,8 +165,7 @@ TEST(ModeFitExact, PrincipalPairWithExtraneousPairB1) {
       if (!loop_modes(poly_b1(zeta, aT), zeta, aT, modes, z1)) continue;
       const double T = aT / kA;
       const ModeFit f = fit_dominant_mode(synth(modes, samples_for(aT)), T);
-      SCOPED_TRACE("aT=" + std::to_string(aT) + " zeta=" + std::to_string(zeta) + " " +
-                   describe(f));
+      SCOPED_TRACE("aT=" + std::to_string(aT) + " zeta=" + std::to_string(zeta) + " " + describe(f));
       ASSERT_TRUE(f.ok);
       EXPECT_TRUE(f.oscillatory);
       const Errors e = errors(f, z1, T);
@@ -182,8 +179,11 @@ TEST(ModeFitExact, PrincipalPairWithExtraneousPairB1) {
 // extraneous modes (|z| up to 0.95) fitted as modes of their own.
 TEST(ModeFitExact, LargeFramesWithSlowExtraneousModes) {
   const std::vector<double> reals = {0.0, 0.05, 0.5, 0.9, -0.5};
-  const std::vector<cplx> pairs = {0.0, std::polar(0.1, 1.6), std::polar(0.5, 1.3),
-                                   std::polar(0.9, 1.6), std::polar(0.95, 1.6),
+  const std::vector<cplx> pairs = {0.0,
+                                   std::polar(0.1, 1.6),
+                                   std::polar(0.5, 1.3),
+                                   std::polar(0.9, 1.6),
+                                   std::polar(0.95, 1.6),
                                    std::polar(0.9, 2.0)};
   int cases = 0;
   for (double aT : {0.5, 1.0, 1.5}) {
@@ -197,9 +197,8 @@ TEST(ModeFitExact, LargeFramesWithSlowExtraneousModes) {
           if (xr != 0) modes.push_back({xr, 0.3});
           if (xp != 0.0) modes.push_back({xp, cplx(0.2, -0.1)});
           const ModeFit f = fit_dominant_mode(synth(modes, samples_for(aT)), T);
-          SCOPED_TRACE("aT=" + std::to_string(aT) + " zeta=" + std::to_string(zeta) +
-                       " xr=" + std::to_string(xr) + " |xp|=" + std::to_string(std::abs(xp)) +
-                       " " + describe(f));
+          SCOPED_TRACE("aT=" + std::to_string(aT) + " zeta=" + std::to_string(zeta) + " xr=" +
+                       std::to_string(xr) + " |xp|=" + std::to_string(std::abs(xp)) + " " + describe(f));
           ASSERT_TRUE(f.ok);
           const Errors e = errors(f, z1, T);
           EXPECT_LT(e.omega_rel, 1e-8);
@@ -379,9 +378,9 @@ TEST(ModeFitNoise, QuantizationWithinUncertainty) {
     double xr;
     cplx xp;
   };
-  for (const Case c : {Case{0.001, 0.1, 0.0, 0.0}, Case{0.01, 0.3, 0.0, 0.0},
-                       Case{0.1, 0.2, 0.2, 0.0}, Case{0.5, 0.1, 0.0, std::polar(0.9, 1.6)},
-                       Case{1.0, 0.05, 0.3, std::polar(0.9, 1.5)}}) {
+  for (const Case c :
+       {Case{0.001, 0.1, 0.0, 0.0}, Case{0.01, 0.3, 0.0, 0.0}, Case{0.1, 0.2, 0.2, 0.0},
+        Case{0.5, 0.1, 0.0, std::polar(0.9, 1.6)}, Case{1.0, 0.05, 0.3, std::polar(0.9, 1.5)}}) {
     const double T = c.aT / kA;
     const cplx s(-c.zeta * kA, kA * std::sqrt(1 - c.zeta * c.zeta));
     std::vector<Mode> modes = {{std::exp(s * T), cplx(0.8, 0.6)}};
@@ -391,8 +390,7 @@ TEST(ModeFitNoise, QuantizationWithinUncertainty) {
     const ModeFit clean = fit_dominant_mode(y, T);
     quantize(y, 1e-4);
     const ModeFit f = fit_dominant_mode(y, T);
-    SCOPED_TRACE("aT=" + std::to_string(c.aT) + " zeta=" + std::to_string(c.zeta) + " " +
-                 describe(f));
+    SCOPED_TRACE("aT=" + std::to_string(c.aT) + " zeta=" + std::to_string(c.zeta) + " " + describe(f));
     ASSERT_TRUE(clean.ok);
     ASSERT_TRUE(f.ok);
     EXPECT_TRUE(f.oscillatory);
@@ -413,8 +411,7 @@ TEST(ModeFitNoise, GaussianNoiseUncertaintyIsCalibrated) {
   // uncertainty (not 10x smaller, not 3x larger), and no error exceeds 5 of them.
   const double aT = 0.1, zeta = 0.2, T = aT / kA, noise = 1e-3;
   const cplx s(-zeta * kA, kA * std::sqrt(1 - zeta * zeta));
-  const std::vector<double> y0 =
-      synth({{std::exp(s * T), cplx(0.8, 0.6)}, {0.2, 0.3}}, samples_for(aT));
+  const std::vector<double> y0 = synth({{std::exp(s * T), cplx(0.8, 0.6)}, {0.2, 0.3}}, samples_for(aT));
   Gauss g(12345);
   double es2 = 0, eo2 = 0, us = 0, uo = 0;
   const int trials = 24;
@@ -491,8 +488,7 @@ TEST(ModeFitDivergence, ExceedsLimit) {
 
 TEST(ModeFitDivergence, GrowingEnvelopeBelowLimit) {
   const double T = 0.01;
-  const ModeFit f =
-      fit_dominant_mode(synth({{std::exp(cplx(0.05, 6.0) * T), cplx(0.8, 0.6)}}, 1000), T);
+  const ModeFit f = fit_dominant_mode(synth({{std::exp(cplx(0.05, 6.0) * T), cplx(0.8, 0.6)}}, 1000), T);
   EXPECT_FALSE(f.ok);
   EXPECT_TRUE(f.divergent);
   EXPECT_EQ(f.diverged_at, -1);
@@ -503,8 +499,8 @@ TEST(ModeFitDivergence, GrowingEnvelopeBelowLimit) {
 TEST(ModeFitDivergence, WeakGrowingExtraneousMode) {
   // A decaying principal pair plus a weak real mode growing at 0.9 1/s.
   const double T = 0.01;
-  const ModeFit f = fit_dominant_mode(
-      synth({{std::exp(cplx(-0.3, 6.0) * T), 1.0}, {std::exp(0.9 * T), 1e-3}}, 1000), T);
+  const ModeFit f =
+      fit_dominant_mode(synth({{std::exp(cplx(-0.3, 6.0) * T), 1.0}, {std::exp(0.9 * T), 1e-3}}, 1000), T);
   EXPECT_FALSE(f.ok);
   EXPECT_TRUE(f.divergent);
   EXPECT_NEAR(f.sigma, 0.9, 1e-8);
@@ -575,8 +571,7 @@ TEST(ModeFitDegenerate, TooFewSamples) {
   expect_clean_failure(fit_dominant_mode(synth({{std::exp(cplx(-0.3, 6.0) * T), 1.0}}, 5), T));
   ModeFitOptions opt;
   opt.skip = 995;
-  expect_clean_failure(
-      fit_dominant_mode(synth({{std::exp(cplx(-0.3, 6.0) * T), 1.0}}, 1000), T, opt));
+  expect_clean_failure(fit_dominant_mode(synth({{std::exp(cplx(-0.3, 6.0) * T), 1.0}}, 1000), T, opt));
 }
 
 TEST(ModeFitDegenerate, ZeroAndConstantSignals) {

@@ -116,25 +116,30 @@ void expect_identical_to_virtual(const LoopSpec& spec, const char* name) {
   ASSERT_EQ(r.rows.size(), v.rows.size());  // every frame, computed or slipped, in order
   EXPECT_EQ(t.frames_computed + t.slips + t.grace_slips, t.frames);
 
-  const std::size_t compare = static_cast<std::size_t>(std::min<std::int64_t>(first_disturbed(t, rt.schedule().dac_lag()), rs.frames));
+  const std::size_t compare = static_cast<std::size_t>(
+      std::min<std::int64_t>(first_disturbed(t, rt.schedule().dac_lag()), rs.frames));
   for (std::size_t n = 0; n < compare; ++n)
     for (std::size_t c = 0; c < v.rows[n].size(); ++c)
       ASSERT_EQ(r.rows[n][c], v.rows[n][c]) << name << ": frame " << n << " column " << c;
   if (t.overruns == 0 && t.slips == 0 && t.grace_overruns == 0 && t.grace_slips == 0) {
     EXPECT_EQ(compare, v.rows.size());
-    std::printf("[realtime] %s: case met: no overruns; all %zu frames identical to the virtual run, bit for bit "
-                "(wake p99 %.1f us, max %.1f us)\n",
-                name, compare, t.wake_latency_us.p99, t.wake_latency_us.max);
+    std::printf(
+        "[realtime] %s: case met: no overruns; all %zu frames identical to the virtual run, bit for bit "
+        "(wake p99 %.1f us, max %.1f us)\n",
+        name, compare, t.wake_latency_us.p99, t.wake_latency_us.max);
   } else {
-    std::printf("[realtime] %s: case met: the machine could not keep time (%lld overruns, %lld slips); the %zu frames "
-                "before the first overrun are identical to the virtual run, bit for bit\n",
-                name, static_cast<long long>(t.overruns + t.grace_overruns),
-                static_cast<long long>(t.slips + t.grace_slips), compare);
+    std::printf(
+        "[realtime] %s: case met: the machine could not keep time (%lld overruns, %lld slips); the %zu "
+        "frames "
+        "before the first overrun are identical to the virtual run, bit for bit\n",
+        name, static_cast<long long>(t.overruns + t.grace_overruns),
+        static_cast<long long>(t.slips + t.grace_slips), compare);
   }
 }
 
 TEST(Realtime, NoOverrunRunIsBitIdenticalToVirtualCvodeWithUpdating) {
-  expect_identical_to_virtual(paper_loop(1.6e-3, 0.8, true, SolverSpec::Integrator::Cvode), "cvode, updating, T 1.6 ms");
+  expect_identical_to_virtual(paper_loop(1.6e-3, 0.8, true, SolverSpec::Integrator::Cvode),
+                              "cvode, updating, T 1.6 ms");
 }
 
 TEST(Realtime, NoOverrunRunIsBitIdenticalToVirtualExact) {
@@ -201,13 +206,16 @@ TEST(Realtime, InjectedLoadCausesCountedOverrunsAndSlipsNoCatchUpAndATheoryMisma
   // The reported mismatch against the theory.
   const Measurement rm = measure(rresp.samples(), s.frame(), theory.a, theory.zeta);
   ASSERT_TRUE(vm.ok) << vm.message;
-  std::printf("[realtime] injected 3 ms load at T = 2 ms: %lld overruns, %lld slips, %lld DAC holds of %lld frames\n",
-              static_cast<long long>(t.overruns), static_cast<long long>(t.slips), static_cast<long long>(t.dac_holds),
-              static_cast<long long>(t.frames));
-  std::printf("[realtime]   theory zeta_hat %.5f freq ratio %.5f; virtual measured %.5f %.5f; loaded real time measured "
-              "%s %.5f %.5f\n",
-              theory.figures.zeta_hat, theory.figures.freq_ratio, vm.figures.zeta_hat, vm.figures.freq_ratio,
-              rm.ok ? "" : "(fit failed)", rm.figures.zeta_hat, rm.figures.freq_ratio);
+  std::printf(
+      "[realtime] injected 3 ms load at T = 2 ms: %lld overruns, %lld slips, %lld DAC holds of %lld frames\n",
+      static_cast<long long>(t.overruns), static_cast<long long>(t.slips),
+      static_cast<long long>(t.dac_holds), static_cast<long long>(t.frames));
+  std::printf(
+      "[realtime]   theory zeta_hat %.5f freq ratio %.5f; virtual measured %.5f %.5f; loaded real time "
+      "measured "
+      "%s %.5f %.5f\n",
+      theory.figures.zeta_hat, theory.figures.freq_ratio, vm.figures.zeta_hat, vm.figures.freq_ratio,
+      rm.ok ? "" : "(fit failed)", rm.figures.zeta_hat, rm.figures.freq_ratio);
   EXPECT_NEAR(vm.figures.zeta_hat, theory.figures.zeta_hat, 1e-3);
   if (rm.ok) {
     const double mismatch = std::abs(rm.figures.zeta_hat - theory.figures.zeta_hat) +
@@ -303,8 +311,11 @@ TEST(Realtime, BothThreadsPinnedToOneCpu) {
   const RunStats rs = run_realtime(rt, &r, o);
   ASSERT_TRUE(rs.completed) << rs.error;
   EXPECT_EQ(static_cast<std::int64_t>(r.rows.size()), s.frames());
-  const bool warned_cpu = std::any_of(warnings.begin(), warnings.end(), [](const std::string& w) { return w.rfind("--cpu ", 0) == 0; });
-  const bool warned_analog = std::any_of(warnings.begin(), warnings.end(), [](const std::string& w) { return w.rfind("--analog-cpu ", 0) == 0; });
+  const bool warned_cpu = std::any_of(warnings.begin(), warnings.end(),
+                                      [](const std::string& w) { return w.rfind("--cpu ", 0) == 0; });
+  const bool warned_analog = std::any_of(warnings.begin(), warnings.end(), [](const std::string& w) {
+    return w.rfind("--analog-cpu ", 0) == 0;
+  });
   EXPECT_EQ(rs.timing->cpu, warned_cpu ? -1 : 0);
   EXPECT_EQ(rs.timing->analog_cpu, warned_analog ? -1 : 0);
   std::printf("[realtime] pinned to cpu 0: digital %s, analog %s\n", warned_cpu ? "not permitted" : "pinned",
@@ -329,7 +340,8 @@ TEST(RealtimeCli, JsonHasTheTimingKeys) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["config"]["clock"], "realtime");
   for (const char* k : {"wake_latency_us", "compute_us", "sample_to_dac_us", "analog_lag_us"})
-    for (const char* q : {"p50", "p99", "p999", "max"}) EXPECT_TRUE(j["timing"][k].contains(q)) << k << "." << q;
+    for (const char* q : {"p50", "p99", "p999", "max"})
+      EXPECT_TRUE(j["timing"][k].contains(q)) << k << "." << q;
   for (const char* k : {"overruns", "slips"}) EXPECT_TRUE(j["timing"][k].is_number_integer()) << k;
   EXPECT_EQ(j["run"]["frames"], 300);
 }
@@ -352,10 +364,11 @@ TEST(RealtimeCli, SigintStopsAnEndlessRunAtAFrameBoundaryAndFlushesTheOutputs) {
   const std::string csv = dir + "/rt-inf.csv", json = dir + "/rt-inf.json", code = dir + "/rt-inf.code";
   // The signal goes only once frames are being written (the run has started and its
   // handlers are in place), however slowly a loaded machine starts the process.
-  const std::string cmd = "sh -c '" + std::string(HYBRIDSIM_CLI) + " --frame 1ms --duration inf --no-lcm -q --csv " + csv +
-                          " --json " + json + " >/dev/null 2>&1 & pid=$!; i=0; " +
-                          "while [ \"$(cat " + csv + " 2>/dev/null | wc -l)\" -lt 50 ] && [ $i -lt 600 ]; do sleep 0.05; i=$((i+1)); done; " +
-                          "kill -INT $pid; wait $pid; echo $? >" + code + "'";
+  const std::string cmd =
+      "sh -c '" + std::string(HYBRIDSIM_CLI) + " --frame 1ms --duration inf --no-lcm -q --csv " + csv +
+      " --json " + json + " >/dev/null 2>&1 & pid=$!; i=0; " + "while [ \"$(cat " + csv +
+      " 2>/dev/null | wc -l)\" -lt 50 ] && [ $i -lt 600 ]; do sleep 0.05; i=$((i+1)); done; " +
+      "kill -INT $pid; wait $pid; echo $? >" + code + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   EXPECT_EQ(std::stoi(slurp(code)), 0);
   const auto j = nlohmann::json::parse(slurp(json));

@@ -102,7 +102,8 @@ TEST(RequireBound, BothErrorsWithinTheBoundUpToTheFrameAndOneOutsideJustPast) {
       for (int i = 0; i <= 60; ++i) {
         const double aT = a.max_aT * std::pow(10.0, -3.0 * i / 60) * (1 - 1e-9);
         const LoopErrors e = loop_errors(q.zeta, aT, a.mechanism, q.tf_ratio, kind);
-        EXPECT_TRUE(e.stable && e.freq_error <= q.max_error && e.damping_error <= q.max_error) << what << " aT " << aT;
+        EXPECT_TRUE(e.stable && e.freq_error <= q.max_error && e.damping_error <= q.max_error)
+            << what << " aT " << aT;
       }
       const LoopErrors past = loop_errors(q.zeta, a.max_aT * (1 + 1e-6), a.mechanism, q.tf_ratio, kind);
       EXPECT_TRUE(past.freq_error > q.max_error || past.damping_error > q.max_error) << what;
@@ -118,7 +119,9 @@ TEST(RequireStability, LimitIsWhereMaxAbsRootCrossesOne) {
     const std::string what = to_string(a.mechanism);
     ASSERT_TRUE(std::isfinite(a.stability_limit_aT)) << what << ": " << a.stability_note;
     EXPECT_GT(a.stability_limit_aT, a.max_aT) << what;
-    auto max_z = [&](double aT) { return analyse(make_mechanism_loop(q.a, q.zeta, aT, a.mechanism, q.tf_ratio)).max_abs_root; };
+    auto max_z = [&](double aT) {
+      return analyse(make_mechanism_loop(q.a, q.zeta, aT, a.mechanism, q.tf_ratio)).max_abs_root;
+    };
     EXPECT_NEAR(max_z(a.stability_limit_aT), 1.0, 1e-6) << what;
     EXPECT_LT(max_z(a.stability_limit_aT * (1 - 1e-6)), 1.0) << what;
     EXPECT_GT(max_z(a.stability_limit_aT * (1 + 1e-6)), 1.0) << what;
@@ -157,7 +160,8 @@ TEST(RequireJson, StableKeys) {
   EXPECT_DOUBLE_EQ(j["bound"]["max_error"].get<double>(), 0.01);
   ASSERT_EQ(j["mechanisms"].size(), 2u);
   EXPECT_EQ(j["mechanisms"][0]["name"], "none");
-  for (const char* k : {"name", "max_frame_s", "frames_per_radian", "frames_per_cycle", "stability_limit_aT", "limited_by"})
+  for (const char* k :
+       {"name", "max_frame_s", "frames_per_radian", "frames_per_cycle", "stability_limit_aT", "limited_by"})
     EXPECT_TRUE(j["mechanisms"][1].contains(k)) << k;
 }
 
@@ -174,7 +178,8 @@ TEST(RequireCli, PaperQuestionJson) {
   EXPECT_EQ(none["name"], "none");
   EXPECT_GT(none["frames_per_radian"].get<double>(), 50);
   EXPECT_LT(none["frames_per_radian"].get<double>(), 150);
-  EXPECT_NEAR(none["max_frame_s"].get<double>(), 1 / (2 * M_PI * none["frames_per_radian"].get<double>()), 1e-12);
+  EXPECT_NEAR(none["max_frame_s"].get<double>(), 1 / (2 * M_PI * none["frames_per_radian"].get<double>()),
+              1e-12);
   EXPECT_GT(none["stability_limit_aT"].get<double>(), 0.1);
   EXPECT_NE(r.err.find("ABSOLUTE"), std::string::npos) << r.err;  // the text says which bound
 }
@@ -199,11 +204,12 @@ TEST(RequireCli, BadInputExitsTwoWithOneLineNamingTheFlag) {
     const char* args;
     const char* flag;
   };
-  for (const Case& c : {Case{"--max-error 0", "--max-error"}, Case{"--max-error 150%", "--max-error"},
-                        Case{"--max-error abc", "--max-error"}, Case{"--max-error=-1%", "--max-error"},
-                        Case{"--damping-error percent", "--damping-error"}, Case{"--mechanisms digital,foo", "--mechanisms"},
-                        Case{"--zeta=-0.2", "--zeta"}, Case{"--zeta 0 --damping-error relative", "--zeta"},
-                        Case{"--freq 1", "--freq"}, Case{"--tf-ratio 0", "--tf-ratio"}}) {
+  for (const Case& c :
+       {Case{"--max-error 0", "--max-error"}, Case{"--max-error 150%", "--max-error"},
+        Case{"--max-error abc", "--max-error"}, Case{"--max-error=-1%", "--max-error"},
+        Case{"--damping-error percent", "--damping-error"}, Case{"--mechanisms digital,foo", "--mechanisms"},
+        Case{"--zeta=-0.2", "--zeta"}, Case{"--zeta 0 --damping-error relative", "--zeta"},
+        Case{"--freq 1", "--freq"}, Case{"--tf-ratio 0", "--tf-ratio"}}) {
     const auto r = run_cli(std::string("require ") + c.args);
     EXPECT_EQ(r.code, 2) << c.args << ": " << r.err;
     EXPECT_EQ(lines_of(r.err).size(), 1u) << c.args << ": " << r.err;
@@ -217,7 +223,8 @@ TEST(RequireCli, FiftyHertzAndOneKilohertzGiveTheSameFramesPerRadian) {
   const auto one = nlohmann::json::parse(run_cli("require --freq 1Hz --json - -q").out);
   for (const char* f : {"50Hz", "1kHz"}) {
     const double ratio = std::string(f) == "50Hz" ? 50 : 1000;
-    const auto other = nlohmann::json::parse(run_cli(std::string("require --freq ") + f + " --json - -q").out);
+    const auto other =
+        nlohmann::json::parse(run_cli(std::string("require --freq ") + f + " --json - -q").out);
     ASSERT_EQ(one["mechanisms"].size(), other["mechanisms"].size());
     for (std::size_t i = 0; i < one["mechanisms"].size(); ++i) {
       const auto &a = one["mechanisms"][i], &b = other["mechanisms"][i];
@@ -230,7 +237,8 @@ TEST(RequireCli, FiftyHertzAndOneKilohertzGiveTheSameFramesPerRadian) {
         EXPECT_NEAR(b[key].get<double>(), a[key].get<double>(), 1e-10 * a[key].get<double>()) << key;
       }
       if (!a["max_frame_s"].is_null())
-        EXPECT_NEAR(b["max_frame_s"].get<double>() * ratio, a["max_frame_s"].get<double>(), 1e-10 * a["max_frame_s"].get<double>());
+        EXPECT_NEAR(b["max_frame_s"].get<double>() * ratio, a["max_frame_s"].get<double>(),
+                    1e-10 * a["max_frame_s"].get<double>());
     }
   }
 }

@@ -106,7 +106,8 @@ TEST(ResponseRecorder, DivergenceStopsTheRunAtTheFrameThatCrossedTheBound) {
   EXPECT_EQ(r.error.rfind("diverged at frame " + std::to_string(rec.diverged_at()) + ":", 0), 0u) << r.error;
   ASSERT_GT(rec.diverged_at(), 10);
   EXPECT_LT(rec.diverged_at(), 2000);
-  EXPECT_EQ(static_cast<std::int64_t>(before.y.size()), rec.diverged_at() + 1);  // frame N reached the sinks before
+  EXPECT_EQ(static_cast<std::int64_t>(before.y.size()),
+            rec.diverged_at() + 1);  // frame N reached the sinks before
   const Measurement m = measure(rec, s.frame(), s.a, s.zeta);
   EXPECT_TRUE(m.divergent);
   EXPECT_FALSE(m.ok);
@@ -157,8 +158,10 @@ TEST(ModeFitGlitch, AGrowingModeTheSamplesDoNotShowIsNotDivergence) {
 
 TEST(RunDivergence, ExitsOneWithDivergedAtFrameAndEveryFrameWritten) {
   const std::string csv = ::testing::TempDir() + "/diverged.csv";
-  const auto r = run_cli("run --clock virtual --no-lcm --zeta 0.9 --frame 0.0477464829275686 --integrator exact --update "
-                         "--derivative digital --csv " + csv + " -q");
+  const auto r = run_cli(
+      "run --clock virtual --no-lcm --zeta 0.9 --frame 0.0477464829275686 --integrator exact --update "
+      "--derivative digital --csv " +
+      csv + " -q");
   EXPECT_EQ(r.code, 1) << r.err;
   const auto at = r.err.find("diverged at frame ");
   ASSERT_NE(at, std::string::npos) << r.err;
@@ -170,8 +173,9 @@ TEST(RunDivergence, AGrowingFittedModeSaysSoAndThatTheRunWentOn) {
   // Unstable (aT 0.41 past the limit at zeta 0.2), but within 30 s the response stays
   // under the divergence bound: the run completes and the fit finds the growing mode.
   const std::string csv = ::testing::TempDir() + "/diverging.csv";
-  const auto r = run_cli("run --clock virtual --no-lcm --integrator exact --a 1 --zeta 0.2 --aT 0.41 --duration 30s --csv " +
-                         csv + " -q");
+  const auto r = run_cli(
+      "run --clock virtual --no-lcm --integrator exact --a 1 --zeta 0.2 --aT 0.41 --duration 30s --csv " +
+      csv + " -q");
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_EQ(r.err.find("diverged at frame"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("diverging: the fitted mode grows (sigma "), std::string::npos) << r.err;
@@ -192,9 +196,10 @@ TEST(RunDivergence, AGrowingFittedModeSaysSoAndThatTheRunWentOn) {
 TEST(RunSplitPair, AnUnresolvedSecondRealRootIsSaidNotSilentlyDropped) {
   // Filtered derivative, D < T: the pair has split; the faster real root sits near the
   // filter pole and the fit sees only the slower one.
-  const auto r = run_cli("run --a 91.82991942220681 --zeta 0.5697785744328171 --frame 0.006861280086903886s "
-                         "--dac-delay 0.0022496337923128195s --update --derivative filtered --tf 0.012704563914322196s "
-                         "--clock virtual --no-lcm --integrator exact --duration 2.058384026071166s --json - -q");
+  const auto r = run_cli(
+      "run --a 91.82991942220681 --zeta 0.5697785744328171 --frame 0.006861280086903886s "
+      "--dac-delay 0.0022496337923128195s --update --derivative filtered --tf 0.012704563914322196s "
+      "--clock virtual --no-lcm --integrator exact --duration 2.058384026071166s --json - -q");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["theory"]["exact"]["real_roots"].size(), 2u);

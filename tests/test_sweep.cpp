@@ -90,7 +90,8 @@ TEST(SweepValidate, RejectsNegativeZetaNonPositiveAtAndBadRatio) {
   EXPECT_NO_THROW(validate(o));
   EXPECT_THROW(parse_mechanisms("none,bogus", "--mechanisms"), InputError);
   EXPECT_EQ(parse_mechanisms("all", "--mechanisms").size(), 4u);
-  EXPECT_EQ(parse_mechanisms("digital,none", "--mechanisms"), (std::vector<Mechanism>{Mechanism::Digital, Mechanism::None}));
+  EXPECT_EQ(parse_mechanisms("digital,none", "--mechanisms"),
+            (std::vector<Mechanism>{Mechanism::Digital, Mechanism::None}));
 }
 
 TEST(SweepPoints, TheoryAndSeriesAgreeWithAnalyseAndTheClosedForms) {
@@ -118,7 +119,8 @@ TEST(SweepPoints, TheoryAndSeriesAgreeWithAnalyseAndTheClosedForms) {
     switch (p.mechanism) {
       case Mechanism::None:
         EXPECT_EQ(p.series_source, "series 3.3/3.4");
-        EXPECT_NEAR(p.series_freq_err_pct, 100 * (closed_forms::series_freq_ratio_no_update(p.zeta, p.aT) - 1), 1e-12);
+        EXPECT_NEAR(p.series_freq_err_pct,
+                    100 * (closed_forms::series_freq_ratio_no_update(p.zeta, p.aT) - 1), 1e-12);
         EXPECT_NEAR(p.series_zeta_err, closed_forms::series_zeta_hat_no_update(p.zeta, p.aT) - p.zeta, 1e-12);
         break;
       case Mechanism::Analog:
@@ -140,8 +142,10 @@ TEST(SweepPoints, TfRatioChangesOnlyTheFilteredMechanism) {
   SweepOptions a, b;
   a.measure = b.measure = false;
   b.tf_ratio = 1.0;
-  EXPECT_NE(sweep_point(0.2, 0.1, Mechanism::Filtered, a).exact_zeta_err, sweep_point(0.2, 0.1, Mechanism::Filtered, b).exact_zeta_err);
-  EXPECT_EQ(sweep_point(0.2, 0.1, Mechanism::Analog, a).exact_zeta_err, sweep_point(0.2, 0.1, Mechanism::Analog, b).exact_zeta_err);
+  EXPECT_NE(sweep_point(0.2, 0.1, Mechanism::Filtered, a).exact_zeta_err,
+            sweep_point(0.2, 0.1, Mechanism::Filtered, b).exact_zeta_err);
+  EXPECT_EQ(sweep_point(0.2, 0.1, Mechanism::Analog, a).exact_zeta_err,
+            sweep_point(0.2, 0.1, Mechanism::Analog, b).exact_zeta_err);
 }
 
 TEST(SweepMeasured, MeasuredPointsMatchTheExactTheoryToOneMillionth) {
@@ -152,7 +156,8 @@ TEST(SweepMeasured, MeasuredPointsMatchTheExactTheoryToOneMillionth) {
   const auto pts = run_sweep(o);
   int checked = 0;
   for (const auto& p : pts) {
-    const std::string what = std::string(to_string(p.mechanism)) + " zeta " + std::to_string(p.zeta) + " aT " + std::to_string(p.aT);
+    const std::string what = std::string(to_string(p.mechanism)) + " zeta " + std::to_string(p.zeta) +
+                             " aT " + std::to_string(p.aT);
     ASSERT_TRUE(p.stable) << what;
     ASSERT_EQ(p.measured_status, "ok") << what << ": " << p.measured_message;
     const double fr_m = 1 + p.measured_freq_err_pct / 100, fr_t = 1 + p.exact_freq_err_pct / 100;
@@ -234,19 +239,22 @@ TEST(SweepCsv, ColumnsRowsAndEmptyCells) {
   const auto lines = lines_of(os.str());
   ASSERT_EQ(lines.size(), 1u + 2 * 4);
   EXPECT_EQ(lines[0],
-            "zeta,aT,frames_per_radian,mechanism,stable,max_abs_root,exact_freq_err_pct,exact_zeta_err,series_freq_err_pct,"
-            "series_zeta_err,measured_freq_err_pct,measured_zeta_err,measured_freq_err_pct_unc,measured_zeta_err_unc,"
+            "zeta,aT,frames_per_radian,mechanism,stable,max_abs_root,exact_freq_err_pct,exact_zeta_err,"
+            "series_freq_err_pct,"
+            "series_zeta_err,measured_freq_err_pct,measured_zeta_err,measured_freq_err_pct_unc,measured_zeta_"
+            "err_unc,"
             "measured_status");
   EXPECT_EQ(cells_of(lines[0]).size(), sweep_csv_columns().size());
-  for (std::size_t i = 1; i < lines.size(); ++i) EXPECT_EQ(cells_of(lines[i]).size(), sweep_csv_columns().size()) << lines[i];
+  for (std::size_t i = 1; i < lines.size(); ++i)
+    EXPECT_EQ(cells_of(lines[i]).size(), sweep_csv_columns().size()) << lines[i];
   const auto none = cells_of(lines[1]);
   EXPECT_EQ(none[0], "0.2");
   EXPECT_EQ(none[1], "0.1");
   EXPECT_EQ(none[2], "10");
   EXPECT_EQ(none[3], "none");
   EXPECT_EQ(none[4], "true");
-  EXPECT_FALSE(none[8].empty());   // series 3.3
-  EXPECT_TRUE(none[10].empty());   // not measured
+  EXPECT_FALSE(none[8].empty());  // series 3.3
+  EXPECT_TRUE(none[10].empty());  // not measured
   EXPECT_EQ(none[14], "skipped");
   const auto filtered = cells_of(lines[3]);
   EXPECT_EQ(filtered[3], "filtered");
@@ -265,7 +273,8 @@ TEST(SweepJson, StableKeys) {
   EXPECT_EQ(j["sweep"]["integrator"], "exact");
   ASSERT_EQ(j["points"].size(), 2u);
   const auto& p = j["points"][0];
-  for (const char* k : {"zeta", "aT", "frames_per_radian", "mechanism", "stable", "max_abs_root", "exact", "series", "measured"})
+  for (const char* k : {"zeta", "aT", "frames_per_radian", "mechanism", "stable", "max_abs_root", "exact",
+                        "series", "measured"})
     EXPECT_TRUE(p.contains(k)) << k;
   EXPECT_TRUE(p["exact"].contains("freq_err_pct"));
   EXPECT_TRUE(p["series"].contains("zeta_err"));
@@ -281,7 +290,8 @@ TEST(SweepCli, CsvToStdoutTheoryOnly) {
   ASSERT_EQ(r.code, 0) << r.err;
   const auto lines = lines_of(r.out);
   ASSERT_EQ(lines.size(), 1u + 3 * 4);
-  EXPECT_EQ(lines[0].rfind("zeta,aT,frames_per_radian,mechanism,stable,max_abs_root,exact_freq_err_pct", 0), 0u);
+  EXPECT_EQ(lines[0].rfind("zeta,aT,frames_per_radian,mechanism,stable,max_abs_root,exact_freq_err_pct", 0),
+            0u);
   EXPECT_EQ(r.err, "");  // no progress bar when stderr is not a tty
 }
 
@@ -311,11 +321,11 @@ TEST(SweepCli, BadInputExitsTwoWithOneLineNamingTheFlag) {
     const char* args;
     const char* flag;
   };
-  for (const Case& c : {Case{"--zeta 0.1:0.2", "--zeta"}, Case{"--zeta 0:1:0", "--zeta"}, Case{"--zeta=-0.1", "--zeta"},
-                        Case{"--aT 0", "--aT"}, Case{"--aT=-0.1", "--aT"}, Case{"--aT 0.1:0.01:0.01", "--aT"},
-                        Case{"--mechanisms none,bogus", "--mechanisms"}, Case{"--tf-ratio 0", "--tf-ratio"},
-                        Case{"--integrator rk4", "--integrator"}, Case{"--threads 1.5", "--threads"},
-                        Case{"--csv /nonexistent/dir/x.csv", "--csv"}}) {
+  for (const Case& c : {Case{"--zeta 0.1:0.2", "--zeta"}, Case{"--zeta 0:1:0", "--zeta"},
+                        Case{"--zeta=-0.1", "--zeta"}, Case{"--aT 0", "--aT"}, Case{"--aT=-0.1", "--aT"},
+                        Case{"--aT 0.1:0.01:0.01", "--aT"}, Case{"--mechanisms none,bogus", "--mechanisms"},
+                        Case{"--tf-ratio 0", "--tf-ratio"}, Case{"--integrator rk4", "--integrator"},
+                        Case{"--threads 1.5", "--threads"}, Case{"--csv /nonexistent/dir/x.csv", "--csv"}}) {
     const auto r = run_cli(std::string("sweep --no-measure -q ") + c.args);
     EXPECT_EQ(r.code, 2) << c.args << ": " << r.err;
     EXPECT_EQ(lines_of(r.err).size(), 1u) << c.args << ": " << r.err;
@@ -370,8 +380,8 @@ TEST(SweepFrequency, ErrorsDoNotDependOnTheLoopFrequency) {
     const auto pts = run_sweep(o);
     ASSERT_EQ(pts.size(), base.size());
     for (std::size_t i = 0; i < pts.size(); ++i) {
-      SCOPED_TRACE(std::to_string(hz) + " Hz, zeta " + std::to_string(pts[i].zeta) + " aT " + std::to_string(pts[i].aT) + " " +
-                   to_string(pts[i].mechanism));
+      SCOPED_TRACE(std::to_string(hz) + " Hz, zeta " + std::to_string(pts[i].zeta) + " aT " +
+                   std::to_string(pts[i].aT) + " " + to_string(pts[i].mechanism));
       EXPECT_EQ(pts[i].stable, base[i].stable);
       EXPECT_EQ(pts[i].exact_oscillatory, base[i].exact_oscillatory);
       EXPECT_EQ(pts[i].exact_split, base[i].exact_split);
@@ -394,7 +404,8 @@ TEST(SweepFrequency, MeasuredErrorsAt50HzAreThoseAt1Hz) {
   const auto a = run_sweep(one), b = run_sweep(fifty);
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) {
-    SCOPED_TRACE(std::to_string(a[i].zeta) + " aT " + std::to_string(a[i].aT) + " " + to_string(a[i].mechanism));
+    SCOPED_TRACE(std::to_string(a[i].zeta) + " aT " + std::to_string(a[i].aT) + " " +
+                 to_string(a[i].mechanism));
     EXPECT_EQ(a[i].measured_status, b[i].measured_status);
     if (a[i].measured_status != "ok") continue;
     EXPECT_NEAR(b[i].measured_zeta_err, a[i].measured_zeta_err, 1e-6);

@@ -29,8 +29,8 @@ double f_multi(const double* x, std::size_t d) {
   const double b = d > 1 ? x[1] : 0.0;
   const double c = d > 2 ? x[2] : 0.0;
   const double e = d > 3 ? x[3] : 0.0;
-  return 1.0 + 2.0 * a - b + 3.0 * a * b + 0.5 * a * b * c - 0.7 * c + 1.5 * e +
-         0.25 * a * b * c * e - 0.3 * b * e;
+  return 1.0 + 2.0 * a - b + 3.0 * a * b + 0.5 * a * b * c - 0.7 * c + 1.5 * e + 0.25 * a * b * c * e -
+         0.3 * b * e;
 }
 
 /// Analytic gradient of f_multi.
@@ -64,8 +64,7 @@ std::vector<double> random_bp(std::mt19937_64& rng, double lo, std::size_t n) {
 
 /// Tabulates fn on the grid of `axes` (row-major, last axis fastest).
 template <class Fn>
-FunctionTable tabulate(std::vector<TableAxis> axes, Fn fn,
-                       Extrapolation e = Extrapolation::Linear) {
+FunctionTable tabulate(std::vector<TableAxis> axes, Fn fn, Extrapolation e = Extrapolation::Linear) {
   const std::size_t d = axes.size();
   std::size_t count = 1;
   for (const auto& a : axes) count *= a.breakpoints.size();
@@ -183,8 +182,7 @@ TEST(TableTest, UniformFlagDetection) {
 
 TEST(TableTest, NonUniformPiecewiseLinearAndLinearExtrapolation) {
   // 1-D, not linear overall: f = x^2 sampled at 0, 1, 3.
-  const FunctionTable t("sq", {TableAxis{"x", {0.0, 1.0, 3.0}}}, {0.0, 1.0, 9.0},
-                        Extrapolation::Linear);
+  const FunctionTable t("sq", {TableAxis{"x", {0.0, 1.0, 3.0}}}, {0.0, 1.0, 9.0}, Extrapolation::Linear);
   auto ev = [&](double x) { return t.evaluate(&x); };
   EXPECT_DOUBLE_EQ(ev(0.5), 0.5);
   EXPECT_DOUBLE_EQ(ev(2.0), 5.0);  // halfway from 1 to 9
@@ -204,8 +202,7 @@ TEST(TableTest, ClampHoldsTheEdgeValues) {
   for (int k = 0; k < 500; ++k) {
     const double x[2] = {bx.front() + (bx.back() - bx.front()) * (0.5 + 1.5 * u(rng)),
                          by.front() + (by.back() - by.front()) * (0.5 + 1.5 * u(rng))};
-    const double xc[2] = {std::clamp(x[0], bx.front(), bx.back()),
-                          std::clamp(x[1], by.front(), by.back())};
+    const double xc[2] = {std::clamp(x[0], bx.front(), bx.back()), std::clamp(x[1], by.front(), by.back())};
     EXPECT_NEAR(t.evaluate(x), f_multi(xc, 2), 1e-11 * (1.0 + std::fabs(f_multi(xc, 2))));
     EXPECT_EQ(t.evaluate(x), t.evaluate(xc));
     double g[2], gc[2];
@@ -249,8 +246,7 @@ TEST(TableTest, GradientOfMultilinearFunctionIsExact) {
 }
 
 TEST(TableTest, GradientIsTheSlopeOfTheContainingCell) {
-  const FunctionTable lin("sq", {TableAxis{"x", {0.0, 1.0, 3.0}}}, {0.0, 1.0, 9.0},
-                          Extrapolation::Linear);
+  const FunctionTable lin("sq", {TableAxis{"x", {0.0, 1.0, 3.0}}}, {0.0, 1.0, 9.0}, Extrapolation::Linear);
   const FunctionTable cl("sq", lin.axes(), lin.values(), Extrapolation::Clamp);
   auto g = [](const FunctionTable& t, double x) {
     double out;
@@ -267,8 +263,8 @@ TEST(TableTest, GradientIsTheSlopeOfTheContainingCell) {
   EXPECT_EQ(g(cl, -0.1), 0.0);
 
   // 2-D: f = x*y on [0,1]x[0,2]: df/dx = y, df/dy = x.
-  const FunctionTable xy("xy", {TableAxis{"x", {0.0, 1.0}}, TableAxis{"y", {0.0, 2.0}}},
-                         {0.0, 0.0, 0.0, 2.0}, Extrapolation::Linear);
+  const FunctionTable xy("xy", {TableAxis{"x", {0.0, 1.0}}, TableAxis{"y", {0.0, 2.0}}}, {0.0, 0.0, 0.0, 2.0},
+                         Extrapolation::Linear);
   const double in[2] = {0.25, 1.5};
   double gr[2];
   xy.gradient(in, gr);
@@ -281,8 +277,7 @@ TEST(TableTest, GradientIsTheSlopeOfTheContainingCell) {
 }
 
 TEST(TableTest, FindCellSemantics) {
-  const FunctionTable t("T", {TableAxis{"x", {0.0, 1.0, 2.5, 4.0}}}, {0, 1, 2, 3},
-                        Extrapolation::Linear);
+  const FunctionTable t("T", {TableAxis{"x", {0.0, 1.0, 2.5, 4.0}}}, {0, 1, 2, 3}, Extrapolation::Linear);
   EXPECT_EQ(t.find_cell(0, -5.0), 0u);
   EXPECT_EQ(t.find_cell(0, 0.0), 0u);
   EXPECT_EQ(t.find_cell(0, 0.999), 0u);
@@ -329,11 +324,9 @@ TEST(TableTest, ValidationErrorsNameTheProblem) {
   };
   EXPECT_EQ(error_of(make({}, {1.0})), "F.csv: table 'F' has no inputs (need 1 to 4)");
   EXPECT_EQ(
-      error_of(make({{"a", {0, 1}}, {"b", {0, 1}}, {"c", {0, 1}}, {"d", {0, 1}}, {"e", {0, 1}}},
-                    V(32, 0.0))),
+      error_of(make({{"a", {0, 1}}, {"b", {0, 1}}, {"c", {0, 1}}, {"d", {0, 1}}, {"e", {0, 1}}}, V(32, 0.0))),
       "F.csv: table 'F' has 5 inputs (at most 4 are supported)");
-  EXPECT_EQ(error_of(make({{"x", {0}}}, {1.0})),
-            "F.csv: axis 'x' has 1 breakpoint (need at least 2)");
+  EXPECT_EQ(error_of(make({{"x", {0}}}, {1.0})), "F.csv: axis 'x' has 1 breakpoint (need at least 2)");
   EXPECT_EQ(error_of(make({{"x", {}}}, {})), "F.csv: axis 'x' has 0 breakpoints (need at least 2)");
   EXPECT_EQ(error_of(make({{"x", {0, 1, 2, 2, 3}}}, V(5, 0.0))),
             "F.csv: axis 'x' breakpoints not strictly increasing at index 3 (2.0 after 2.0)");
@@ -393,8 +386,7 @@ std::vector<TableAxis> cursor_axes(std::size_t d, bool uniform, std::mt19937_64&
     axes[a].breakpoints =
         uniform
             ? uniform_bp(-0.3 * static_cast<double>(a + 1),
-                         0.1 * static_cast<double>(sizes[a] - 1) - 0.3 * static_cast<double>(a + 1),
-                         sizes[a])
+                         0.1 * static_cast<double>(sizes[a] - 1) - 0.3 * static_cast<double>(a + 1), sizes[a])
             : random_bp(rng, -1.0, sizes[a]);
   }
   return axes;
@@ -452,9 +444,9 @@ TEST(TableCursorTest, CellsMatchBinarySearchOnSmoothInputs) {
             const auto& bp = t.axes()[a].breakpoints;
             const double mid = 0.5 * (bp.front() + bp.back());
             const double amp = 0.6 * (bp.back() - bp.front());
-            const double phase = 2.0 * std::numbers::pi * cycles * k / frames *
-                                     (1.0 + 0.37 * static_cast<double>(a)) +
-                                 static_cast<double>(a);
+            const double phase =
+                2.0 * std::numbers::pi * cycles * k / frames * (1.0 + 0.37 * static_cast<double>(a)) +
+                static_cast<double>(a);
             x[a] = mid + amp * std::sin(phase);
           }
           seq.push_back(std::move(x));

@@ -86,8 +86,7 @@ std::string num(double v) {
 }
 
 std::string to_csv(const FunctionTable& t) {
-  std::string s =
-      "# name: " + t.name() + "\n# extrapolation: " + to_string(t.extrapolation()) + "\n";
+  std::string s = "# name: " + t.name() + "\n# extrapolation: " + to_string(t.extrapolation()) + "\n";
   for (const auto& a : t.axes()) s += a.name + ",";
   s += "out\n";
   const std::size_t d = t.inputs();
@@ -123,8 +122,7 @@ json to_json(const FunctionTable& t, bool nested) {
   std::function<json(std::size_t)> build = [&](std::size_t level) -> json {
     if (level == t.inputs()) return t.values()[pos++];
     json arr = json::array();
-    for (std::size_t i = 0; i < t.axes()[level].breakpoints.size(); ++i)
-      arr.push_back(build(level + 1));
+    for (std::size_t i = 0; i < t.axes()[level].breakpoints.size(); ++i) arr.push_back(build(level + 1));
     return arr;
   };
   j["values"] = build(0);
@@ -189,8 +187,7 @@ TEST_F(TableIoTest, CsvAndJsonFixturesAgree) {
   expect_same(g, load_table_file(kData + "/G3.json"));
   // G is multilinear: exact at any point, extrapolation included.
   const double p[3] = {1.7, -2.5, 47.0};
-  EXPECT_NEAR(g.evaluate(p),
-              1 + 2 * p[0] - p[1] + 3 * p[0] * p[1] + 0.5 * p[0] * p[1] * p[2] - 0.01 * p[2],
+  EXPECT_NEAR(g.evaluate(p), 1 + 2 * p[0] - p[1] + 3 * p[0] * p[1] + 0.5 * p[0] * p[1] * p[2] - 0.01 * p[2],
               1e-11);
 }
 
@@ -321,10 +318,8 @@ TEST_F(TableIoTest, CsvFileErrorsReportFileAndLine) {
       {"inf.csv", ":3: column 'x': '1e999' is not finite"},
       {"not_increasing.csv",
        ":6: axis 'xdot' breakpoints not strictly increasing at index 3 (2.0 after 2.0)"},
-      {"not_increasing_x.csv",
-       ":6: axis 'x' breakpoints not strictly increasing at index 2 (0.5 after 1.0)"},
-      {"out_of_order.csv",
-       ":6: row out of grid order: expected xdot = 1.0 (breakpoint 1 of 3), found 2.0"},
+      {"not_increasing_x.csv", ":6: axis 'x' breakpoints not strictly increasing at index 2 (0.5 after 1.0)"},
+      {"out_of_order.csv", ":6: row out of grid order: expected xdot = 1.0 (breakpoint 1 of 3), found 2.0"},
       {"incomplete.csv", ":4: incomplete grid: found 3 rows, the 2 x 2 grid of (x, xdot) needs 4"},
       {"bad_extrapolation.csv", ":1: unknown extrapolation 'cubic' (expected 'linear' or 'clamp')"},
       {"one_breakpoint.csv",
@@ -365,14 +360,12 @@ TEST_F(TableIoTest, CsvHeaderErrors) {
   EXPECT_EQ(csv_error("# c\nx,F\n# c\n"), "t.csv:2: no data rows after the header");
   EXPECT_EQ(csv_error("F\n0\n"),
             "t.csv:1: header needs at least one input column and the output column, found 'F'");
-  EXPECT_EQ(csv_error("a,b,c,d,e,F\n"),
-            "t.csv:1: header has 5 input columns (at most 4 are supported)");
+  EXPECT_EQ(csv_error("a,b,c,d,e,F\n"), "t.csv:1: header has 5 input columns (at most 4 are supported)");
   EXPECT_EQ(csv_error("x,x,F\n"), "t.csv:1: duplicate column name 'x' in header");
   EXPECT_EQ(csv_error("x,,F\n"), "t.csv:1: empty column name in header (column 2)");
   EXPECT_EQ(csv_error("x,1,F\n"),
             "t.csv:1: expected a header line naming the columns (e.g. 'x,xdot,F'), found 'x,1,F'");
-  EXPECT_EQ(csv_error("# name: A\n# name: B\nx,F\n0,0\n1,1\n"),
-            "t.csv:2: duplicate 'name' directive");
+  EXPECT_EQ(csv_error("# name: A\n# name: B\nx,F\n0,0\n1,1\n"), "t.csv:2: duplicate 'name' directive");
   EXPECT_EQ(csv_error("# name:\nx,F\n0,0\n1,1\n"), "t.csv:1: empty table name in 'name' directive");
   EXPECT_EQ(csv_error("# extrapolation: clamp\n# extrapolation: linear\nx,F\n"),
             "t.csv:2: duplicate 'extrapolation' directive");
@@ -399,8 +392,7 @@ TEST_F(TableIoTest, CsvGridErrors) {
             "t.csv:3: axis 'x' breakpoints not strictly increasing at index 1 (0.0 after 0.0)");
   EXPECT_EQ(csv_error("x,F\n0,1\n1,2\n0.5,3\n"),
             "t.csv:4: axis 'x' breakpoints not strictly increasing at index 2 (0.5 after 1.0)");
-  EXPECT_EQ(csv_error("x,F\n0,1\n"),
-            "t.csv:2: axis 'x' has only 1 breakpoint (0.0); need at least 2");
+  EXPECT_EQ(csv_error("x,F\n0,1\n"), "t.csv:2: axis 'x' has only 1 breakpoint (0.0); need at least 2");
   // 2-D: the first axis never advances.
   EXPECT_EQ(csv_error("x,y,F\n0,0,0\n0,1,0\n0,2,0\n"),
             "t.csv:4: axis 'x' has only 1 breakpoint (0.0); need at least 2");
@@ -448,20 +440,15 @@ TEST_F(TableIoTest, JsonSchemaErrors) {
   EXPECT_EQ(json_error("[1, 2]"),
             "t.json: expected a JSON object with \"inputs\", \"breakpoints\" and \"values\", "
             "found an array");
-  EXPECT_EQ(json_error(R"({"inputs": ["x"], "breakpoints": [[0, 1]]})"),
-            "t.json: missing key \"values\"");
-  EXPECT_EQ(json_error(R"({"breakpoints": [[0, 1]], "values": [0, 1]})"),
-            "t.json: missing key \"inputs\"");
-  EXPECT_EQ(json_error(R"({"inputs": ["x"], "values": [0, 1]})"),
-            "t.json: missing key \"breakpoints\"");
+  EXPECT_EQ(json_error(R"({"inputs": ["x"], "breakpoints": [[0, 1]]})"), "t.json: missing key \"values\"");
+  EXPECT_EQ(json_error(R"({"breakpoints": [[0, 1]], "values": [0, 1]})"), "t.json: missing key \"inputs\"");
+  EXPECT_EQ(json_error(R"({"inputs": ["x"], "values": [0, 1]})"), "t.json: missing key \"breakpoints\"");
   EXPECT_EQ(
-      json_error(
-          R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1], "extrapolaton": "clamp"})"),
+      json_error(R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1], "extrapolaton": "clamp"})"),
       "t.json: unknown key 'extrapolaton' (expected name, inputs, breakpoints, values, "
       "extrapolation, description)");
-  EXPECT_EQ(
-      json_error(R"({"name": 3, "inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1]})"),
-      "t.json: name: expected a non-empty string, found a number");
+  EXPECT_EQ(json_error(R"({"name": 3, "inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1]})"),
+            "t.json: name: expected a non-empty string, found a number");
   EXPECT_EQ(json_error(R"({"inputs": [], "breakpoints": [], "values": []})"),
             "t.json: inputs: expected an array of 1 to 4 input names, found an array of 0");
   EXPECT_EQ(json_error(R"({"inputs": "x", "breakpoints": [[0, 1]], "values": [0, 1]})"),
@@ -470,10 +457,8 @@ TEST_F(TableIoTest, JsonSchemaErrors) {
             "t.json: inputs: expected an array of 1 to 4 input names, found an array of 5");
   EXPECT_EQ(json_error(R"({"inputs": [1], "breakpoints": [[0, 1]], "values": [0, 1]})"),
             "t.json: inputs[0]: expected a non-empty string, found a number");
-  EXPECT_EQ(
-      json_error(
-          R"({"inputs": ["x", "x"], "breakpoints": [[0, 1], [0, 1]], "values": [0, 1, 2, 3]})"),
-      "t.json: inputs[1]: duplicate input name 'x'");
+  EXPECT_EQ(json_error(R"({"inputs": ["x", "x"], "breakpoints": [[0, 1], [0, 1]], "values": [0, 1, 2, 3]})"),
+            "t.json: inputs[1]: duplicate input name 'x'");
   EXPECT_EQ(json_error(R"({"inputs": ["x", "y"], "breakpoints": [[0, 1]], "values": [0, 1]})"),
             "t.json: breakpoints: expected 2 arrays (one per input), found an array of 1");
   EXPECT_EQ(json_error(R"({"inputs": ["x"], "breakpoints": [0], "values": [0, 1]})"),
@@ -493,29 +478,21 @@ TEST_F(TableIoTest, JsonSchemaErrors) {
   EXPECT_EQ(json_error(R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [[0], [1]]})"),
             "t.json: values[0]: expected a number, found an array");
   EXPECT_EQ(
-      json_error(
-          R"({"inputs": ["x", "y"], "breakpoints": [[0, 1], [0, 1]], "values": [[0, 1], [2, true]]})"),
+      json_error(R"({"inputs": ["x", "y"], "breakpoints": [[0, 1], [0, 1]], "values": [[0, 1], [2, true]]})"),
       "t.json: values[1][1]: expected a number, found a boolean");
   EXPECT_EQ(
       json_error(
           R"({"inputs": ["x", "y"], "breakpoints": [[0, 1], [0, 1]], "values": [[0, 1], [2, 3], [4, 5]]})"),
       "t.json: values: expected an array of 2 (axis 'x'), found an array of 3");
+  EXPECT_EQ(json_error(R"({"inputs": ["x", "y"], "breakpoints": [[0, 1], [0, 1]], "values": [[0, 1], 2]})"),
+            "t.json: values[1]: expected an array of 2 (axis 'y'), found a number");
   EXPECT_EQ(
-      json_error(
-          R"({"inputs": ["x", "y"], "breakpoints": [[0, 1], [0, 1]], "values": [[0, 1], 2]})"),
-      "t.json: values[1]: expected an array of 2 (axis 'y'), found a number");
-  EXPECT_EQ(
-      json_error(
-          R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1], "extrapolation": "cubic"})"),
+      json_error(R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1], "extrapolation": "cubic"})"),
       "t.json: extrapolation: unknown extrapolation 'cubic' (expected 'linear' or 'clamp')");
-  EXPECT_EQ(
-      json_error(
-          R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1], "extrapolation": 1})"),
-      "t.json: extrapolation: expected \"linear\" or \"clamp\", found a number");
-  EXPECT_EQ(
-      json_error(
-          R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1], "description": 1})"),
-      "t.json: description: expected a string, found a number");
+  EXPECT_EQ(json_error(R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1], "extrapolation": 1})"),
+            "t.json: extrapolation: expected \"linear\" or \"clamp\", found a number");
+  EXPECT_EQ(json_error(R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1], "description": 1})"),
+            "t.json: description: expected a string, found a number");
   // Non-finite numbers can only come from a programmatically built object.
   json j = json::parse(R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1]})");
   j["values"][0] = std::numeric_limits<double>::quiet_NaN();
@@ -528,11 +505,10 @@ TEST_F(TableIoTest, JsonSchemaErrors) {
 }
 
 TEST_F(TableIoTest, JsonAcceptsIntegersAndDescription) {
-  const FunctionTable t =
-      table_from_json(json::parse(R"({"name": "K", "description": "gain", "inputs": ["u"],
+  const FunctionTable t = table_from_json(json::parse(R"({"name": "K", "description": "gain", "inputs": ["u"],
                       "breakpoints": [[-10, 0, 10]], "values": [-5, 0, 5],
                       "extrapolation": "clamp"})"),
-                      "t.json");
+                                          "t.json");
   EXPECT_EQ(t.name(), "K");
   EXPECT_EQ(t.extrapolation(), Extrapolation::Clamp);
   const double u = 20.0;
@@ -546,7 +522,8 @@ TEST(TableIoText, AJsonNumberTooLargeForADoubleNamesTheFile) {
   // Found by fuzz_table_json: nlohmann throws out_of_range for 1e999 (not parse_error),
   // which escaped without a file name, or terminated the process.
   try {
-    hybridsim::table_from_text(R"({"inputs": ["x"], "breakpoints": [[0, 1e999]], "values": [0, 1]})", "big.json");
+    hybridsim::table_from_text(R"({"inputs": ["x"], "breakpoints": [[0, 1e999]], "values": [0, 1]})",
+                               "big.json");
     ADD_FAILURE() << "accepted 1e999";
   } catch (const hybridsim::InputError& e) {
     EXPECT_STREQ(e.what(), "big.json: invalid JSON: number overflow parsing '1e999'");

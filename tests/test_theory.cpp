@@ -58,7 +58,8 @@ TEST(Theory, PaperExampleFiguresBothConventions) {
   EXPECT_NEAR(r.figures.a_hat_ratio, 1.02550, 5e-5);
   EXPECT_NEAR(r.figures.zeta_std, 0.12617, 5e-5);
   ASSERT_EQ(r.extraneous.size(), 1u);  // the real root of A.3
-  EXPECT_NEAR(r.roots[static_cast<std::size_t>(r.extraneous[0])].z.real(), closed_forms::series_a3_root(0.2, 0.1), 2e-3);
+  EXPECT_NEAR(r.roots[static_cast<std::size_t>(r.extraneous[0])].z.real(),
+              closed_forms::series_a3_root(0.2, 0.1), 2e-3);
   const auto u = analyse(paper_loop(0.2, 0.1, true));
   EXPECT_NEAR(u.figures.freq_ratio, 1.00356, 5e-5);
   EXPECT_NEAR(u.figures.zeta_hat, 0.205366, 5e-6);
@@ -70,8 +71,8 @@ TEST(Theory, ExtraneousUpdatingPairNearAQuarterOfTheSampleFrequency) {
   const auto r = analyse(paper_loop(zeta, aT, true));
   ASSERT_EQ(r.extraneous.size(), 2u);
   const auto& e = r.roots[static_cast<std::size_t>(r.extraneous[0])];
-  EXPECT_NEAR(std::abs(e.omega) * T, M_PI / 2, 0.1);                   // B.5
-  EXPECT_NEAR(e.sigma * T, 0.5 * std::log(3 * zeta * aT), 0.05);       // B.4
+  EXPECT_NEAR(std::abs(e.omega) * T, M_PI / 2, 0.1);              // B.5
+  EXPECT_NEAR(e.sigma * T, 0.5 * std::log(3 * zeta * aT), 0.05);  // B.4
 }
 
 TEST(Theory, UnstableLoopSaysSo) {

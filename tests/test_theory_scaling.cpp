@@ -30,14 +30,14 @@ using VecL = Eigen::Matrix<ld, Eigen::Dynamic, 1>;
 struct Case {
   Mechanism mech = Mechanism::None;
   double zeta = 0.2, aT = 0.1;
-  double tf_ratio = 0.5;     // T_f / T (filtered)
-  double dac_ratio = 1.0;    // D / T
-  double conv_ratio = 0.0;   // t_conv / T (no sample-hold when > 0)
+  double tf_ratio = 0.5;       // T_f / T (filtered)
+  double dac_ratio = 1.0;      // D / T
+  double conv_ratio = 0.0;     // t_conv / T (no sample-hold when > 0)
   double horizon_ratio = NAN;  // h / T; NaN: the default T/2 + D (+ T_f)
   std::string name() const {
     char b[160];
-    std::snprintf(b, sizeof b, "%s zeta %.3g aT %.6g D/T %.3g tconv/T %.3g h/T %.3g", to_string(mech), zeta, aT, dac_ratio,
-                  conv_ratio, horizon_ratio);
+    std::snprintf(b, sizeof b, "%s zeta %.3g aT %.6g D/T %.3g tconv/T %.3g h/T %.3g", to_string(mech), zeta,
+                  aT, dac_ratio, conv_ratio, horizon_ratio);
     return b;
   }
 };
@@ -79,12 +79,14 @@ struct RefMap {
 };
 
 MatL frame_map(const Case& c) {
-  const bool filt = c.mech == Mechanism::Filtered, dig = c.mech == Mechanism::Digital, ana = c.mech == Mechanism::Analog;
+  const bool filt = c.mech == Mechanism::Filtered, dig = c.mech == Mechanism::Digital,
+             ana = c.mech == Mechanism::Analog;
   const bool upd = c.mech != Mechanism::None;
   const ld Tb = c.aT, Tf = static_cast<ld>(c.tf_ratio) * Tb, D = static_cast<ld>(c.dac_ratio) * Tb;
   const ld tc = static_cast<ld>(c.conv_ratio) * Tb;
   ld h = 0;
-  if (upd) h = std::isnan(c.horizon_ratio) ? Tb / 2 + D + (filt ? Tf : 0) : static_cast<ld>(c.horizon_ratio) * Tb;
+  if (upd)
+    h = std::isnan(c.horizon_ratio) ? Tb / 2 + D + (filt ? Tf : 0) : static_cast<ld>(c.horizon_ratio) * Tb;
   const int na = filt ? 4 : 2;  // analog states
   const int iU = na, iP = na + 1, iQ = na + 2, dim = na + 2 + (dig ? 2 : 0);
   // Analog generator over [analog; U] with U constant.
@@ -200,7 +202,9 @@ std::vector<std::complex<ld>> nonzero_eigenvalues(const MatL& Psi) {
   return out;
 }
 
-Figures reference(const Case& c) { return figures_from_roots(nonzero_eigenvalues(frame_map(c)), c.zeta, c.aT); }
+Figures reference(const Case& c) {
+  return figures_from_roots(nonzero_eigenvalues(frame_map(c)), c.zeta, c.aT);
+}
 
 // Roots of a monic polynomial (highest power first) as eigenvalues of its companion
 // matrix, each polished by Newton's method in long double.
@@ -247,8 +251,8 @@ constexpr double kRel = 1e-10;
 ::testing::AssertionResult same(const char* what, double got, double want) {
   if (std::isnan(got) && std::isnan(want)) return ::testing::AssertionSuccess();
   if (std::abs(got - want) <= kRel * std::abs(want)) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << what << ": " << got << " vs " << want << " (rel "
-                                       << std::abs(got - want) / std::abs(want) << ")";
+  return ::testing::AssertionFailure()
+         << what << ": " << got << " vs " << want << " (rel " << std::abs(got - want) / std::abs(want) << ")";
 }
 
 void expect_same(const Figures& got, const Figures& want, const std::string& where) {
@@ -261,7 +265,8 @@ void expect_same(const Figures& got, const Figures& want, const std::string& whe
   EXPECT_TRUE(same("zeta_std", got.zeta_std, want.zeta_std));
   EXPECT_TRUE(same("max|z|", got.max_abs, want.max_abs));
   ASSERT_EQ(got.real_z.size(), want.real_z.size());
-  for (std::size_t i = 0; i < got.real_z.size(); ++i) EXPECT_TRUE(same("real root", got.real_z[i], want.real_z[i]));
+  for (std::size_t i = 0; i < got.real_z.size(); ++i)
+    EXPECT_TRUE(same("real root", got.real_z[i], want.real_z[i]));
 }
 
 // The aT at which the reference first reaches max|z| = 1 scanning upward from 0.01

@@ -26,7 +26,8 @@ TEST(TheorySplit, LibraryListsBothRealRootsSlowerFirst) {
   ASSERT_TRUE(t.split);
   EXPECT_FALSE(t.oscillatory);
   ASSERT_EQ(t.real_roots.size(), 2u);
-  const auto &z1 = t.roots[static_cast<std::size_t>(t.real_roots[0])], &z2 = t.roots[static_cast<std::size_t>(t.real_roots[1])];
+  const auto &z1 = t.roots[static_cast<std::size_t>(t.real_roots[0])],
+             &z2 = t.roots[static_cast<std::size_t>(t.real_roots[1])];
   EXPECT_EQ(z1.z.imag(), 0.0);
   EXPECT_EQ(z2.z.imag(), 0.0);
   EXPECT_GT(z1.abs, z2.abs);

@@ -158,7 +158,8 @@ TEST(DigitalUpdate, BackwardDifferenceUsesZeroOnTheFirstFrame) {
   Emulator(s).run(&f);
   const double h = 1.5e-3, T = 1e-3;
   EXPECT_EQ(f.x_upd[0], f.x[0]);
-  for (std::size_t n = 1; n < f.x.size(); ++n) EXPECT_NEAR(f.x_upd[n], f.x[n] + h * (f.x[n] - f.x[n - 1]) / T, 1e-15) << n;
+  for (std::size_t n = 1; n < f.x.size(); ++n)
+    EXPECT_NEAR(f.x_upd[n], f.x[n] + h * (f.x[n] - f.x[n - 1]) / T, 1e-15) << n;
 }
 
 TEST(AnalogUpdate, FeedIsVPlusHTimesTheDerivativeSeenBeforeTheDacUpdate) {
@@ -195,7 +196,8 @@ TEST(Skew, SkewedSampleIsReadExactlyAtItsInstant) {
   Emulator(s).run(&exact);
   s.solver.integrator = SolverSpec::Integrator::Cvode;
   Emulator(s).run(&cvode);
-  for (std::size_t n = 0; n < exact.x.size(); ++n) EXPECT_NEAR(cvode.xdot_upd[n], exact.xdot_upd[n], 1e-9) << n;
+  for (std::size_t n = 0; n < exact.x.size(); ++n)
+    EXPECT_NEAR(cvode.xdot_upd[n], exact.xdot_upd[n], 1e-9) << n;
   // and the skew is real: the x' sample differs from x' at the frame instant.
   EXPECT_NE(exact.xdot_upd[10], exact.x[10]);
 }

@@ -49,7 +49,8 @@ AnalogModel::AnalogModel(const LoopSpec& spec)
   for (long i = 0; i < n; ++i) x0_(i) = spec.patch.states[static_cast<std::size_t>(i)].initial;
   if (spec.input.kind == InputSpec::Kind::Impulse) x0_.head(n) += spec.input.amplitude * spec.patch.E;
   if (filtered)
-    for (std::size_t k = 0; k < nch; ++k) x0_(n + static_cast<long>(k)) = spec.channels[k].row.dot(x0_.head(n));
+    for (std::size_t k = 0; k < nch; ++k)
+      x0_(n + static_cast<long>(k)) = spec.channels[k].row.dot(x0_.head(n));
 
   a_rm_ = row_major(A_);
   b_rm_ = row_major(B_);
@@ -59,10 +60,13 @@ AnalogModel::AnalogModel(const LoopSpec& spec)
 
 double AnalogModel::input(double t) const {
   switch (input_.kind) {
-    case InputSpec::Kind::Step: return t >= 0 ? input_.amplitude : 0.0;
-    case InputSpec::Kind::Sine: return input_.amplitude * std::sin(input_.freq_rad_s * t);
+    case InputSpec::Kind::Step:
+      return t >= 0 ? input_.amplitude : 0.0;
+    case InputSpec::Kind::Sine:
+      return input_.amplitude * std::sin(input_.freq_rad_s * t);
     case InputSpec::Kind::Initial:
-    case InputSpec::Kind::Impulse: return 0.0;
+    case InputSpec::Kind::Impulse:
+      return 0.0;
   }
   return 0.0;
 }

@@ -6,7 +6,8 @@
 
 namespace hybridsim {
 
-ExactIntegrator::ExactIntegrator(const AnalogModel& model, const LoopSpec& spec, const FrameSchedule& schedule) {
+ExactIntegrator::ExactIntegrator(const AnalogModel& model, const LoopSpec& spec,
+                                 const FrameSchedule& schedule) {
   if (!model.linear()) throw InputError("--integrator: exact needs a linear patch");
   N_ = model.states();
   m_ = model.dacs();
@@ -83,8 +84,7 @@ void ExactIntegrator::advance_any(double t) {
   const Eigen::MatrixXd P = (M_ * (t - t_)).exp();
   std::vector<double> rm(R_ * Z_);
   for (std::size_t r = 0; r < R_; ++r)
-    for (std::size_t c = 0; c < Z_; ++c)
-      rm[r * Z_ + c] = P(static_cast<long>(r), static_cast<long>(c));
+    for (std::size_t c = 0; c < Z_; ++c) rm[r * Z_ + c] = P(static_cast<long>(r), static_cast<long>(c));
   multiply(rm.data(), R_, Z_);
   t_ = t;
 }

@@ -46,22 +46,31 @@ std::vector<double> log_grid(double lo, double hi, int per_decade) {
 
 const char* to_string(Mechanism m) {
   switch (m) {
-    case Mechanism::None: return "none";
-    case Mechanism::Analog: return "analog";
-    case Mechanism::Filtered: return "filtered";
-    case Mechanism::Digital: return "digital";
+    case Mechanism::None:
+      return "none";
+    case Mechanism::Analog:
+      return "analog";
+    case Mechanism::Filtered:
+      return "filtered";
+    case Mechanism::Digital:
+      return "digital";
   }
   return "?";
 }
 
-const char* to_string(DampingErrorKind k) { return k == DampingErrorKind::Relative ? "relative" : "absolute"; }
+const char* to_string(DampingErrorKind k) {
+  return k == DampingErrorKind::Relative ? "relative" : "absolute";
+}
 
-std::vector<Mechanism> all_mechanisms() { return {Mechanism::None, Mechanism::Analog, Mechanism::Filtered, Mechanism::Digital}; }
+std::vector<Mechanism> all_mechanisms() {
+  return {Mechanism::None, Mechanism::Analog, Mechanism::Filtered, Mechanism::Digital};
+}
 
 Mechanism parse_mechanism(const std::string& name, const std::string& flag) {
   for (Mechanism m : all_mechanisms())
     if (name == to_string(m)) return m;
-  throw InputError(flag + ": unknown mechanism '" + name + "' (choose none, analog, filtered, digital or all)");
+  throw InputError(flag + ": unknown mechanism '" + name +
+                   "' (choose none, analog, filtered, digital or all)");
 }
 
 std::vector<Mechanism> parse_mechanisms(const std::string& list, const std::string& flag) {
@@ -117,7 +126,9 @@ LoopErrors loop_errors(double zeta, double aT, Mechanism m, double tf_ratio, Dam
 
 double stability_limit_aT(double zeta, Mechanism m, double tf_ratio, double lo, double hi, int per_decade,
                           bool* unstable_at_lo) {
-  auto stable = [&](double aT) { return analyse(make_mechanism_loop(1.0, zeta, aT, m, tf_ratio)).max_abs_root < 1.0; };
+  auto stable = [&](double aT) {
+    return analyse(make_mechanism_loop(1.0, zeta, aT, m, tf_ratio)).max_abs_root < 1.0;
+  };
   if (unstable_at_lo) *unstable_at_lo = false;
   const auto grid = log_grid(lo, hi, per_decade);
   if (!stable(grid.front())) {
@@ -132,12 +143,15 @@ double stability_limit_aT(double zeta, Mechanism m, double tf_ratio, double lo, 
 std::vector<FrameRateAnswer> required_frame_rate(const FrameRateQuery& q) {
   if (!(q.a > 0) || !std::isfinite(q.a)) throw InputError("--freq: must be positive");
   if (!(q.zeta >= 0) || !(q.zeta < 1))
-    throw InputError("--zeta: must be in [0, 1) (the frequency error needs an oscillatory pair), got " + fmt(q.zeta));
+    throw InputError("--zeta: must be in [0, 1) (the frequency error needs an oscillatory pair), got " +
+                     fmt(q.zeta));
   if (q.damping == DampingErrorKind::Relative && !(q.zeta > 0))
     throw InputError("--zeta: a relative damping error needs zeta > 0 (use --damping-error absolute)");
-  if (!(q.max_error > 0) || !(q.max_error < 1)) throw InputError("--max-error: must be in (0, 100%), got " + fmt(q.max_error));
+  if (!(q.max_error > 0) || !(q.max_error < 1))
+    throw InputError("--max-error: must be in (0, 100%), got " + fmt(q.max_error));
   if (!(q.tf_ratio > 0) || !std::isfinite(q.tf_ratio)) throw InputError("--tf-ratio: must be positive");
-  if (!(q.aT_min > 0) || !(q.aT_max > q.aT_min) || q.points_per_decade < 1) throw InputError("require: bad aT search range");
+  if (!(q.aT_min > 0) || !(q.aT_max > q.aT_min) || q.points_per_decade < 1)
+    throw InputError("require: bad aT search range");
 
   std::vector<FrameRateAnswer> out;
   for (Mechanism m : q.mechanisms) {
@@ -150,7 +164,8 @@ std::vector<FrameRateAnswer> required_frame_rate(const FrameRateQuery& q) {
     };
 
     bool unstable_at_lo = false;
-    ans.stability_limit_aT = stability_limit_aT(q.zeta, m, q.tf_ratio, q.aT_min, q.aT_max, q.points_per_decade, &unstable_at_lo);
+    ans.stability_limit_aT =
+        stability_limit_aT(q.zeta, m, q.tf_ratio, q.aT_min, q.aT_max, q.points_per_decade, &unstable_at_lo);
     ans.stability_limit_frame_s = ans.stability_limit_aT / q.a;
     if (unstable_at_lo)
       ans.stability_note = "unstable already at aT = " + fmt(q.aT_min) + " (the smallest aT searched)";
@@ -199,8 +214,10 @@ nlohmann::json frame_rate_json(const FrameRateQuery& q, const std::vector<FrameR
       {"max_error", q.max_error},
       {"max_error_pct", 100 * q.max_error},
       {"damping_error", to_string(q.damping)},
-      {"damping_error_definition", q.damping == DampingErrorKind::Relative ? "|zeta_hat - zeta| / zeta" : "|zeta_hat - zeta|"},
-      {"freq_error_definition", "|freq_ratio - 1|, freq_ratio = omega_hat / (a sqrt(1 - zeta^2)) (damped frequency)"},
+      {"damping_error_definition",
+       q.damping == DampingErrorKind::Relative ? "|zeta_hat - zeta| / zeta" : "|zeta_hat - zeta|"},
+      {"freq_error_definition",
+       "|freq_ratio - 1|, freq_ratio = omega_hat / (a sqrt(1 - zeta^2)) (damped frequency)"},
       {"zeta_hat_definition", "-sigma_hat / a (paper's convention)"},
   };
   j["search"] = {{"aT_min", q.aT_min}, {"aT_max", q.aT_max}, {"points_per_decade", q.points_per_decade}};

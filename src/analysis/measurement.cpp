@@ -34,14 +34,16 @@ std::vector<double> divergence_bounds_of(const LoopSpec& spec) {
     }
   std::vector<double> bound(scale.size(), std::numeric_limits<double>::infinity());
   for (std::size_t c = 0; c < scale.size(); ++c) {
-    if (spec.adc.bits > 0 && std::isfinite(spec.adc.range)) scale[c] = std::max(scale[c], std::abs(spec.adc.range));
+    if (spec.adc.bits > 0 && std::isfinite(spec.adc.range))
+      scale[c] = std::max(scale[c], std::abs(spec.adc.range));
     if (scale[c] > 0) bound[c] = ResponseRecorder::kDivergenceFactor * scale[c];
   }
   return bound;
 }
 }  // namespace
 
-ResponseRecorder::ResponseRecorder(const LoopSpec& spec) : range_(spec.adc.range), bounds_(divergence_bounds_of(spec)) {
+ResponseRecorder::ResponseRecorder(const LoopSpec& spec)
+    : range_(spec.adc.range), bounds_(divergence_bounds_of(spec)) {
   const double qa = spec.adc.bits > 0 ? 2 * spec.adc.range / std::ldexp(1.0, spec.adc.bits) : 0.0;
   const double qd = spec.dac.bits > 0 ? 2 * spec.dac.range / std::ldexp(1.0, spec.dac.bits) : 0.0;
   const double per_sample = std::sqrt(qa * qa / 12 + spec.adc.noise_rms * spec.adc.noise_rms);
@@ -52,16 +54,20 @@ ResponseRecorder::ResponseRecorder(const LoopSpec& spec) : range_(spec.adc.range
     if (qa > 0) os << " ADC quantization step " << qa << ",";
     if (spec.adc.noise_rms > 0) os << " ADC noise RMS " << spec.adc.noise_rms << ",";
     if (qd > 0) os << " DAC quantization step " << qd << ",";
-    os << " an error of " << nonlinear_rel_ << " x the initial amplitude per ADC sample that the loop feeds back;"
-       << " the response stops decaying as a linear mode near that level and the measured figures differ from the"
+    os << " an error of " << nonlinear_rel_
+       << " x the initial amplitude per ADC sample that the loop feeds back;"
+       << " the response stops decaying as a linear mode near that level and the measured figures differ "
+          "from the"
        << " linear theory by more than the fit resolution, which counts only how well this one record fits";
     nonlinear_note_ = os.str();
   }
   // Reserved once: the real-time path never allocates here.
-  y_.reserve(static_cast<std::size_t>(std::clamp<std::int64_t>(spec.frames(), 1, static_cast<std::int64_t>(kCapacity))));
+  y_.reserve(static_cast<std::size_t>(
+      std::clamp<std::int64_t>(spec.frames(), 1, static_cast<std::int64_t>(kCapacity))));
   // Samples arriving during one thinning: (kCapacity / 2) / kCompactPerFrame frames at
   // stride >= 2.
-  if (spec.frames() > static_cast<std::int64_t>(kCapacity)) side_.reserve(kCapacity / (4 * kCompactPerFrame) + 2);
+  if (spec.frames() > static_cast<std::int64_t>(kCapacity))
+    side_.reserve(kCapacity / (4 * kCompactPerFrame) + 2);
 }
 
 void ResponseRecorder::on_frame(const FrameRecord& r) {
@@ -72,8 +78,9 @@ void ResponseRecorder::on_frame(const FrameRecord& r) {
     if (!(std::abs(v) <= (k < bounds_.size() ? bounds_[k] : std::numeric_limits<double>::infinity()))) {
       diverged_ = r.frame;
       std::ostringstream os;
-      os << "diverged at frame " << r.frame << ": channel " << k << " reads " << v << ", past the divergence bound "
-         << (k < bounds_.size() ? bounds_[k] : 0.0) << " (" << kDivergenceFactor << " x its table range)";
+      os << "diverged at frame " << r.frame << ": channel " << k << " reads " << v
+         << ", past the divergence bound " << (k < bounds_.size() ? bounds_[k] : 0.0) << " ("
+         << kDivergenceFactor << " x its table range)";
       throw RunError(os.str());
     }
   }
@@ -90,7 +97,8 @@ void ResponseRecorder::on_frame(const FrameRecord& r) {
     side_.push_back(v);
     return;
   }
-  if (y_.size() == y_.capacity()) y_.reserve(std::min(kCapacity, 2 * y_.capacity()));  // spec.frames() was short
+  if (y_.size() == y_.capacity())
+    y_.reserve(std::min(kCapacity, 2 * y_.capacity()));  // spec.frames() was short
   y_.push_back(v);
 }
 
@@ -112,7 +120,8 @@ const std::vector<double>& ResponseRecorder::samples() const {
   return y_;
 }
 
-Measurement measure(const std::vector<double>& y, double T, double a, double zeta, const ModeFitOptions& opt) {
+Measurement measure(const std::vector<double>& y, double T, double a, double zeta,
+                    const ModeFitOptions& opt) {
   Measurement m;
   ModeFitOptions o = opt;
   // The ideal damped frequency (from the loop description, not the theory) tells the fit
@@ -140,7 +149,8 @@ Measurement measure(const std::vector<double>& y, double T, double a, double zet
   if (f.ok && f.ambiguous) {
     std::ostringstream os;
     os << "two modes are near-equal candidates for the principal one: sigma " << f.sigma << " 1/s, omega "
-       << f.omega << " rad/s (reported) and sigma " << f.alt_sigma << " 1/s, omega " << f.alt_omega << " rad/s";
+       << f.omega << " rad/s (reported) and sigma " << f.alt_sigma << " 1/s, omega " << f.alt_omega
+       << " rad/s";
     m.message = os.str();
   }
   if (f.ok) {
@@ -164,7 +174,8 @@ Measurement measure(const ResponseRecorder& rec, double T, double a, double zeta
     m.ok = false;
     m.divergent = true;
     m.diverged_frame = rec.diverged_at();
-    m.message = "diverged at frame " + std::to_string(rec.diverged_at()) + ": the response passed the divergence bound";
+    m.message = "diverged at frame " + std::to_string(rec.diverged_at()) +
+                ": the response passed the divergence bound";
   } else if (m.diverged_frame >= 0) {
     m.diverged_frame *= static_cast<std::int64_t>(rec.stride());  // sample index to frame
   }
@@ -205,15 +216,19 @@ nlohmann::json measured_json(const Measurement& m) {
   j["ambiguous"] = fig && m.ambiguous;
   j["alternative"] = nullptr;
   if (fig && m.ambiguous) {
-    j["alternative"] = {{"sigma", num(m.alt_sigma)}, {"omega", num(m.alt_omega)}, {"zeta_hat", num(-m.alt_sigma / m.a_ideal)},
-                        {"freq_ratio", m.alt_omega > 0 ? num(m.alt_omega / m.omega_ideal) : nlohmann::json()}};
+    j["alternative"] = {
+        {"sigma", num(m.alt_sigma)},
+        {"omega", num(m.alt_omega)},
+        {"zeta_hat", num(-m.alt_sigma / m.a_ideal)},
+        {"freq_ratio", m.alt_omega > 0 ? num(m.alt_omega / m.omega_ideal) : nlohmann::json()}};
   }
   j["fit_resolution"] = {{"freq_ratio", osc ? num(m.freq_ratio_uncertainty) : nlohmann::json()},
-                      {"zeta_hat", fig ? num(m.zeta_hat_uncertainty) : nlohmann::json()}};
+                         {"zeta_hat", fig ? num(m.zeta_hat_uncertainty) : nlohmann::json()}};
   j["samples_used"] = m.samples_used;
   j["stride"] = m.stride;
-  j["linear_theory"] = m.nonlinear_note.empty() ? nlohmann::json()
-                                                : nlohmann::json{{"departure", m.nonlinear_rel}, {"note", m.nonlinear_note}};
+  j["linear_theory"] = m.nonlinear_note.empty()
+                           ? nlohmann::json()
+                           : nlohmann::json{{"departure", m.nonlinear_rel}, {"note", m.nonlinear_note}};
   j["message"] = m.message;
   return j;
 }
@@ -231,10 +246,16 @@ nlohmann::json theory_exact_json(const TheoryResult& t) {
   nlohmann::json roots = nlohmann::json::array();
   for (std::size_t i = 0; i < t.roots.size(); ++i) {
     const auto& r = t.roots[i];
-    const bool principal = static_cast<int>(i) == t.principal ||
-                           (t.principal >= 0 && std::abs(r.z - std::conj(t.roots[static_cast<std::size_t>(t.principal)].z)) <= 1e-12 * r.abs &&
-                            r.z.imag() < 0);
-    roots.push_back({{"re", r.z.real()}, {"im", r.z.imag()}, {"abs", r.abs}, {"sigma", r.sigma}, {"omega", r.omega},
+    const bool principal =
+        static_cast<int>(i) == t.principal ||
+        (t.principal >= 0 &&
+         std::abs(r.z - std::conj(t.roots[static_cast<std::size_t>(t.principal)].z)) <= 1e-12 * r.abs &&
+         r.z.imag() < 0);
+    roots.push_back({{"re", r.z.real()},
+                     {"im", r.z.imag()},
+                     {"abs", r.abs},
+                     {"sigma", r.sigma},
+                     {"omega", r.omega},
                      {"kind", principal ? "principal" : "extraneous"}});
   }
   j["roots"] = roots;

@@ -57,16 +57,16 @@ namespace {
 
 using cd = std::complex<double>;
 
-constexpr std::size_t kMinSamples = 8;       // fewer used samples: not fitted
-constexpr std::size_t kMinDecimated = 16;    // used samples per sub-sequence, at least
-constexpr double kTailRel = 1e-9;            // data below this fraction of the peak: dropped
-constexpr double kStepTarget = 0.3;          // |s| k T per used sample
-constexpr std::size_t kMaxCols = 21;         // pencil columns L + 1
-constexpr std::size_t kMaxRows = 12000;      // Hankel rows (start samples), evenly thinned
+constexpr std::size_t kMinSamples = 8;     // fewer used samples: not fitted
+constexpr std::size_t kMinDecimated = 16;  // used samples per sub-sequence, at least
+constexpr double kTailRel = 1e-9;          // data below this fraction of the peak: dropped
+constexpr double kStepTarget = 0.3;        // |s| k T per used sample
+constexpr std::size_t kMaxCols = 21;       // pencil columns L + 1
+constexpr std::size_t kMaxRows = 12000;    // Hankel rows (start samples), evenly thinned
 constexpr int kMaxOrder = 12;
-constexpr int kBootstrap = 8;                // refits with noise (16 on small problems)
-constexpr int kGroups = 8;                   // disjoint sample groups for the spread
-constexpr double kSignificant = 1e-3;        // energy fraction for a mode to count
+constexpr int kBootstrap = 8;          // refits with noise (16 on small problems)
+constexpr int kGroups = 8;             // disjoint sample groups for the spread
+constexpr double kSignificant = 1e-3;  // energy fraction for a mode to count
 
 struct Layout {
   std::size_t n0 = 0, n1 = 0;  // used range [n0, n1)
@@ -86,13 +86,13 @@ struct Sampler {
 
 struct Pencil {
   bool ok = false;
-  std::vector<cd> w;            // roots of the strided sequence, w = z^k
-  std::vector<double> energy;   // energy of each mode in the fit
+  std::vector<cd> w;           // roots of the strided sequence, w = z^k
+  std::vector<double> energy;  // energy of each mode in the fit
   Eigen::VectorXd sv;
   int M = 0;
   std::size_t rows = 0;
-  double noise_sigma = 0;       // per-sample noise left in the discarded singular values
-  double residual_rel = 0;      // Frobenius residual of the rank-M approximation, relative
+  double noise_sigma = 0;   // per-sample noise left in the discarded singular values
+  double residual_rel = 0;  // Frobenius residual of the rank-M approximation, relative
 };
 
 std::uint64_t splitmix64(std::uint64_t x) {
@@ -104,9 +104,8 @@ std::uint64_t splitmix64(std::uint64_t x) {
 
 /// Deterministic unit-variance noise for sample n of replica r (uniform, zero mean).
 double unit_noise(std::size_t n, int r) {
-  const std::uint64_t h =
-      splitmix64(static_cast<std::uint64_t>(n) * 0x2545F4914F6CDD1DULL ^
-                 (static_cast<std::uint64_t>(r) + 1) * 0x9E3779B97F4A7C15ULL);
+  const std::uint64_t h = splitmix64(static_cast<std::uint64_t>(n) * 0x2545F4914F6CDD1DULL ^
+                                     (static_cast<std::uint64_t>(r) + 1) * 0x9E3779B97F4A7C15ULL);
   const double u = static_cast<double>(h >> 11) * (1.0 / 9007199254740992.0);  // [0,1)
   return (2.0 * u - 1.0) * std::sqrt(3.0);
 }
@@ -139,8 +138,8 @@ std::vector<std::size_t> make_rows(const Layout& lay, int group, int groups) {
 }
 
 /// Matrix pencil on the strided Hankel matrix. M_fixed > 0 fixes the model order.
-Pencil pencil(const Sampler& y, const std::vector<std::size_t>& rows, const Layout& lay,
-              int M_fixed, int M_cap, bool want_energy = true) {
+Pencil pencil(const Sampler& y, const std::vector<std::size_t>& rows, const Layout& lay, int M_fixed,
+              int M_cap, bool want_energy = true) {
   Pencil p;
   const Eigen::Index cols = static_cast<Eigen::Index>(lay.L) + 1;
   const Eigen::Index nr = static_cast<Eigen::Index>(rows.size());
@@ -156,8 +155,7 @@ Pencil pencil(const Sampler& y, const std::vector<std::size_t>& rows, const Layo
     B.topRows(cols) = R;
     for (Eigen::Index c = 0; c < cols; ++c) {
       const std::size_t off = static_cast<std::size_t>(c) * lay.k;
-      for (Eigen::Index i = 0; i < nb; ++i)
-        B(cols + i, c) = y(rows[static_cast<std::size_t>(i0 + i)] + off);
+      for (Eigen::Index i = 0; i < nb; ++i) B(cols + i, c) = y(rows[static_cast<std::size_t>(i0 + i)] + off);
     }
     Eigen::HouseholderQR<Eigen::Ref<Eigen::MatrixXd>> qr(B);
     R = B.topRows(cols).triangularView<Eigen::Upper>();
@@ -382,8 +380,8 @@ struct Analysis {
   std::string message;
   Pencil p;
   Pick pick;
-  cd s;                  // selected continuous-time root (rad/s), imag >= 0
-  cd w;                  // its strided z root
+  cd s;  // selected continuous-time root (rad/s), imag >= 0
+  cd w;  // its strided z root
   double sig_unc = 0, om_unc = 0;
   std::size_t rows = 0;
 };
@@ -407,8 +405,8 @@ Analysis analyze(const Sampler& y, const Layout& lay, double dt, const ModeFitOp
     return an;
   }
   // A split pair is reported by its slower root: the one that dominates the response.
-  if (an.pick.partner >= 0 &&
-      an.p.w[static_cast<std::size_t>(an.pick.partner)].real() > an.p.w[static_cast<std::size_t>(an.pick.idx)].real())
+  if (an.pick.partner >= 0 && an.p.w[static_cast<std::size_t>(an.pick.partner)].real() >
+                                  an.p.w[static_cast<std::size_t>(an.pick.idx)].real())
     std::swap(an.pick.idx, an.pick.partner);
   an.w = an.p.w[static_cast<std::size_t>(an.pick.idx)];
   an.s = mode_s(an.p, static_cast<std::size_t>(an.pick.idx), kT);
@@ -515,8 +513,8 @@ Layout make_layout(std::size_t n0, std::size_t n1, std::size_t k) {
 }
 
 /// Fit of y[0, n_lim) without the divergence check; `res` gets the result fields.
-void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt,
-               const ModeFitOptions& opt, ModeFit& res) {
+void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt, const ModeFitOptions& opt,
+               ModeFit& res) {
   double peak = 0, ymin = std::numeric_limits<double>::infinity(), ymax = -ymin;
   for (std::size_t n = 0; n < n_lim; ++n) {
     peak = std::max(peak, std::abs(y[n]));
@@ -524,8 +522,8 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt,
     ymax = std::max(ymax, y[n]);
   }
   if (n_lim < kMinSamples) {
-    res.message = "too few samples (" + std::to_string(n_lim) + ", need at least " +
-                  std::to_string(kMinSamples) + ")";
+    res.message =
+        "too few samples (" + std::to_string(n_lim) + ", need at least " + std::to_string(kMinSamples) + ")";
     return;
   }
   if (!(peak > 0)) {
@@ -553,8 +551,7 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt,
     const std::size_t n0 = skip_for(k);
     if (n0 >= n1 || n1 - n0 < kMinSamples) {
       res.message = "too few samples after skipping " + std::to_string(n0) +
-                    " and dropping the decayed tail (" +
-                    std::to_string(n1 > n0 ? n1 - n0 : 0) + " left)";
+                    " and dropping the decayed tail (" + std::to_string(n1 > n0 ? n1 - n0 : 0) + " left)";
       return;
     }
     if (opt.stride == 0) k = std::min(k, stride_cap(n1 - n0));
@@ -593,8 +590,7 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt,
       const std::size_t k2 = std::max<std::size_t>(1, 2 * k / 3);
       const Layout lay2 = make_layout(n0, n1, k2);
       const int cols2 = static_cast<int>(lay2.L) + 1;
-      const Pencil q =
-          pencil(ys, make_rows(lay2, -1, 0), lay2, 0, std::min(kMaxOrder, cols2 - 2), false);
+      const Pencil q = pencil(ys, make_rows(lay2, -1, 0), lay2, 0, std::min(kMaxOrder, cols2 - 2), false);
       const cd s2 = q.ok ? nearest_s(q, an.s, static_cast<double>(k2) * dt) : cd(NAN, 0);
       const double tol = 10 * std::hypot(an.sig_unc, an.om_unc) + 1e-6 * std::abs(an.s);
       if (!(std::abs(s2 - an.s) <= tol)) {
@@ -658,8 +654,7 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt,
     res.alt_sigma = sa.real();
     res.alt_omega = std::abs(sa.imag());
   }
-  if (res.oscillatory &&
-      (res.omega <= 2 * res.omega_uncertainty || res.omega < 1e-3 * std::abs(res.sigma))) {
+  if (res.oscillatory && (res.omega <= 2 * res.omega_uncertainty || res.omega < 1e-3 * std::abs(res.sigma))) {
     // A pair split only by noise or round-off (a double real root): not oscillatory;
     // the mean of the pair, Re s, is the well-conditioned decay rate.
     res.oscillatory = false;
@@ -671,7 +666,8 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt,
     return;
   }
   res.ok = true;
-  if (!res.oscillatory && res.real_roots.empty()) res.real_roots.push_back({std::exp(res.sigma * dt), res.sigma});
+  if (!res.oscillatory && res.real_roots.empty())
+    res.real_roots.push_back({std::exp(res.sigma * dt), res.sigma});
 
   // Growing envelope: the dominant mode, or any significant mode, grows over the record.
   const double kT = static_cast<double>(lay.k) * dt;
@@ -697,12 +693,14 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt,
     // the first tenth's. Otherwise the growing mode fits a glitch, not the loop.
     const std::size_t w = std::max<std::size_t>(kMinSamples, (lay.n1 - lay.n0) / 10);
     double early = 0, late = 0;
-    for (std::size_t n = lay.n0; n < std::min(lay.n1, lay.n0 + w); ++n) early = std::max(early, std::abs(y[n]));
+    for (std::size_t n = lay.n0; n < std::min(lay.n1, lay.n0 + w); ++n)
+      early = std::max(early, std::abs(y[n]));
     for (std::size_t n = lay.n1 > w ? lay.n1 - w : 0; n < lay.n1; ++n) late = std::max(late, std::abs(y[n]));
     if (!(late > early)) {
       const cd s = root_to_s(an.p.w[static_cast<std::size_t>(grow)], kT);
       std::ostringstream os;
-      os << "a growing mode (sigma = " << s.real() << " 1/s) fits the record, but the response does not grow: "
+      os << "a growing mode (sigma = " << s.real()
+         << " 1/s) fits the record, but the response does not grow: "
          << "taken for a glitch, not the loop";
       res.message = os.str();
       if (grow == an.pick.idx) {

@@ -42,14 +42,16 @@ void size_run(LoopSpec& s) {
 
 }  // namespace
 
-std::vector<double> parse_sweep_values(const std::string& text, const std::string& flag, std::size_t max_points) {
+std::vector<double> parse_sweep_values(const std::string& text, const std::string& flag,
+                                       std::size_t max_points) {
   const std::string t = trim_blanks(text);
   if (t.empty()) throw InputError(flag + ": empty value");
   std::vector<double> out;
   if (t.find(':') != std::string::npos) {
     const auto parts = split(t, ':');
     if (parts.size() != 3)
-      throw InputError(flag + ": bad range '" + text + "' (use lo:hi:step, lo:hi:xFACTOR, a value or a comma list)");
+      throw InputError(flag + ": bad range '" + text +
+                       "' (use lo:hi:step, lo:hi:xFACTOR, a value or a comma list)");
     const double lo = parse_number(parts[0], flag + " (range start)");
     const double hi = parse_number(parts[1], flag + " (range end)");
     if (lo > hi) throw InputError(flag + ": bad range '" + text + "': start > end");
@@ -62,13 +64,16 @@ std::vector<double> parse_sweep_values(const std::string& text, const std::strin
       if (!(lo > 0)) throw InputError(flag + ": a geometric range needs a start > 0");
       const double n = std::floor(std::log(hi / lo) / std::log(step) + 1e-9);
       if (n + 1 > static_cast<double>(max_points))
-        throw InputError(flag + ": range '" + text + "' has more than " + std::to_string(max_points) + " values");
-      for (long i = 0; i <= static_cast<long>(n); ++i) out.push_back(lo * std::pow(step, static_cast<double>(i)));
+        throw InputError(flag + ": range '" + text + "' has more than " + std::to_string(max_points) +
+                         " values");
+      for (long i = 0; i <= static_cast<long>(n); ++i)
+        out.push_back(lo * std::pow(step, static_cast<double>(i)));
     } else {
       if (!(step > 0)) throw InputError(flag + ": range step must be > 0, got '" + parts[2] + "'");
       const double n = std::floor((hi - lo) / step + 1e-9);
       if (n + 1 > static_cast<double>(max_points))
-        throw InputError(flag + ": range '" + text + "' has more than " + std::to_string(max_points) + " values");
+        throw InputError(flag + ": range '" + text + "' has more than " + std::to_string(max_points) +
+                         " values");
       for (long i = 0; i <= static_cast<long>(n); ++i) {
         // lo + i step to 12 significant digits, so 0.05:0.95:0.05 gives 0.15, not 0.15000000000000002.
         char buf[32];
@@ -82,7 +87,8 @@ std::vector<double> parse_sweep_values(const std::string& text, const std::strin
       if (trim_blanks(item).empty()) throw InputError(flag + ": empty item in list '" + text + "'");
       out.push_back(parse_number(item, flag));
     }
-    if (out.size() > max_points) throw InputError(flag + ": more than " + std::to_string(max_points) + " values");
+    if (out.size() > max_points)
+      throw InputError(flag + ": more than " + std::to_string(max_points) + " values");
   }
   return out;
 }
@@ -151,7 +157,8 @@ SweepPoint sweep_point(double zeta, double aT, Mechanism m, const SweepOptions& 
       p.measured_status = "unstable";
       p.measured_message = "the response diverged";
       if (rec.left_adc_range_at() >= 0)
-        p.measured_message += " (left the ADC range at frame " + std::to_string(rec.left_adc_range_at()) + ")";
+        p.measured_message +=
+            " (left the ADC range at frame " + std::to_string(rec.left_adc_range_at()) + ")";
     } else if (!run.completed) {
       p.measured_status = "failed";
       p.measured_message = run.error;
@@ -222,11 +229,21 @@ std::vector<SweepPoint> run_sweep(const SweepOptions& o) {
 }
 
 const std::vector<std::string>& sweep_csv_columns() {
-  static const std::vector<std::string> cols = {
-      "zeta", "aT", "frames_per_radian", "mechanism", "stable", "max_abs_root",
-      "exact_freq_err_pct", "exact_zeta_err", "series_freq_err_pct", "series_zeta_err",
-      "measured_freq_err_pct", "measured_zeta_err", "measured_freq_err_pct_unc", "measured_zeta_err_unc",
-      "measured_status"};
+  static const std::vector<std::string> cols = {"zeta",
+                                                "aT",
+                                                "frames_per_radian",
+                                                "mechanism",
+                                                "stable",
+                                                "max_abs_root",
+                                                "exact_freq_err_pct",
+                                                "exact_zeta_err",
+                                                "series_freq_err_pct",
+                                                "series_zeta_err",
+                                                "measured_freq_err_pct",
+                                                "measured_zeta_err",
+                                                "measured_freq_err_pct_unc",
+                                                "measured_zeta_err_unc",
+                                                "measured_status"};
   return cols;
 }
 
@@ -236,10 +253,11 @@ void write_sweep_csv(std::ostream& os, const std::vector<SweepPoint>& points) {
   os << '\n';
   auto num = [](double v) { return std::isfinite(v) ? format_double(v) : std::string(); };
   for (const auto& p : points) {
-    os << num(p.zeta) << ',' << num(p.aT) << ',' << num(p.frames_per_radian()) << ',' << to_string(p.mechanism) << ','
-       << (p.stable ? "true" : "false") << ',' << num(p.max_abs_root) << ',' << num(p.exact_freq_err_pct) << ','
-       << num(p.exact_zeta_err) << ',' << num(p.series_freq_err_pct) << ',' << num(p.series_zeta_err) << ','
-       << num(p.measured_freq_err_pct) << ',' << num(p.measured_zeta_err) << ',' << num(p.measured_freq_err_pct_unc) << ','
+    os << num(p.zeta) << ',' << num(p.aT) << ',' << num(p.frames_per_radian()) << ','
+       << to_string(p.mechanism) << ',' << (p.stable ? "true" : "false") << ',' << num(p.max_abs_root) << ','
+       << num(p.exact_freq_err_pct) << ',' << num(p.exact_zeta_err) << ',' << num(p.series_freq_err_pct)
+       << ',' << num(p.series_zeta_err) << ',' << num(p.measured_freq_err_pct) << ','
+       << num(p.measured_zeta_err) << ',' << num(p.measured_freq_err_pct_unc) << ','
        << num(p.measured_zeta_err_unc) << ',' << p.measured_status << '\n';
   }
 }
@@ -256,9 +274,13 @@ nlohmann::json sweep_json(const SweepOptions& o, const std::vector<SweepPoint>& 
                 {"tf_ratio", o.tf_ratio},
                 {"measured", o.measure},
                 {"integrator", to_string(o.integrator)}};
-  j["conventions"] = {{"freq_err_pct", "100 (freq_ratio - 1), freq_ratio = omega_hat / (a sqrt(1 - zeta^2)) (damped frequency)"},
-                      {"zeta_err", "zeta_hat - zeta, zeta_hat = -sigma_hat / a (paper's convention)"},
-                      {"fit_resolution", "the mode fit's resolution on this one record (from its residual); not a calibrated 1-sigma over noise seeds"}};
+  j["conventions"] = {
+      {"freq_err_pct",
+       "100 (freq_ratio - 1), freq_ratio = omega_hat / (a sqrt(1 - zeta^2)) (damped frequency)"},
+      {"zeta_err", "zeta_hat - zeta, zeta_hat = -sigma_hat / a (paper's convention)"},
+      {"fit_resolution",
+       "the mode fit's resolution on this one record (from its residual); not a calibrated 1-sigma over "
+       "noise seeds"}};
   nlohmann::json pts = nlohmann::json::array();
   for (const auto& p : points) {
     nlohmann::json e = {{"zeta", p.zeta},
@@ -266,7 +288,9 @@ nlohmann::json sweep_json(const SweepOptions& o, const std::vector<SweepPoint>& 
                         {"frames_per_radian", p.frames_per_radian()},
                         {"mechanism", to_string(p.mechanism)},
                         {"stable", p.stable},
-                        {"stability", p.marginal ? "marginal" : p.stable ? "stable" : "unstable"},
+                        {"stability", p.marginal ? "marginal"
+                                      : p.stable ? "stable"
+                                                 : "unstable"},
                         {"max_abs_root", num(p.max_abs_root)},
                         {"exact",
                          {{"oscillatory", p.exact_oscillatory},
@@ -286,11 +310,13 @@ nlohmann::json sweep_json(const SweepOptions& o, const std::vector<SweepPoint>& 
     if (p.measured_status == "skipped" && p.measured_message.empty()) {
       e["measured"] = nullptr;
     } else {
-      e["measured"] = {{"status", p.measured_status},
-                       {"freq_err_pct", num(p.measured_freq_err_pct)},
-                       {"zeta_err", num(p.measured_zeta_err)},
-                       {"fit_resolution", {{"freq_err_pct", num(p.measured_freq_err_pct_unc)}, {"zeta_err", num(p.measured_zeta_err_unc)}}},
-                       {"message", p.measured_message}};
+      e["measured"] = {
+          {"status", p.measured_status},
+          {"freq_err_pct", num(p.measured_freq_err_pct)},
+          {"zeta_err", num(p.measured_zeta_err)},
+          {"fit_resolution",
+           {{"freq_err_pct", num(p.measured_freq_err_pct_unc)}, {"zeta_err", num(p.measured_zeta_err_unc)}}},
+          {"message", p.measured_message}};
     }
     pts.push_back(std::move(e));
   }

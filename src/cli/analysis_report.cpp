@@ -12,7 +12,10 @@ namespace {
 nlohmann::json paper_json(const std::optional<PaperFigures>& p) {
   if (!p) return nullptr;
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
-  return {{"source", p->source}, {"freq_ratio", num(p->freq_ratio)}, {"zeta_hat", num(p->zeta_hat)}, {"note", p->note}};
+  return {{"source", p->source},
+          {"freq_ratio", num(p->freq_ratio)},
+          {"zeta_hat", num(p->zeta_hat)},
+          {"note", p->note}};
 }
 
 void row(std::FILE* out, const char* name, double fr, double zh, double ar, double zs, const char* note = "",
@@ -41,14 +44,17 @@ nlohmann::json exact_json(const TheoryResult& t) {
   j["max_abs_root_error"] = num(t.max_abs_root_error);
   j["oscillatory"] = t.oscillatory;
   const std::vector<double> cond = root_conditions(t);
-  for (std::size_t i = 0; i < cond.size() && i < j["roots"].size(); ++i) j["roots"][i]["condition"] = num(cond[i]);
+  for (std::size_t i = 0; i < cond.size() && i < j["roots"].size(); ++i)
+    j["roots"][i]["condition"] = num(cond[i]);
   if (t.split) {
     j["freq_ratio"] = nullptr;
     nlohmann::json rr = nlohmann::json::array();
     for (int i : t.real_roots) {
-      rr.push_back({{"z", t.roots[static_cast<std::size_t>(i)].z.real()}, {"sigma", t.roots[static_cast<std::size_t>(i)].sigma}});
+      rr.push_back({{"z", t.roots[static_cast<std::size_t>(i)].z.real()},
+                    {"sigma", t.roots[static_cast<std::size_t>(i)].sigma}});
       // Both roots the pair split into are the pair's, not extraneous.
-      if (static_cast<std::size_t>(i) < j["roots"].size()) j["roots"][static_cast<std::size_t>(i)]["kind"] = "principal";
+      if (static_cast<std::size_t>(i) < j["roots"].size())
+        j["roots"][static_cast<std::size_t>(i)]["kind"] = "principal";
     }
     j["real_roots"] = std::move(rr);
   }
@@ -58,7 +64,9 @@ nlohmann::json exact_json(const TheoryResult& t) {
 }  // namespace
 
 nlohmann::json theory_json(const LoopSpec& spec, const TheoryResult& t) {
-  return {{"exact", exact_json(t)}, {"series", paper_json(paper_series(spec))}, {"paper", paper_json(paper_quote(spec))}};
+  return {{"exact", exact_json(t)},
+          {"series", paper_json(paper_series(spec))},
+          {"paper", paper_json(paper_quote(spec))}};
 }
 
 namespace {
@@ -75,7 +83,8 @@ void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t,
   std::fprintf(out, "  %-16s %14s %14s %14s %14s\n", "", "freq_ratio", "zeta_hat", "a_hat_ratio", "zeta_std");
   if (m) {
     if (m->ok && m->oscillatory) {
-      row(out, "measured", m->figures.freq_ratio, m->figures.zeta_hat, m->figures.a_hat_ratio, m->figures.zeta_std);
+      row(out, "measured", m->figures.freq_ratio, m->figures.zeta_hat, m->figures.a_hat_ratio,
+          m->figures.zeta_std);
       row(out, "  +/- (fit)", m->freq_ratio_uncertainty, m->zeta_hat_uncertainty, nan, nan, "", " %14.2e");
     } else if (m->ok) {
       // The fit may see only the slower root of a split pair (the faster one decays
@@ -86,7 +95,8 @@ void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t,
           : unresolved             ? "(real dominant mode; second real root not resolved by the fit)"
                                    : "(real dominant mode)");
     } else {
-      std::fprintf(out, "  %-16s %s\n", "measured", m->divergent ? "unstable: the response diverged" : m->message.c_str());
+      std::fprintf(out, "  %-16s %s\n", "measured",
+                   m->divergent ? "unstable: the response diverged" : m->message.c_str());
       if (m->divergent && m->diverged_frame >= 0)
         std::fprintf(out, "  %-16s it left the ADC range (+/-%g) at frame %lld\n", "", spec.adc.range,
                      static_cast<long long>(m->diverged_frame));
@@ -95,24 +105,29 @@ void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t,
   if (m && m->ok && m->ambiguous) std::fprintf(out, "  %-16s note: %s\n", "", m->message.c_str());
   if (m && !m->nonlinear_note.empty()) std::fprintf(out, "  %-16s note: %s\n", "", m->nonlinear_note.c_str());
   if (t.principal >= 0 && t.oscillatory)
-    row(out, "theory (exact)", t.figures.freq_ratio, t.figures.zeta_hat, t.figures.a_hat_ratio, t.figures.zeta_std);
+    row(out, "theory (exact)", t.figures.freq_ratio, t.figures.zeta_hat, t.figures.a_hat_ratio,
+        t.figures.zeta_std);
   else if (t.principal >= 0)
     row(out, "theory (exact)", nan, t.figures.zeta_hat, nan, nan);
   if (t.split) {
     std::string zs;
     char b[40];
     for (int i : t.real_roots) {
-      std::snprintf(b, sizeof b, "%s%.9g", zs.empty() ? "" : ", ", t.roots[static_cast<std::size_t>(i)].z.real());
+      std::snprintf(b, sizeof b, "%s%.9g", zs.empty() ? "" : ", ",
+                    t.roots[static_cast<std::size_t>(i)].z.real());
       zs += b;
     }
-    std::fprintf(out, "  freq ratio: - (split into real roots z = %s; zeta_hat is the slower one's)\n", zs.c_str());
+    std::fprintf(out, "  freq ratio: - (split into real roots z = %s; zeta_hat is the slower one's)\n",
+                 zs.c_str());
   }
   if (const auto s = paper_series(spec)) row(out, s->source.c_str(), s->freq_ratio, s->zeta_hat, nan, nan);
   if (const auto q = paper_quote(spec)) row(out, q->source.c_str(), q->freq_ratio, q->zeta_hat, nan, nan);
   if (const auto q = paper_quote(spec)) std::fprintf(out, "  (%s)\n", q->note.c_str());
   if (!t.message.empty()) std::fprintf(out, "  theory: %s\n", t.message.c_str());
   std::fprintf(out, "  stability margin: max|z| = %.9f (%s)\n", t.max_abs_root,
-               t.marginal ? "marginal" : t.stable ? "stable" : "UNSTABLE");
+               t.marginal ? "marginal"
+               : t.stable ? "stable"
+                          : "UNSTABLE");
   const std::vector<double> cond = root_conditions(t);
   if (t.principal >= 0 && cond[static_cast<std::size_t>(t.principal)] > kIllConditioned) {
     const double k = cond[static_cast<std::size_t>(t.principal)];
@@ -122,8 +137,8 @@ void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t,
   for (int i : t.extraneous) {
     const auto& r = t.roots[static_cast<std::size_t>(i)];
     if (r.z.imag() < 0) continue;  // conjugates print once
-    std::fprintf(out, "  extraneous root z = %.6g%+.6gi: sigma = %.6g 1/s, omega = %.6g rad/s\n", r.z.real(), r.z.imag(), r.sigma,
-                 r.omega);
+    std::fprintf(out, "  extraneous root z = %.6g%+.6gi: sigma = %.6g 1/s, omega = %.6g rad/s\n", r.z.real(),
+                 r.z.imag(), r.sigma, r.omega);
   }
 }
 

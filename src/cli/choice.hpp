@@ -50,7 +50,8 @@ CLI::Option* add_choice(CLI::App& app, const std::string& flag, E& target, const
 /// The value named `v` among `options`; InputError in the same words otherwise. Only
 /// --clock still needs it (it is read as a string; it becomes an enum flag separately).
 template <class E>
-E choose(const std::string& v, const std::string& flag, std::initializer_list<std::pair<const char*, E>> options) {
+E choose(const std::string& v, const std::string& flag,
+         std::initializer_list<std::pair<const char*, E>> options) {
   std::string names;
   for (const auto& [name, e] : options) {
     if (v == name) return e;

@@ -14,13 +14,14 @@ namespace {
 // enter the prediction (the linearised loop's frame-to-frame map): refused, so that nobody
 // believes the prediction accounts for them.
 void refuse_ignored_by_theory(const CLI::App& theory) {
-  for (const char* flag : {"--adc-bits", "--dac-bits", "--adc-range", "--dac-range", "--noise", "--seed", "--duration",
-                           "--integrator", "--solver", "--rtol", "--atol", "--input", "--amplitude", "--input-freq", "--x0",
-                           "--xdot0"})
+  for (const char* flag : {"--adc-bits", "--dac-bits", "--adc-range", "--dac-range", "--noise", "--seed",
+                           "--duration", "--integrator", "--solver", "--rtol", "--atol", "--input",
+                           "--amplitude", "--input-freq", "--x0", "--xdot0"})
     if (theory.count(flag))
-      throw InputError(std::string(flag) +
-                       ": not used by theory (the prediction is the linear loop's, without quantization, noise, "
-                       "forcing or integrator); give it to run");
+      throw InputError(
+          std::string(flag) +
+          ": not used by theory (the prediction is the linear loop's, without quantization, noise, "
+          "forcing or integrator); give it to run");
 }
 
 }  // namespace
@@ -34,7 +35,8 @@ Commands::Commands(CLI::App& app) {
           "--clock",
           [this](const std::string& v) {
             const auto c = parse_clock(v);
-            if (!c) throw CLI::ValidationError("--clock", "unknown value '" + v + "' (choose realtime, virtual)");
+            if (!c)
+              throw CLI::ValidationError("--clock", "unknown value '" + v + "' (choose realtime, virtual)");
             run_opts_.clock = *c;
           },
           "realtime: the frames at the wall-clock rate, timing reported | virtual: deterministic, as fast as "
@@ -42,8 +44,12 @@ Commands::Commands(CLI::App& app) {
       ->type_name("CLOCK")
       ->group(out);
   add_realtime_options(*run_, run_opts_.rt);
-  run_->add_option("--csv", run_opts_.csv, "Write one row per frame to FILE ('-' for stdout)")->group(out)->type_name(kFile);
-  run_->add_option("--json", run_opts_.json, "Write the summary JSON to FILE ('-' for stdout)")->group(out)->type_name(kFile);
+  run_->add_option("--csv", run_opts_.csv, "Write one row per frame to FILE ('-' for stdout)")
+      ->group(out)
+      ->type_name(kFile);
+  run_->add_option("--json", run_opts_.json, "Write the summary JSON to FILE ('-' for stdout)")
+      ->group(out)
+      ->type_name(kFile);
   run_->add_flag("--quiet,-q", run_opts_.quiet, "No human-readable summary")->group(out);
   add_lcm_options(*run_, run_opts_.lcm);
   std::string run_footer =
@@ -55,12 +61,17 @@ Commands::Commands(CLI::App& app) {
       "  hybridsim --loop docs/examples/soft-spring.json --integrator exact\n"
       "Exit codes: 0 ok, 1 the run failed (diverged, solver failure), 2 bad input.\n";
 
-  theory_ = app.add_subcommand("theory", "Predict the loop's damping and frequency (Z-transform theory, no run)");
+  theory_ =
+      app.add_subcommand("theory", "Predict the loop's damping and frequency (Z-transform theory, no run)");
   add_loop_options(*theory_, theory_opts_.loop);
-  theory_->add_option("--op", theory_opts_.op, "Operating point for linearising the tables: x=0.5,xdot=0 (default all 0)")
+  theory_
+      ->add_option("--op", theory_opts_.op,
+                   "Operating point for linearising the tables: x=0.5,xdot=0 (default all 0)")
       ->group("Output")
       ->type_name("NAME=VALUE,...");
-  theory_->add_option("--json", theory_opts_.json, "Write the prediction JSON to FILE ('-' for stdout)")->group("Output")->type_name(kFile);
+  theory_->add_option("--json", theory_opts_.json, "Write the prediction JSON to FILE ('-' for stdout)")
+      ->group("Output")
+      ->type_name(kFile);
   theory_->add_flag("--quiet,-q", theory_opts_.quiet, "No human-readable output")->group("Output");
   theory_->footer(
       "Examples:\n"

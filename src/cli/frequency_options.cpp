@@ -8,10 +8,12 @@
 
 namespace hybridsim::cli {
 
-FrequencyFlags add_frequency_options(CLI::App& app, std::string& freq, std::string& a, const std::string& freq_help) {
+FrequencyFlags add_frequency_options(CLI::App& app, std::string& freq, std::string& a,
+                                     const std::string& freq_help) {
   FrequencyFlags f;
   f.freq = app.add_option("--freq", freq, freq_help)->type_name(kFrequency);
-  f.a = app.add_option("--a", a, "Natural frequency a in rad/s (alternative to --freq)")->type_name(kFrequency);
+  f.a =
+      app.add_option("--a", a, "Natural frequency a in rad/s (alternative to --freq)")->type_name(kFrequency);
   f.a->excludes(f.freq);
   return f;
 }
@@ -21,7 +23,8 @@ double parse_loop_frequency(const std::string& freq, const std::string& a) {
   if (!freq.empty()) w = parse_frequency(freq, "--freq");
   // A bare number is rad/s for --a (its definition), where --freq insists on a unit.
   if (!a.empty())
-    w = a.find_first_not_of("0123456789.eE+-") == std::string::npos ? parse_number(a, "--a") : parse_frequency(a, "--a");
+    w = a.find_first_not_of("0123456789.eE+-") == std::string::npos ? parse_number(a, "--a")
+                                                                    : parse_frequency(a, "--a");
   const char* flag = a.empty() ? "--freq" : "--a";
   if (!(w > 0)) throw InputError(std::string(flag) + ": must be positive");
   // The loop's stiffness is a^2: past ~1e154 rad/s it is not a number.

@@ -14,7 +14,8 @@ struct FrequencyFlags {
 };
 
 /// Registers --freq (with unit) and --a (rad/s, or with unit), which exclude each other.
-FrequencyFlags add_frequency_options(CLI::App& app, std::string& freq, std::string& a, const std::string& freq_help);
+FrequencyFlags add_frequency_options(CLI::App& app, std::string& freq, std::string& a,
+                                     const std::string& freq_help);
 
 /// The natural frequency in rad/s from the raw flag values (default 1 Hz when neither is
 /// given); InputError naming the flag when it is not a positive, finite frequency.

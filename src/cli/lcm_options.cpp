@@ -9,27 +9,30 @@ namespace hybridsim::cli {
 
 void add_lcm_options(CLI::App& app, LcmOptions& o) {
   const char* g = "LCM telemetry";
-  auto* url = app.add_option_function<std::string>(
-                     "--lcm-url",
-                     [&o](const std::string& v) {
-                       o.url = v;
-                       o.url_given = true;
-                     },
-                     "Publish frames and run messages over LCM at URL (udpm://GROUP:PORT?ttl=N, file://LOG, ...); "
-                     "default LCM's own (LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0). "
-                     "On by default in real-time runs; virtual runs publish only when this is given")
-                 ->group(g)
-                 ->type_name("URL");
+  auto* url =
+      app.add_option_function<std::string>(
+             "--lcm-url",
+             [&o](const std::string& v) {
+               o.url = v;
+               o.url_given = true;
+             },
+             "Publish frames and run messages over LCM at URL (udpm://GROUP:PORT?ttl=N, file://LOG, ...); "
+             "default LCM's own (LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0). "
+             "On by default in real-time runs; virtual runs publish only when this is given")
+          ->group(g)
+          ->type_name("URL");
   app.add_flag("--no-lcm", o.no_lcm, "Do not publish over LCM")->group(g)->excludes(url);
-  app.add_option("--lcm-channel", o.channel, "Channel prefix: PREFIX_FRAME, PREFIX_FRAMES, PREFIX_RUN (default HYBRIDSIM)")
+  app.add_option("--lcm-channel", o.channel,
+                 "Channel prefix: PREFIX_FRAME, PREFIX_FRAMES, PREFIX_RUN (default HYBRIDSIM)")
       ->group(g)
       ->type_name("PREFIX");
   app.add_option("--publish-every", o.publish_every, "Publish every N-th frame (default 1: all)")
       ->group(g)
       ->check(CLI::PositiveNumber);
-  app.add_option("--lcm-batch", o.batch,
-                 "Frames per message; 0 (default): automatic, 1 per message up to 1000 messages/s in real time, "
-                 "batches of several above (hybridsim.frame_batch_t), 100 in virtual runs")
+  app.add_option(
+         "--lcm-batch", o.batch,
+         "Frames per message; 0 (default): automatic, 1 per message up to 1000 messages/s in real time, "
+         "batches of several above (hybridsim.frame_batch_t), 100 in virtual runs")
       ->group(g)
       ->check(CLI::NonNegativeNumber);
   app.add_option("--lcm-queue", o.queue, "Frames the queue to the publisher thread holds (default 16384)")
@@ -63,10 +66,14 @@ namespace {
 const char* ordinal_suffix(long long n) {
   if (n % 100 >= 11 && n % 100 <= 13) return "th";
   switch (n % 10) {
-    case 1: return "st";
-    case 2: return "nd";
-    case 3: return "rd";
-    default: return "th";
+    case 1:
+      return "st";
+    case 2:
+      return "nd";
+    case 3:
+      return "rd";
+    default:
+      return "th";
   }
 }
 
@@ -76,10 +83,11 @@ void print_lcm_summary(std::FILE* out, const nlohmann::json& l) {
   if (!l.is_object() || !l.value("enabled", false)) return;
   const auto i = [&](const char* k) { return static_cast<long long>(l.value(k, std::int64_t{0})); };
   const long long every = i("publish_every");
-  const std::string which = every == 1 ? "every frame" : "every " + std::to_string(every) + ordinal_suffix(every) + " frame";
-  std::fprintf(out, "  lcm: %lld frames published to %s on %s in %lld messages (batch %lld, %s)", i("frames_published"),
-               l.value("url", std::string()).c_str(), l["channels"].value("frame", std::string()).c_str(), i("messages"),
-               i("batch"), which.c_str());
+  const std::string which =
+      every == 1 ? "every frame" : "every " + std::to_string(every) + ordinal_suffix(every) + " frame";
+  std::fprintf(out, "  lcm: %lld frames published to %s on %s in %lld messages (batch %lld, %s)",
+               i("frames_published"), l.value("url", std::string()).c_str(),
+               l["channels"].value("frame", std::string()).c_str(), i("messages"), i("batch"), which.c_str());
   if (i("frames_dropped")) std::fprintf(out, ", %lld DROPPED (queue full)", i("frames_dropped"));
   if (i("publish_errors")) std::fprintf(out, ", %lld messages FAILED to send", i("publish_errors"));
   std::fprintf(out, "\n");

@@ -17,20 +17,31 @@ namespace hybridsim::cli {
 
 void add_loop_options(CLI::App& app, LoopOptions& o) {
   const char* loop = "Loop";
-  auto* loop_file = app.add_option("--loop", o.loop_file, "Loop file (JSON, docs/loop-file.md) instead of the built-in loop; it holds what --freq, --a, --x0 "
+  auto* loop_file = app.add_option("--loop", o.loop_file,
+                                   "Loop file (JSON, docs/loop-file.md) instead of the built-in loop; it "
+                                   "holds what --freq, --a, --x0 "
                                    "and --table set for the built-in one (use --frame, not --aT)")
                         ->group(loop)
                         ->type_name(kFile);
-  auto* table = app.add_option("--table", o.table_file, "Function table F(x, xdot) for the built-in loop (CSV or JSON, docs/tables.md)")
-                    ->group(loop)
-                    ->type_name(kFile);
-  const FrequencyFlags freq =
-      add_frequency_options(app, o.freq, o.a, "Natural frequency of the built-in loop, with unit: 1Hz, 6.28rad/s (default 1Hz)");
+  auto* table =
+      app.add_option("--table", o.table_file,
+                     "Function table F(x, xdot) for the built-in loop (CSV or JSON, docs/tables.md)")
+          ->group(loop)
+          ->type_name(kFile);
+  const FrequencyFlags freq = add_frequency_options(
+      app, o.freq, o.a, "Natural frequency of the built-in loop, with unit: 1Hz, 6.28rad/s (default 1Hz)");
   freq.freq->group(loop);
   freq.a->group(loop);
-  app.add_option("--zeta", o.zeta, "Damping ratio of the built-in loop (default 0.2)")->group(loop)->type_name(kNumber);
-  auto* x0 = app.add_option("--x0", o.x0, "x(0) of the built-in loop (default 1 with --input initial, else 0)")->group(loop)->type_name(kNumber);
-  app.add_option("--xdot0", o.xdot0, "x'(0) of the built-in loop (default 0)")->group(loop)->type_name(kNumber);
+  app.add_option("--zeta", o.zeta, "Damping ratio of the built-in loop (default 0.2)")
+      ->group(loop)
+      ->type_name(kNumber);
+  auto* x0 =
+      app.add_option("--x0", o.x0, "x(0) of the built-in loop (default 1 with --input initial, else 0)")
+          ->group(loop)
+          ->type_name(kNumber);
+  app.add_option("--xdot0", o.xdot0, "x'(0) of the built-in loop (default 0)")
+      ->group(loop)
+      ->type_name(kNumber);
   add_choice<InputSpec::Kind>(app, "--input", o.input,
                               {{"initial", InputSpec::Kind::Initial},
                                {"step", InputSpec::Kind::Step},
@@ -38,57 +49,93 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
                                {"sine", InputSpec::Kind::Sine}},
                               "Forcing f(t) (default initial)")
       ->group(loop);
-  app.add_option("--amplitude", o.amplitude, "Step height, impulse area or sine amplitude (default 1)")->group(loop)->type_name(kNumber);
-  app.add_option("--input-freq", o.input_freq, "Sine input frequency, with unit (Hz or rad/s)")->group(loop)->type_name(kFrequency);
+  app.add_option("--amplitude", o.amplitude, "Step height, impulse area or sine amplitude (default 1)")
+      ->group(loop)
+      ->type_name(kNumber);
+  app.add_option("--input-freq", o.input_freq, "Sine input frequency, with unit (Hz or rad/s)")
+      ->group(loop)
+      ->type_name(kFrequency);
   // A loop file describes its own patch, initial values and functions.
   for (CLI::Option* builtin : {freq.freq, freq.a, x0, table}) loop_file->excludes(builtin);
 
   const char* frame = "Frame timing";
-  auto* frame_opt = app.add_option("--frame", o.frame, "Frame time T, with unit: 1.6ms, 100us (default 1.6ms)")->group(frame)->type_name(kDuration);
-  app.add_option("--aT", o.aT, "Frame time as the dimensionless aT (T = aT / a; built-in loop; instead of --frame)")
+  auto* frame_opt =
+      app.add_option("--frame", o.frame, "Frame time T, with unit: 1.6ms, 100us (default 1.6ms)")
+          ->group(frame)
+          ->type_name(kDuration);
+  app.add_option("--aT", o.aT,
+                 "Frame time as the dimensionless aT (T = aT / a; built-in loop; instead of --frame)")
       ->group(frame)
       ->type_name(kNumber)
       ->excludes(frame_opt)
       ->excludes(loop_file);  // a loop file has no single a
-  app.add_option("--duration", o.duration, "Simulated time (default 10s)")->group(frame)->type_name(kDuration);
-  app.add_option("--dac-delay", o.dac_delay, "Sample-to-DAC delay D, 0 < D <= T (default T: the next frame clock)")->group(frame)->type_name(kDuration);
+  app.add_option("--duration", o.duration, "Simulated time (default 10s)")
+      ->group(frame)
+      ->type_name(kDuration);
+  app.add_option("--dac-delay", o.dac_delay,
+                 "Sample-to-DAC delay D, 0 < D <= T (default T: the next frame clock)")
+      ->group(frame)
+      ->type_name(kDuration);
 
   const char* upd = "Rate updating";
-  auto* update = app.add_flag("--update", o.update, "Feed each ADC channel v + h v' (rate updating)")->group(upd);
-  add_choice<Derivative>(app, "--derivative", o.derivative,
-                         {{"analog", Derivative::Analog}, {"filtered", Derivative::Filtered}, {"digital", Derivative::Digital}},
-                         "Source of v' (default analog)")
+  auto* update =
+      app.add_flag("--update", o.update, "Feed each ADC channel v + h v' (rate updating)")->group(upd);
+  add_choice<Derivative>(
+      app, "--derivative", o.derivative,
+      {{"analog", Derivative::Analog}, {"filtered", Derivative::Filtered}, {"digital", Derivative::Digital}},
+      "Source of v' (default analog)")
       ->group(upd)
       ->needs(update);
-  app.add_option("--tf", o.tf, "Differentiator lag T_f of --derivative filtered, with unit")->group(upd)->type_name(kDuration)->needs(update);
+  app.add_option("--tf", o.tf, "Differentiator lag T_f of --derivative filtered, with unit")
+      ->group(upd)
+      ->type_name(kDuration)
+      ->needs(update);
   app.add_option("--horizon", o.horizon, "Override h (default T/2 + DAC delay, + T_f when filtered)")
       ->group(upd)
       ->type_name(kDuration)
       ->needs(update);
 
   const char* conv = "Converters";
-  app.add_flag("--no-sample-hold", o.no_sample_hold, "No sample-hold: channel k is sampled at nT + k t_conv")->group(conv);
-  app.add_option("--conversion-time", o.conversion_time, "ADC conversion time per channel, with unit (default 0)")->group(conv)->type_name(kDuration);
-  app.add_option("--adc-bits", o.adc_bits, "ADC resolution in bits (default 0: no quantization)")->group(conv);
-  app.add_option("--adc-range", o.adc_range, "ADC full scale: codes cover [-R, R) (default 10)")->group(conv)->type_name(kNumber);
-  app.add_option("--dac-bits", o.dac_bits, "DAC resolution in bits (default 0: no quantization)")->group(conv);
+  app.add_flag("--no-sample-hold", o.no_sample_hold, "No sample-hold: channel k is sampled at nT + k t_conv")
+      ->group(conv);
+  app.add_option("--conversion-time", o.conversion_time,
+                 "ADC conversion time per channel, with unit (default 0)")
+      ->group(conv)
+      ->type_name(kDuration);
+  app.add_option("--adc-bits", o.adc_bits, "ADC resolution in bits (default 0: no quantization)")
+      ->group(conv);
+  app.add_option("--adc-range", o.adc_range, "ADC full scale: codes cover [-R, R) (default 10)")
+      ->group(conv)
+      ->type_name(kNumber);
+  app.add_option("--dac-bits", o.dac_bits, "DAC resolution in bits (default 0: no quantization)")
+      ->group(conv);
   app.add_option("--dac-range", o.dac_range, "DAC full scale (default 100)")->group(conv)->type_name(kNumber);
-  app.add_option("--noise", o.noise, "RMS of Gaussian noise at the ADC input (default 0)")->group(conv)->type_name(kNumber);
+  app.add_option("--noise", o.noise, "RMS of Gaussian noise at the ADC input (default 0)")
+      ->group(conv)
+      ->type_name(kNumber);
   // CLI11 reads "-1" into an unsigned as 2^64 - 1; a negative seed is a mistake, not a seed.
   app.add_option("--seed", o.seed, "Noise seed (default 1)")
       ->group(conv)
-      ->check(CLI::Validator([](std::string& v) { return v.rfind('-', 0) == 0 ? "must be >= 0, got " + v : std::string(); }, ""));
+      ->check(CLI::Validator(
+          [](std::string& v) { return v.rfind('-', 0) == 0 ? "must be >= 0, got " + v : std::string(); },
+          ""));
 
   const char* sol = "Analog integration";
-  add_choice<SolverSpec::Integrator>(app, "--integrator", o.integrator,
-                                     {{"cvode", SolverSpec::Integrator::Cvode}, {"exact", SolverSpec::Integrator::Exact}},
-                                     "cvode, or exact (matrix exponential, linear patches) (default cvode)")
+  add_choice<SolverSpec::Integrator>(
+      app, "--integrator", o.integrator,
+      {{"cvode", SolverSpec::Integrator::Cvode}, {"exact", SolverSpec::Integrator::Exact}},
+      "cvode, or exact (matrix exponential, linear patches) (default cvode)")
       ->group(sol);
-  add_choice<SolverSpec::Method>(app, "--solver", o.solver, {{"adams", SolverSpec::Method::Adams}, {"bdf", SolverSpec::Method::Bdf}},
+  add_choice<SolverSpec::Method>(app, "--solver", o.solver,
+                                 {{"adams", SolverSpec::Method::Adams}, {"bdf", SolverSpec::Method::Bdf}},
                                  "CVODE method (default adams)")
       ->group(sol);
-  app.add_option("--rtol", o.rtol, "CVODE relative tolerance (default 1e-10 adams, 1e-12 bdf)")->group(sol)->type_name(kNumber);
-  app.add_option("--atol", o.atol, "CVODE absolute tolerance (default rtol/100)")->group(sol)->type_name(kNumber);
+  app.add_option("--rtol", o.rtol, "CVODE relative tolerance (default 1e-10 adams, 1e-12 bdf)")
+      ->group(sol)
+      ->type_name(kNumber);
+  app.add_option("--atol", o.atol, "CVODE absolute tolerance (default rtol/100)")
+      ->group(sol)
+      ->type_name(kNumber);
 }
 
 LoopSpec make_spec(const LoopOptions& o, bool runs) {
@@ -96,7 +143,8 @@ LoopSpec make_spec(const LoopOptions& o, bool runs) {
   input.kind = o.input;
   input.amplitude = parse_number(o.amplitude, "--amplitude");
   if (!o.input_freq.empty()) input.freq_rad_s = parse_frequency(o.input_freq, "--input-freq");
-  if (input.kind == InputSpec::Kind::Sine && o.input_freq.empty()) throw InputError("--input-freq: a sine input needs a frequency");
+  if (input.kind == InputSpec::Kind::Sine && o.input_freq.empty())
+    throw InputError("--input-freq: a sine input needs a frequency");
 
   LoopSpec spec;
   if (!o.loop_file.empty()) {
@@ -108,7 +156,8 @@ LoopSpec make_spec(const LoopOptions& o, bool runs) {
     p.zeta = parse_number(o.zeta, "--zeta");
     if (p.zeta < 0) throw InputError("--zeta: must be >= 0, got " + o.zeta);
     // The loop's coefficient 2 zeta a must be a number, or every frame computes inf.
-    if (!std::isfinite(2 * p.zeta * p.a)) throw InputError("--zeta: too large (2 zeta a overflows), got " + o.zeta);
+    if (!std::isfinite(2 * p.zeta * p.a))
+      throw InputError("--zeta: too large (2 zeta a overflows), got " + o.zeta);
     p.x0 = o.x0.empty() ? (input.kind == InputSpec::Kind::Initial ? 1.0 : 0.0) : parse_number(o.x0, "--x0");
     p.xdot0 = parse_number(o.xdot0, "--xdot0");
     p.input = input;
@@ -125,7 +174,8 @@ LoopSpec make_spec(const LoopOptions& o, bool runs) {
     // A bare number is seconds; "--frame 1.6" for 1.6 ms would run an unstable loop.
     const bool bare = !o.frame.empty() && o.frame.find_first_not_of("0123456789.eE+-") == std::string::npos;
     if (bare && std::isfinite(spec.a) && spec.a * spec.timing.frame_s > 1)
-      throw InputError("--frame: " + o.frame + " is read as seconds (aT = " + std::to_string(spec.a * spec.timing.frame_s) +
+      throw InputError("--frame: " + o.frame +
+                       " is read as seconds (aT = " + std::to_string(spec.a * spec.timing.frame_s) +
                        "); give a unit, e.g. " + o.frame + "ms");
   }
   spec.timing.duration_s = parse_duration(o.duration, "--duration");

@@ -20,7 +20,8 @@ bool is_subcommand(const CLI::App& app, const std::string& name) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"hybridsim: real-time hybrid-loop emulator (analog CVODE plant, fixed-frame digital computer)"};
+  CLI::App app{
+      "hybridsim: real-time hybrid-loop emulator (analog CVODE plant, fixed-frame digital computer)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string("hybridsim ") + HYBRIDSIM_VERSION);
   hybridsim::cli::Commands commands(app);
@@ -32,7 +33,8 @@ int main(int argc, char** argv) {
     const bool named = args.size() > 1 && is_subcommand(app, args[1]);
     args = {named ? args[1] : "run", "--help"};
   }
-  if (args.empty() || (!is_subcommand(app, args[0]) && args[0] != "--version")) args.insert(args.begin(), "run");
+  if (args.empty() || (!is_subcommand(app, args[0]) && args[0] != "--version"))
+    args.insert(args.begin(), "run");
   std::vector<char*> cargs{argv[0]};
   for (auto& a : args) cargs.push_back(a.data());
 

@@ -44,10 +44,12 @@ void check_distinct_files(const std::vector<FlagPath>& outputs, const std::vecto
     if (!names_a_file(path)) continue;
     for (const auto& [in_flag, in_path] : inputs)
       if (names_a_file(in_path) && same_file(path, in_path))
-        throw InputError(flag + ": " + path + " is also the input " + in_flag + "; writing it would destroy it");
+        throw InputError(flag + ": " + path + " is also the input " + in_flag +
+                         "; writing it would destroy it");
     for (std::size_t j = 0; j < i; ++j)
       if (names_a_file(outputs[j].second) && same_file(path, outputs[j].second))
-        throw InputError(flag + ": " + path + " is also the output " + outputs[j].first + "; one would overwrite the other");
+        throw InputError(flag + ": " + path + " is also the output " + outputs[j].first +
+                         "; one would overwrite the other");
   }
 }
 

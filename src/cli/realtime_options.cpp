@@ -38,7 +38,8 @@ class StopSignals {
   StopSignals& operator=(const StopSignals&) = delete;
 
  private:
-  struct sigaction old_int_ {}, old_term_{};
+  struct sigaction old_int_ {
+  }, old_term_{};
 };
 
 }  // namespace
@@ -47,25 +48,32 @@ void add_realtime_options(CLI::App& app, RealtimeCliOptions& o) {
   const char* rt = "Real time";
   using SampleAt = RealtimeOptions::SampleAt;
   using Overrun = RealtimeOptions::Overrun;
-  add_choice<SampleAt>(app, "--sample-at", o.sample_at, {{"frame", SampleAt::Frame}, {"wake", SampleAt::Wake}},
-                       "frame: latch the analog state at the frame instant (a run without overruns equals --clock virtual "
-                       "bit for bit) | wake: at the measured wake-up time (default frame)")
+  add_choice<SampleAt>(
+      app, "--sample-at", o.sample_at, {{"frame", SampleAt::Frame}, {"wake", SampleAt::Wake}},
+      "frame: latch the analog state at the frame instant (a run without overruns equals --clock virtual "
+      "bit for bit) | wake: at the measured wake-up time (default frame)")
       ->group(rt);
-  add_choice<Overrun>(app, "--overrun", o.overrun, {{"hold", Overrun::Hold}, {"stop", Overrun::Stop}},
-                      "hold: a late result is a frame slip, the DAC keeps its value and takes the late one at the next "
-                      "frame clock | stop: end the run at the first overrun (default hold)")
+  add_choice<Overrun>(
+      app, "--overrun", o.overrun, {{"hold", Overrun::Hold}, {"stop", Overrun::Stop}},
+      "hold: a late result is a frame slip, the DAC keeps its value and takes the late one at the next "
+      "frame clock | stop: end the run at the first overrun (default hold)")
       ->group(rt);
-  app.add_option("--startup-grace", o.startup_grace, "First N frames whose overruns are not counted (default 0)")->group(rt);
+  app.add_option("--startup-grace", o.startup_grace,
+                 "First N frames whose overruns are not counted (default 0)")
+      ->group(rt);
   app.add_option("--rt-priority", o.rt_priority,
-                 "SCHED_FIFO priority 1-99 of the digital thread, the analog thread one below (default 0: SCHED_OTHER)")
+                 "SCHED_FIFO priority 1-99 of the digital thread, the analog thread one below (default 0: "
+                 "SCHED_OTHER)")
       ->group(rt);
   app.add_option("--cpu", o.cpu, "Pin the digital thread to CPU K (default: not pinned)")->group(rt);
-  app.add_option("--analog-cpu", o.analog_cpu,
-                 "Pin the analog thread to CPU K (default: not pinned); the same K as --cpu keeps the hand-offs on "
-                 "one CPU, which on a virtual machine saves the cross-CPU wake-ups")
+  app.add_option(
+         "--analog-cpu", o.analog_cpu,
+         "Pin the analog thread to CPU K (default: not pinned); the same K as --cpu keeps the hand-offs on "
+         "one CPU, which on a virtual machine saves the cross-CPU wake-ups")
       ->group(rt);
   app.add_flag("--no-mlock", o.no_mlock, "Do not lock memory (mlockall)")->group(rt);
-  app.add_option("--compute-load", o.compute_load, "Busy work added to every frame, with unit: 500us (default 0)")
+  app.add_option("--compute-load", o.compute_load,
+                 "Busy work added to every frame, with unit: 500us (default 0)")
       ->group(rt)
       ->type_name(kDuration);
 }
@@ -77,15 +85,18 @@ bool take_duration_inf(LoopOptions& loop, Clock clock) {
   return true;
 }
 
-RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt,
-                        bool quiet, bool forever) {
-  const bool defaults = rt.sample_at == RealtimeOptions::SampleAt::Frame && rt.overrun == RealtimeOptions::Overrun::Hold &&
-                        rt.compute_load == "0" &&
-                        rt.startup_grace == 0 && rt.rt_priority == 0 && rt.cpu == -1 && rt.analog_cpu == -1 && !rt.no_mlock;
+RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt, bool quiet,
+                        bool forever) {
+  const bool defaults = rt.sample_at == RealtimeOptions::SampleAt::Frame &&
+                        rt.overrun == RealtimeOptions::Overrun::Hold && rt.compute_load == "0" &&
+                        rt.startup_grace == 0 && rt.rt_priority == 0 && rt.cpu == -1 && rt.analog_cpu == -1 &&
+                        !rt.no_mlock;
   if (clock == Clock::Virtual) {
     if (!defaults)
-      throw InputError("--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --analog-cpu, --no-mlock and "
-                       "--compute-load need --clock realtime");
+      throw InputError(
+          "--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --analog-cpu, --no-mlock "
+          "and "
+          "--compute-load need --clock realtime");
     return em.run(sink);
   }
   RealtimeOptions o;

@@ -33,7 +33,7 @@ bool take_duration_inf(LoopOptions& loop, Clock clock);
 /// Runs `em` with the given clock: checks the flags (InputError
 /// naming the flag), stops at a frame boundary on SIGINT/SIGTERM, shows the live status
 /// line on stderr for long runs unless quiet.
-RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt,
-                        bool quiet, bool forever);
+RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt, bool quiet,
+                        bool forever);
 
 }  // namespace hybridsim::cli

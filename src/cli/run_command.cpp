@@ -26,24 +26,32 @@ namespace {
 
 void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r) {
   std::fprintf(out, "hybridsim: loop %s", s.name.c_str());
-  if (std::isfinite(s.a)) std::fprintf(out, ", a = %.6g rad/s (%.6g Hz), zeta = %.6g", s.a, s.a / (2 * M_PI), s.zeta);
+  if (std::isfinite(s.a))
+    std::fprintf(out, ", a = %.6g rad/s (%.6g Hz), zeta = %.6g", s.a, s.a / (2 * M_PI), s.zeta);
   std::fprintf(out, "\n  frame T = %.6g s", s.frame());
-  if (std::isfinite(s.a)) std::fprintf(out, " (aT = %.6g, %.1f frames/radian)", s.a * s.frame(), 1 / (s.a * s.frame()));
-  std::fprintf(out, ", DAC delay %.6g s, %s\n", s.dac_delay(), s.adc.sample_hold ? "sample-hold" : "no sample-hold (skewed)");
+  if (std::isfinite(s.a))
+    std::fprintf(out, " (aT = %.6g, %.1f frames/radian)", s.a * s.frame(), 1 / (s.a * s.frame()));
+  std::fprintf(out, ", DAC delay %.6g s, %s\n", s.dac_delay(),
+               s.adc.sample_hold ? "sample-hold" : "no sample-hold (skewed)");
   if (s.update.enabled)
-    std::fprintf(out, "  rate updating: %s derivative, h = %.6g s\n", to_string(s.update.derivative), s.horizon());
+    std::fprintf(out, "  rate updating: %s derivative, h = %.6g s\n", to_string(s.update.derivative),
+                 s.horizon());
   else
     std::fprintf(out, "  rate updating: off\n");
   std::fprintf(out, "  integrator %s", to_string(s.solver.integrator));
   if (s.solver.integrator == SolverSpec::Integrator::Cvode)
     std::fprintf(out, " (%s, rtol %.3g, atol %.3g): %llu steps, %llu rhs evaluations, %llu restarts",
                  to_string(s.solver.method), s.solver.effective_rtol(), s.solver.effective_atol(),
-                 static_cast<unsigned long long>(r.integrator.steps), static_cast<unsigned long long>(r.integrator.rhs_evals),
+                 static_cast<unsigned long long>(r.integrator.steps),
+                 static_cast<unsigned long long>(r.integrator.rhs_evals),
                  static_cast<unsigned long long>(r.integrator.restarts));
-  std::fprintf(out, "\n  %lld frames in %.3f s wall (%.4g frames/s)\n", static_cast<long long>(r.frames), r.wall_s, r.frames_per_s);
+  std::fprintf(out, "\n  %lld frames in %.3f s wall (%.4g frames/s)\n", static_cast<long long>(r.frames),
+               r.wall_s, r.frames_per_s);
   if (r.adc_saturations || r.dac_saturations || r.table_out_of_range)
-    std::fprintf(out, "  warning: %llu ADC saturations, %llu DAC saturations, %llu table inputs out of range\n",
-                 static_cast<unsigned long long>(r.adc_saturations), static_cast<unsigned long long>(r.dac_saturations),
+    std::fprintf(out,
+                 "  warning: %llu ADC saturations, %llu DAC saturations, %llu table inputs out of range\n",
+                 static_cast<unsigned long long>(r.adc_saturations),
+                 static_cast<unsigned long long>(r.dac_saturations),
                  static_cast<unsigned long long>(r.table_out_of_range));
   if (!r.completed) std::fprintf(out, "  stopped early: %s\n", r.error.c_str());
 }
@@ -53,8 +61,10 @@ void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r) {
 int run_command(const RunOptions& o) {
   LoopOptions loop = o.loop;
   const bool forever = take_duration_inf(loop, o.clock);  // --duration inf (realtime_options.hpp)
-  if (o.csv == "-" && o.json == "-") throw InputError("--csv: --csv - and --json - cannot both write to stdout");
-  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}}, {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
+  if (o.csv == "-" && o.json == "-")
+    throw InputError("--csv: --csv - and --json - cannot both write to stdout");
+  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}},
+                       {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
   // Opened before the run, so that a bad path fails before the work, not after it.
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");
@@ -88,7 +98,8 @@ int run_command(const RunOptions& o) {
   if (progress) progress->finish();
   if (csv) csv->close();
   Measurement measured = measure(response, em.spec().frame(), theory.a, theory.zeta);
-  if (measured.diverged_frame < 0 && (measured.divergent || !r.completed)) measured.diverged_frame = response.left_adc_range_at();
+  if (measured.diverged_frame < 0 && (measured.divergent || !r.completed))
+    measured.diverged_frame = response.left_adc_range_at();
   if (!r.completed) measured.divergent = true;
   // A response that grows without reaching the divergence bound is diverging too (README:
   // divergence exits 1): the fitted mode is outside the unit circle.
@@ -111,11 +122,13 @@ int run_command(const RunOptions& o) {
   auto summary = summary_json(em.spec(), r);
   if (!diverged.empty()) summary["run"]["error"] = diverged;
   summary["measured"] = measured_json(measured);
-  if (measured.ok && !measured.oscillatory && measured.real_roots.size() == 1 && theory.split && theory.real_roots.size() == 2)
+  if (measured.ok && !measured.oscillatory && measured.real_roots.size() == 1 && theory.split &&
+      theory.real_roots.size() == 2)
     summary["measured"]["note"] = "second real root not resolved by the fit (the theory has two)";
   summary["theory"] = theory_json(em.spec(), theory);
   if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
-  summary["lcm"] = lcm ? lcm->finish(summary, RunOutcome::of(r, measured, theory)) : nlohmann::json{{"enabled", false}};
+  summary["lcm"] =
+      lcm ? lcm->finish(summary, RunOutcome::of(r, measured, theory)) : nlohmann::json{{"enabled", false}};
   if (json_out) {
     json_out->stream() << summary.dump(2) << '\n';
     json_out->finish();

@@ -43,7 +43,8 @@ fs::path find_plot_tool() {
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
     const fs::path dir = exe.parent_path();
-    candidates = {dir / "../tools/plot-sweep", dir / "../../tools/plot-sweep", dir / "../share/hybridsim/plot-sweep"};
+    candidates = {dir / "../tools/plot-sweep", dir / "../../tools/plot-sweep",
+                  dir / "../share/hybridsim/plot-sweep"};
   }
   // __FILE__ is src/cli/sweep_command.cpp of the source tree.
   const fs::path src = fs::path(__FILE__).parent_path().parent_path().parent_path();
@@ -89,7 +90,8 @@ struct Plotter {
 Plotter check_plotting() {
   Plotter p;
   p.tool = find_plot_tool();
-  if (p.tool.empty()) throw RunError("--plot: tools/plot-sweep not found (set HYBRIDSIM_PLOT_SWEEP to its path)");
+  if (p.tool.empty())
+    throw RunError("--plot: tools/plot-sweep not found (set HYBRIDSIM_PLOT_SWEEP to its path)");
   std::vector<std::string> pythons;
   if (const char* env = std::getenv("HYBRIDSIM_PYTHON"))
     pythons = {env};
@@ -138,57 +140,93 @@ std::string cell(double v, const char* f = "%10.4f") {
 }
 
 void print_table(std::FILE* out, const SweepOptions& so, const std::vector<SweepPoint>& pts) {
-  std::fprintf(out, "hybridsim sweep: %zu zeta x %zu aT x %zu mechanisms, a = %.6g rad/s%s%s\n", so.zetas.size(), so.aTs.size(),
-               so.mechanisms.size(), so.a, so.measure ? ", measured with the " : ", theory only",
+  std::fprintf(out, "hybridsim sweep: %zu zeta x %zu aT x %zu mechanisms, a = %.6g rad/s%s%s\n",
+               so.zetas.size(), so.aTs.size(), so.mechanisms.size(), so.a,
+               so.measure ? ", measured with the " : ", theory only",
                so.measure ? (std::string(to_string(so.integrator)) + " integrator").c_str() : "");
-  std::fprintf(out, "  freq err %% = 100 (omega^/(a sqrt(1-zeta^2)) - 1) (damped frequency); zeta err = -sigma^/a - zeta\n");
-  std::fprintf(out, "  %6s %8s %8s %-9s %7s %10s | %10s %10s %10s | %10s %10s %10s\n", "zeta", "aT", "frm/rad", "mechanism", "max|z|",
-               "", "freq%exact", "series", "measured", "zeta exact", "series", "measured");
+  std::fprintf(out,
+               "  freq err %% = 100 (omega^/(a sqrt(1-zeta^2)) - 1) (damped frequency); zeta err = -sigma^/a "
+               "- zeta\n");
+  std::fprintf(out, "  %6s %8s %8s %-9s %7s %10s | %10s %10s %10s | %10s %10s %10s\n", "zeta", "aT",
+               "frm/rad", "mechanism", "max|z|", "", "freq%exact", "series", "measured", "zeta exact",
+               "series", "measured");
   for (const auto& p : pts) {
-    std::fprintf(out, "  %6.3f %8.4g %8.4g %-9s %7.4f %10s | %s %s %s | %s %s %s%s\n", p.zeta, p.aT, p.frames_per_radian(),
-                 to_string(p.mechanism), p.max_abs_root, p.marginal ? "MARGINAL" : p.stable ? "" : "UNSTABLE",
-                 cell(p.exact_freq_err_pct).c_str(),
-                 cell(p.series_freq_err_pct).c_str(), cell(p.measured_freq_err_pct).c_str(), cell(p.exact_zeta_err, "%10.5f").c_str(),
+    std::fprintf(out, "  %6.3f %8.4g %8.4g %-9s %7.4f %10s | %s %s %s | %s %s %s%s\n", p.zeta, p.aT,
+                 p.frames_per_radian(), to_string(p.mechanism), p.max_abs_root,
+                 p.marginal ? "MARGINAL"
+                 : p.stable ? ""
+                            : "UNSTABLE",
+                 cell(p.exact_freq_err_pct).c_str(), cell(p.series_freq_err_pct).c_str(),
+                 cell(p.measured_freq_err_pct).c_str(), cell(p.exact_zeta_err, "%10.5f").c_str(),
                  cell(p.series_zeta_err, "%10.5f").c_str(), cell(p.measured_zeta_err, "%10.5f").c_str(),
-                 p.measured_status == "ok" || p.measured_status == "skipped" ? "" : ("  measured: " + p.measured_status).c_str());
+                 p.measured_status == "ok" || p.measured_status == "skipped"
+                     ? ""
+                     : ("  measured: " + p.measured_status).c_str());
   }
   bool split = false, marginal = false;
   for (const auto& p : pts) split |= p.exact_split, marginal |= p.marginal;
   if (split)
-    std::fprintf(out, "  freq%%exact '-' with a zeta figure: the principal pair has split into two real roots (no damped\n"
-                      "  frequency); zeta exact is the slower real root's (JSON: exact.real_roots)\n");
-  if (marginal) std::fprintf(out, "  MARGINAL: max|z| is within the theory's marginal band of 1 (docs/theory.md): no stability verdict\n");
+    std::fprintf(
+        out,
+        "  freq%%exact '-' with a zeta figure: the principal pair has split into two real roots (no damped\n"
+        "  frequency); zeta exact is the slower real root's (JSON: exact.real_roots)\n");
+  if (marginal)
+    std::fprintf(out,
+                 "  MARGINAL: max|z| is within the theory's marginal band of 1 (docs/theory.md): no "
+                 "stability verdict\n");
 }
 
 }  // namespace
 
 CLI::App* add_sweep_command(CLI::App& app, SweepCommandOptions& o) {
-  auto* s = app.add_subcommand("sweep", "Sweep zeta and/or aT over the updating mechanisms: the paper's Figure 3.1 (theory, series, measured)");
+  auto* s = app.add_subcommand(
+      "sweep",
+      "Sweep zeta and/or aT over the updating mechanisms: the paper's Figure 3.1 (theory, series, measured)");
   const char* sw = "Sweep";
-  s->add_option("--zeta", o.zeta, "Damping ratios: lo:hi:step, lo:hi:xFACTOR (geometric), a value or a comma list (default 0.05:0.95:0.05)")->group(sw)->type_name("VALUES");
-  s->add_option("--aT", o.aT, "Dimensionless frame times aT, same forms, e.g. 0.001:0.3:x1.2 (default 0.1)")->group(sw)->type_name("VALUES");
-  s->add_option("--mechanisms", o.mechanisms, "Comma list of none, analog, filtered, digital, or all (default all)")->group(sw)->type_name("LIST");
-  s->add_option("--tf-ratio", o.tf_ratio, "Differentiator lag of the filtered mechanism as T_f / T (default 0.5)")->group(sw)->type_name(kNumber);
-  const FrequencyFlags freq = add_frequency_options(*s, o.freq, o.a, "Natural frequency, with unit (default 1Hz; the errors do not depend on it)");
+  s->add_option("--zeta", o.zeta,
+                "Damping ratios: lo:hi:step, lo:hi:xFACTOR (geometric), a value or a comma list (default "
+                "0.05:0.95:0.05)")
+      ->group(sw)
+      ->type_name("VALUES");
+  s->add_option("--aT", o.aT, "Dimensionless frame times aT, same forms, e.g. 0.001:0.3:x1.2 (default 0.1)")
+      ->group(sw)
+      ->type_name("VALUES");
+  s->add_option("--mechanisms", o.mechanisms,
+                "Comma list of none, analog, filtered, digital, or all (default all)")
+      ->group(sw)
+      ->type_name("LIST");
+  s->add_option("--tf-ratio", o.tf_ratio,
+                "Differentiator lag of the filtered mechanism as T_f / T (default 0.5)")
+      ->group(sw)
+      ->type_name(kNumber);
+  const FrequencyFlags freq = add_frequency_options(
+      *s, o.freq, o.a, "Natural frequency, with unit (default 1Hz; the errors do not depend on it)");
   freq.freq->group(sw);
   freq.a->group(sw);
-  add_choice<SolverSpec::Integrator>(*s, "--integrator", o.integrator,
-                                     {{"exact", SolverSpec::Integrator::Exact}, {"cvode", SolverSpec::Integrator::Cvode}},
-                                     "Measured runs (default exact)")
+  add_choice<SolverSpec::Integrator>(
+      *s, "--integrator", o.integrator,
+      {{"exact", SolverSpec::Integrator::Exact}, {"cvode", SolverSpec::Integrator::Cvode}},
+      "Measured runs (default exact)")
       ->group(sw);
   s->add_flag("--no-measure", o.no_measure, "Theory and series only, no emulator runs")->group(sw);
   s->add_option("--threads", o.threads, "Worker threads (default 0: all cores)")->group(sw)->type_name("N");
   const char* out = "Output";
-  s->add_option("--csv", o.csv, "Write one row per point and mechanism to FILE ('-' for stdout)")->group(out)->type_name(kFile);
-  s->add_option("--plot", o.plot, "Write the figure to FILE.svg (or .png, .pdf) with tools/plot-sweep (python3-matplotlib)")
+  s->add_option("--csv", o.csv, "Write one row per point and mechanism to FILE ('-' for stdout)")
       ->group(out)
       ->type_name(kFile);
-  s->add_option("--json", o.json, "Write the sweep JSON to FILE ('-' for stdout)")->group(out)->type_name(kFile);
+  s->add_option("--plot", o.plot,
+                "Write the figure to FILE.svg (or .png, .pdf) with tools/plot-sweep (python3-matplotlib)")
+      ->group(out)
+      ->type_name(kFile);
+  s->add_option("--json", o.json, "Write the sweep JSON to FILE ('-' for stdout)")
+      ->group(out)
+      ->type_name(kFile);
   s->add_flag("--quiet,-q", o.quiet, "No table and no progress bar")->group(out);
   s->footer(
       "Examples:\n"
       "  hybridsim sweep --zeta 0.05:0.95:0.05 --aT 0.1 --plot fig3-1.svg      the paper's Figure 3.1\n"
-      "  hybridsim sweep --zeta 0.2 --aT 0.001:0.3:x1.25 --plot err-vs-rate.svg  errors against frames per radian\n"
+      "  hybridsim sweep --zeta 0.2 --aT 0.001:0.3:x1.25 --plot err-vs-rate.svg  errors against frames per "
+      "radian\n"
       "  hybridsim sweep --zeta 0.1,0.2,0.5 --aT 0.01,0.1 --no-measure --csv grid.csv\n"
       "Exit codes: 0 ok, 1 the plot could not be made, 2 bad input.");
   return s;
@@ -208,7 +246,8 @@ int sweep_command(const SweepCommandOptions& o) {
     throw InputError("--threads: must be a whole number >= 0, got " + o.threads);
   so.threads = static_cast<unsigned>(threads);
   validate(so);
-  if (o.csv == "-" && o.json == "-") throw InputError("--csv: --csv - and --json - cannot both write to stdout");
+  if (o.csv == "-" && o.json == "-")
+    throw InputError("--csv: --csv - and --json - cannot both write to stdout");
   if (o.plot == "-") throw InputError("--plot: needs a file name");
   {
     std::set<double> z(so.zetas.begin(), so.zetas.end()), t(so.aTs.begin(), so.aTs.end());
@@ -252,8 +291,10 @@ int sweep_command(const SweepCommandOptions& o) {
     }
     const int rc = spawn({plotter.python, plotter.tool.string(), csv.string(), o.plot}, false);
     if (!tmp.empty()) fs::remove(tmp);
-    if (rc != 0) throw RunError("--plot: " + plotter.tool.string() + " failed (exit " + std::to_string(rc) + ")");
-    if (!o.quiet) std::fprintf(o.json == "-" || o.csv == "-" ? stderr : stdout, "  plot written to %s\n", o.plot.c_str());
+    if (rc != 0)
+      throw RunError("--plot: " + plotter.tool.string() + " failed (exit " + std::to_string(rc) + ")");
+    if (!o.quiet)
+      std::fprintf(o.json == "-" || o.csv == "-" ? stderr : stdout, "  plot written to %s\n", o.plot.c_str());
   }
   return 0;
 }

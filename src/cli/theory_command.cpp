@@ -46,8 +46,10 @@ int theory_command(const TheoryCommandOptions& o) {
     std::FILE* out = o.json == "-" ? stderr : stdout;
     std::fprintf(out, "hybridsim theory: loop %s, frame T = %.6g s", spec.name.c_str(), spec.frame());
     if (std::isfinite(spec.a)) std::fprintf(out, " (aT = %.6g)", spec.a * spec.frame());
-    std::fprintf(out, ", %s\n", spec.update.enabled ? (std::string("updating, ") + to_string(spec.update.derivative) + " derivative").c_str()
-                                                   : "no updating");
+    std::fprintf(out, ", %s\n",
+                 spec.update.enabled
+                     ? (std::string("updating, ") + to_string(spec.update.derivative) + " derivative").c_str()
+                     : "no updating");
     print_analysis(out, spec, t, nullptr);
   }
   return 0;

@@ -39,7 +39,8 @@ DigitalComputer::DigitalComputer(const LoopSpec& spec)
 }
 
 template <std::size_t D, class Lookup>
-[[gnu::always_inline]] inline void DigitalComputer::compute_with(std::int64_t n, std::size_t m, Lookup lookup) {
+[[gnu::always_inline]] inline void DigitalComputer::compute_with(std::int64_t n, std::size_t m,
+                                                                 Lookup lookup) {
   const std::size_t nch = nch_;
   if (digital_update_) {
     // Backward difference of successive converted samples; frame 0 has no previous
@@ -68,12 +69,14 @@ template <std::size_t D, class Lookup>
 }
 
 void DigitalComputer::compute_any(DigitalComputer& d, std::int64_t n) {
-  d.compute_with<0>(n, d.cursors_.size(), [&d](std::size_t j, const double* in) { return d.cursors_[j].evaluate(in); });
+  d.compute_with<0>(n, d.cursors_.size(),
+                    [&d](std::size_t j, const double* in) { return d.cursors_[j].evaluate(in); });
 }
 
 template <std::size_t D, bool Clamp>
 void DigitalComputer::compute_single(DigitalComputer& d, std::int64_t n) {
-  d.compute_with<D>(n, 1, [&d](std::size_t, const double* in) { return d.cursors_[0].evaluate_n<D, Clamp>(in); });
+  d.compute_with<D>(n, 1,
+                    [&d](std::size_t, const double* in) { return d.cursors_[0].evaluate_n<D, Clamp>(in); });
 }
 
 DigitalComputer::ComputeFn DigitalComputer::single_table_compute(std::size_t inputs, bool clamp) {

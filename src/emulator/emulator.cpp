@@ -37,7 +37,8 @@ struct FixedExact {
   /// The same, each channel's values going to the digital computer without a round trip
   /// through memory (they are on the loop's feedback path).
   void latch(const std::size_t* ch, std::size_t n, double* raw, double* feed, DigitalComputer& dig) {
-    e.read_channels_fixed<Z>(ch, n, raw, feed, [&](std::size_t i, double r, double f) { dig.sample(ch[i], r, f); });
+    e.read_channels_fixed<Z>(ch, n, raw, feed,
+                             [&](std::size_t i, double r, double f) { dig.sample(ch[i], r, f); });
   }
   void set_dac(const double* u) { e.set_dac_fixed<Z, R>(u); }
   void advance(double t, std::size_t segment) { e.advance_fixed<Z, R>(t, segment); }
@@ -82,7 +83,7 @@ struct Emulator::FrameLoop {
 };
 
 Emulator::FrameLoop Emulator::frame_loop(const TraceFn& trace) {
-  return {plan_.view(), static_cast<bool>(trace), digital_.get(), raw_.data(), feed_.data(),
+  return {plan_.view(),    static_cast<bool>(trace),         digital_.get(),     raw_.data(), feed_.data(),
           x_frame_.data(), model_.states() * sizeof(double), schedule_.dac_lag()};
 }
 
@@ -163,7 +164,8 @@ void Emulator::run_exact_frames(FrameSink* sink, const TraceFn& trace) {
   const bool done = [&]<std::size_t... I>(std::index_sequence<I...>) {
     return (fixed.template operator()<I + 2, I + 1>() || ...) ||
            (fixed.template operator()<I + 3, I + 1>() || ...);
-  }(std::make_index_sequence<6>{}) || fixed.template operator()<8, 7>();
+  }
+  (std::make_index_sequence<6>{}) || fixed.template operator()<8, 7>();
   if (!done) {
     AnyIntegrator integ{*integrator_};
     run_frames(integ, sink, trace);

@@ -42,8 +42,7 @@ class DigitalThread {
     if (sh_.stop_overrun.load(acquire)) {
       if (!sh_.stopped_by_overrun) {
         sh_.stopped_by_overrun = true;
-        if (sh_.digital_error.empty())
-          sh_.digital_error = "a frame missed its DAC deadline (--overrun stop)";
+        if (sh_.digital_error.empty()) sh_.digital_error = "a frame missed its DAC deadline (--overrun stop)";
       }
       return true;
     }
@@ -116,13 +115,15 @@ class DigitalThread {
           ++sh_.grace_slips;
         if (sh_.opt.keep_log) {
           const std::int64_t tk = sh_.wall_of(sh_.sched.frame_start(k));
-          sh_.log.push_back({k, tk, 0, 0, sh_.wall_of(sh_.sched.time(k + sh_.lag, sh_.dac_instant)), false, false});
+          sh_.log.push_back(
+              {k, tk, 0, 0, sh_.wall_of(sh_.sched.time(k + sh_.lag, sh_.dac_instant)), false, false});
         }
         if (!read_latch(k)) return;
         // The sample-hold and the ADC are clocked by the frame clock: a slipped frame is
         // still converted (frame mode); the software-triggered ADC of wake mode is not.
         if (sampled_)
-          for (std::size_t j = 0; j < sh_.S; ++j) dig_.sample_uncomputed(sh_.sample_channel[j], raw_[j], feed_[j]);
+          for (std::size_t j = 0; j < sh_.S; ++j)
+            dig_.sample_uncomputed(sh_.sample_channel[j], raw_[j], feed_[j]);
         last_timing_ = {};
         if (!emit(k, false)) return;
       }
@@ -149,7 +150,8 @@ class DigitalThread {
         sample_ns_ = L.sample_ns.load(acquire);
         if (L.frame.load(relaxed) == m) return true;
       }
-      if (f1 > m) throw RunError("real time: the sample latch of frame " + std::to_string(m) + " was overwritten");
+      if (f1 > m)
+        throw RunError("real time: the sample latch of frame " + std::to_string(m) + " was overwritten");
       if (sh_.analog_failed.load(acquire)) return false;
       sh_.latch_futex.wait(seen, mono_ns() + 2000000);
     }
@@ -191,7 +193,8 @@ class DigitalThread {
         for (std::size_t j = 0; j < sh_.M; ++j) u_[j] = A.u[j].load(acquire);  // seqlock reader
         if (A.event.load(relaxed) == k) break;
       }
-      if (e1 > k) throw RunError("real time: the DAC report of frame " + std::to_string(k) + " was overwritten");
+      if (e1 > k)
+        throw RunError("real time: the DAC report of frame " + std::to_string(k) + " was overwritten");
       if (sh_.analog_failed.load(acquire)) return false;
       sh_.applied_futex.wait(seen, mono_ns() + 2000000);
     }

@@ -54,7 +54,7 @@ struct Shared {
   const RealtimeOptions& opt;
   Emulator& em;
   const FrameSchedule& sched;
-  std::size_t N, M, S;  // states, DACs, sample events per frame
+  std::size_t N, M, S;                      // states, DACs, sample events per frame
   std::vector<std::size_t> sample_channel;  // channel of the j-th sample event of a frame
   std::int64_t frames_total;
   std::int64_t t0 = 0;  // CLOCK_MONOTONIC ns of t = 0
@@ -75,14 +75,14 @@ struct Shared {
   std::atomic<bool> digital_done{false};
   std::atomic<std::int64_t> end_frame{std::numeric_limits<std::int64_t>::max()};
   std::atomic<bool> analog_failed{false};
-  std::atomic<bool> stop_overrun{false};  // --overrun stop: set by the analog at a missed deadline
+  std::atomic<bool> stop_overrun{false};    // --overrun stop: set by the analog at a missed deadline
   std::string analog_error, digital_error;  // each written by its thread, read after join
   std::vector<std::string> analog_warnings, digital_warnings;
 
   // Live counters (digital thread writes; the status line reads).
   std::atomic<std::int64_t> frames_done{0}, overruns{0}, slips{0};
   LatencyHistogram wake, compute, s2d, lag_hist;
-  std::atomic<std::int64_t> dac_holds{0};  // analog thread
+  std::atomic<std::int64_t> dac_holds{0};                          // analog thread
   std::int64_t grace_overruns = 0, grace_slips = 0, computed = 0;  // digital thread
   double max_overrun_us = 0;                                       // digital thread
   bool stopped_by_signal = false, stopped_by_overrun = false;      // digital thread

@@ -141,9 +141,10 @@ RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt)
     if (opt.status_line && mono_ns() >= next_status) {
       next_status += static_cast<std::int64_t>(opt.status_interval_s * 1e9);
       const auto f = sh.frames_done.load(relaxed);
-      std::fprintf(stderr, "\rhybridsim: frame %lld  t = %.3f s  wake p99 %.1f us  overruns %lld  slips %lld   ",
-                   static_cast<long long>(f), static_cast<double>(f) * spec.frame(), sh.wake.percentile(0.99),
-                   static_cast<long long>(sh.overruns.load(relaxed)), static_cast<long long>(sh.slips.load(relaxed)));
+      std::fprintf(
+          stderr, "\rhybridsim: frame %lld  t = %.3f s  wake p99 %.1f us  overruns %lld  slips %lld   ",
+          static_cast<long long>(f), static_cast<double>(f) * spec.frame(), sh.wake.percentile(0.99),
+          static_cast<long long>(sh.overruns.load(relaxed)), static_cast<long long>(sh.slips.load(relaxed)));
       std::fflush(stderr);
       printed_status = true;
     }
@@ -190,4 +191,3 @@ RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt)
 }
 
 }  // namespace hybridsim
-

@@ -56,16 +56,16 @@ struct Futex {
   void bump() {
     word.fetch_add(1, std::memory_order_seq_cst);
     if (waiters.load(std::memory_order_seq_cst) == 0) return;
-    syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAKE | FUTEX_PRIVATE_FLAG, INT_MAX, nullptr,
-            nullptr, 0);
+    syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAKE | FUTEX_PRIVATE_FLAG, INT_MAX,
+            nullptr, nullptr, 0);
   }
   /// Waits while the counter still reads `seen`, at most until abs_ns (CLOCK_MONOTONIC).
   void wait(std::uint32_t seen, std::int64_t abs_ns) {
     const timespec ts = to_timespec(abs_ns);
     waiters.fetch_add(1, std::memory_order_seq_cst);
     if (word.load(std::memory_order_seq_cst) == seen)
-      syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAIT_BITSET | FUTEX_PRIVATE_FLAG, seen, &ts,
-              nullptr, FUTEX_BITSET_MATCH_ANY);
+      syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAIT_BITSET | FUTEX_PRIVATE_FLAG,
+              seen, &ts, nullptr, FUTEX_BITSET_MATCH_ANY);
     waiters.fetch_sub(1, relaxed);
   }
 };

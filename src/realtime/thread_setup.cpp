@@ -23,7 +23,8 @@ void setup_thread(const RealtimeOptions& o, bool digital, std::vector<std::strin
   pthread_sigmask(SIG_BLOCK, &set, nullptr);  // signals go to the calling thread
   if (o.min_timer_slack) {
     const bool ok = prctl(PR_SET_TIMERSLACK, 1UL, 0UL, 0UL, 0UL) == 0;
-    if (!ok) warnings.push_back(std::string("timer slack: PR_SET_TIMERSLACK failed (") + std::strerror(errno) + ")");
+    if (!ok)
+      warnings.push_back(std::string("timer slack: PR_SET_TIMERSLACK failed (") + std::strerror(errno) + ")");
     if (slack_ok) *slack_ok = ok;
   }
   if (o.rt_priority > 0) {
@@ -44,8 +45,8 @@ void setup_thread(const RealtimeOptions& o, bool digital, std::vector<std::strin
     CPU_SET(static_cast<unsigned>(cpu), &cs);
     const int rc = cpu < CPU_SETSIZE ? pthread_setaffinity_np(pthread_self(), sizeof cs, &cs) : EINVAL;
     if (rc != 0)
-      warnings.push_back(std::string(cpu_flag) + " " + std::to_string(cpu) + ": cannot pin the " + thread_name +
-                         " thread (" + std::strerror(rc) + "); running unpinned");
+      warnings.push_back(std::string(cpu_flag) + " " + std::to_string(cpu) + ": cannot pin the " +
+                         thread_name + " thread (" + std::strerror(rc) + "); running unpinned");
     if (cpu_ok) *cpu_ok = rc == 0;
   }
 }

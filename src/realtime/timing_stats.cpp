@@ -70,16 +70,18 @@ LatencySummary LatencyHistogram::summary() const {
   }
   for (std::size_t k = 0; k < counts.size(); ++k)
     if (counts[k])
-      s.histogram.emplace_back(k < edges.size() ? edges[k] : std::numeric_limits<double>::infinity(), counts[k]);
+      s.histogram.emplace_back(k < edges.size() ? edges[k] : std::numeric_limits<double>::infinity(),
+                               counts[k]);
   return s;
 }
 
 nlohmann::json latency_json(const LatencySummary& s) {
   nlohmann::json h = nlohmann::json::array();
   for (const auto& [edge, c] : s.histogram)
-    h.push_back({{"le_us", std::isfinite(edge) ? nlohmann::json(edge) : nlohmann::json("inf")}, {"count", c}});
-  return {{"count", s.count}, {"min", s.min}, {"mean", s.mean}, {"p50", s.p50}, {"p99", s.p99},
-          {"p999", s.p999},   {"max", s.max}, {"histogram", h}};
+    h.push_back(
+        {{"le_us", std::isfinite(edge) ? nlohmann::json(edge) : nlohmann::json("inf")}, {"count", c}});
+  return {{"count", s.count}, {"min", s.min},   {"mean", s.mean}, {"p50", s.p50},
+          {"p99", s.p99},     {"p999", s.p999}, {"max", s.max},   {"histogram", h}};
 }
 
 nlohmann::json timing_json(const TimingReport& t) {
@@ -115,8 +117,8 @@ nlohmann::json timing_json(const TimingReport& t) {
 namespace {
 std::string line(const char* name, const LatencySummary& s) {
   char buf[256];
-  std::snprintf(buf, sizeof buf, "    %-17s p50 %9.1f  p99 %9.1f  p99.9 %9.1f  max %9.1f us  (%llu)\n", name, s.p50,
-                s.p99, s.p999, s.max, static_cast<unsigned long long>(s.count));
+  std::snprintf(buf, sizeof buf, "    %-17s p50 %9.1f  p99 %9.1f  p99.9 %9.1f  max %9.1f us  (%llu)\n", name,
+                s.p50, s.p99, s.p999, s.max, static_cast<unsigned long long>(s.count));
   return buf;
 }
 }  // namespace
@@ -124,22 +126,25 @@ std::string line(const char* name, const LatencySummary& s) {
 std::string timing_text(const TimingReport& t) {
   char buf[512];
   std::string out;
-  std::snprintf(buf, sizeof buf, "  real time: %s, priority %d%s%s%s%s, sampled at the %s instant, overrun policy %s\n",
+  std::snprintf(buf, sizeof buf,
+                "  real time: %s, priority %d%s%s%s%s, sampled at the %s instant, overrun policy %s\n",
                 t.policy.c_str(), t.rt_priority, t.cpu >= 0 ? (", cpu " + std::to_string(t.cpu)).c_str() : "",
                 t.analog_cpu >= 0 ? (", analog cpu " + std::to_string(t.analog_cpu)).c_str() : "",
                 t.memory_locked ? ", memory locked" : "", t.timer_slack_min ? ", timer slack 1 ns" : "",
                 t.sample_at == "wake" ? "wake-up" : "frame", t.overrun_policy.c_str());
   out += buf;
-  const double pct = t.frames > t.startup_grace
-                         ? 100.0 * static_cast<double>(t.overruns) / static_cast<double>(t.frames - t.startup_grace)
-                         : 0.0;
-  std::snprintf(buf, sizeof buf,
-                "  timing: %lld frames (%lld computed) in %.3f s wall: %lld overruns (%.3g%%), %lld slips, %lld DAC holds"
-                "%s\n",
-                static_cast<long long>(t.frames), static_cast<long long>(t.frames_computed), t.wall_s,
-                static_cast<long long>(t.overruns), pct, static_cast<long long>(t.slips),
-                static_cast<long long>(t.dac_holds),
-                t.startup_grace ? (" (first " + std::to_string(t.startup_grace) + " frames not counted)").c_str() : "");
+  const double pct = t.frames > t.startup_grace ? 100.0 * static_cast<double>(t.overruns) /
+                                                      static_cast<double>(t.frames - t.startup_grace)
+                                                : 0.0;
+  std::snprintf(
+      buf, sizeof buf,
+      "  timing: %lld frames (%lld computed) in %.3f s wall: %lld overruns (%.3g%%), %lld slips, %lld DAC "
+      "holds"
+      "%s\n",
+      static_cast<long long>(t.frames), static_cast<long long>(t.frames_computed), t.wall_s,
+      static_cast<long long>(t.overruns), pct, static_cast<long long>(t.slips),
+      static_cast<long long>(t.dac_holds),
+      t.startup_grace ? (" (first " + std::to_string(t.startup_grace) + " frames not counted)").c_str() : "");
   out += buf;
   out += line("wake latency", t.wake_latency_us);
   out += line("compute", t.compute_us);
@@ -150,7 +155,9 @@ std::string timing_text(const TimingReport& t) {
     out += buf;
   }
   if (t.overruns || t.slips)
-    out += "    warning: overruns and slips delay the DAC: the loop ran with more delay than the theory assumes\n";
+    out +=
+        "    warning: overruns and slips delay the DAC: the loop ran with more delay than the theory "
+        "assumes\n";
   if (t.stopped_by_signal) out += "    stopped by a signal at a frame boundary\n";
   return out;
 }

@@ -33,7 +33,8 @@ FrameSchedule::FrameSchedule(const LoopSpec& spec) : T_(spec.frame()) {
   // The computation follows the frame's last sample.
   for (std::size_t i = instants_.size(); i-- > 0;) {
     const auto& evs = instants_[i].events;
-    if (std::any_of(evs.begin(), evs.end(), [](const FrameEvent& e) { return e.kind == FrameEvent::Kind::Sample; })) {
+    if (std::any_of(evs.begin(), evs.end(),
+                    [](const FrameEvent& e) { return e.kind == FrameEvent::Kind::Sample; })) {
       instants_[i].compute_after = true;
       break;
     }
@@ -44,6 +45,5 @@ double FrameSchedule::segment(std::size_t i) const {
   const double end = i + 1 < instants_.size() ? instants_[i + 1].offset : T_;
   return end - instants_[i].offset;
 }
-
 
 }  // namespace hybridsim

@@ -39,16 +39,18 @@ std::string read_input_file(const std::string& path, const std::string& what, st
     throw InputError(path + ": cannot open " + what + " (" + std::strerror(err) + ")");
   }
   struct stat st {};
-  if (::fstat(f.fd, &st) != 0) throw InputError(path + ": cannot read " + what + " (" + std::strerror(errno) + ")");
+  if (::fstat(f.fd, &st) != 0)
+    throw InputError(path + ": cannot read " + what + " (" + std::strerror(errno) + ")");
   if (S_ISDIR(st.st_mode)) throw InputError(path + ": is a directory, not a " + what);
-  if (S_ISFIFO(st.st_mode)) throw InputError(path + ": is a FIFO (named pipe), not a " + what + "; give a regular file");
+  if (S_ISFIFO(st.st_mode))
+    throw InputError(path + ": is a FIFO (named pipe), not a " + what + "; give a regular file");
   if (S_ISCHR(st.st_mode) || S_ISBLK(st.st_mode))
     throw InputError(path + ": is a device, not a " + what + "; give a regular file");
   if (!S_ISREG(st.st_mode)) throw InputError(path + ": is not a regular file, not a " + what);
   const auto size = static_cast<std::uint64_t>(st.st_size);
   if (size > cap)
-    throw InputError(path + ": " + what + " is " + std::to_string(size) + " bytes, over the cap of " + size_text(cap) +
-                     " for a " + what);
+    throw InputError(path + ": " + what + " is " + std::to_string(size) + " bytes, over the cap of " +
+                     size_text(cap) + " for a " + what);
   std::string text(static_cast<std::size_t>(size), '\0');
   std::size_t got = 0;
   while (got < text.size()) {

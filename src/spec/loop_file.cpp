@@ -39,7 +39,8 @@ const json& member(const Ctx& c, const json& obj, const char* key, const std::st
 }
 
 // {"state name": gain, ...} -> a vector over the states.
-Eigen::VectorXd gains(const Ctx& c, const json& v, const std::map<std::string, long>& index, long n, const std::string& where) {
+Eigen::VectorXd gains(const Ctx& c, const json& v, const std::map<std::string, long>& index, long n,
+                      const std::string& where) {
   if (!v.is_object()) c.fail(where, "expected an object {\"state\": gain, ...}");
   Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
   for (auto it = v.begin(); it != v.end(); ++it) {
@@ -58,7 +59,8 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
   LoopSpec out = spec;
   out.name = std::filesystem::path(origin).stem().string();
   if (const auto it = j.find("name"); it != j.end()) {
-    if (!it->is_string() || it->get_ref<const std::string&>().empty()) c.fail("name", "expected a non-empty string");
+    if (!it->is_string() || it->get_ref<const std::string&>().empty())
+      c.fail("name", "expected a non-empty string");
     out.name = it->get<std::string>();
   }
   out.a = out.zeta = std::numeric_limits<double>::quiet_NaN();
@@ -72,22 +74,27 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
     const json& s = states[i];
     if (!s.is_object()) c.fail(w, "expected {\"name\": ..., \"initial\": ...}");
     const json& name = member(c, s, "name", w);
-    if (!name.is_string() || name.get<std::string>().empty()) c.fail(w + ".name", "expected a non-empty string");
-    if (index.count(name.get<std::string>())) c.fail(w + ".name", "duplicate state '" + name.get<std::string>() + "'");
+    if (!name.is_string() || name.get<std::string>().empty())
+      c.fail(w + ".name", "expected a non-empty string");
+    if (index.count(name.get<std::string>()))
+      c.fail(w + ".name", "duplicate state '" + name.get<std::string>() + "'");
     index[name.get<std::string>()] = static_cast<long>(i);
-    out.patch.states.push_back({name.get<std::string>(), s.contains("initial") ? number(c, s["initial"], w + ".initial") : 0.0});
+    out.patch.states.push_back(
+        {name.get<std::string>(), s.contains("initial") ? number(c, s["initial"], w + ".initial") : 0.0});
   }
   const long n = static_cast<long>(states.size());
 
   const json& A = member(c, j, "A", "top level");
-  if (!A.is_array() || static_cast<long>(A.size()) != n) c.fail("A", "expected " + std::to_string(n) + " rows (one per state)");
+  if (!A.is_array() || static_cast<long>(A.size()) != n)
+    c.fail("A", "expected " + std::to_string(n) + " rows (one per state)");
   out.patch.A.resize(n, n);
   for (long r = 0; r < n; ++r) {
     const json& row = A[static_cast<std::size_t>(r)];
     if (!row.is_array() || static_cast<long>(row.size()) != n)
       c.fail("A[" + std::to_string(r) + "]", "expected " + std::to_string(n) + " numbers");
     for (long k = 0; k < n; ++k)
-      out.patch.A(r, k) = number(c, row[static_cast<std::size_t>(k)], "A[" + std::to_string(r) + "][" + std::to_string(k) + "]");
+      out.patch.A(r, k) = number(c, row[static_cast<std::size_t>(k)],
+                                 "A[" + std::to_string(r) + "][" + std::to_string(k) + "]");
   }
   out.patch.E = j.contains("input") ? gains(c, j["input"], index, n, "input") : Eigen::VectorXd::Zero(n);
   out.patch.rhs = nullptr;
@@ -101,11 +108,14 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
     const json& ch = chans[i];
     if (!ch.is_object()) c.fail(w, "expected an object");
     const json& name = member(c, ch, "name", w);
-    if (!name.is_string() || name.get<std::string>().empty()) c.fail(w + ".name", "expected a non-empty string");
-    if (chan_index.count(name.get<std::string>())) c.fail(w + ".name", "duplicate channel '" + name.get<std::string>() + "'");
+    if (!name.is_string() || name.get<std::string>().empty())
+      c.fail(w + ".name", "expected a non-empty string");
+    if (chan_index.count(name.get<std::string>()))
+      c.fail(w + ".name", "duplicate channel '" + name.get<std::string>() + "'");
     ChannelSpec spec_ch{name.get<std::string>(), Eigen::RowVectorXd::Zero(n)};
     if (ch.contains("state")) {
-      if (!ch["state"].is_string() || !index.count(ch["state"].get<std::string>())) c.fail(w + ".state", "no such state");
+      if (!ch["state"].is_string() || !index.count(ch["state"].get<std::string>()))
+        c.fail(w + ".state", "no such state");
       spec_ch.row(index[ch["state"].get<std::string>()]) = 1.0;
     } else if (ch.contains("reads")) {
       spec_ch.row = gains(c, ch["reads"], index, n, w + ".reads").transpose();
@@ -147,10 +157,12 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
 
 void load_loop_file(const std::string& path, LoopSpec& spec) {
   const std::string dir = std::filesystem::path(path).parent_path().string();
-  loop_from_text(read_input_file(path, "loop file", InputCaps::kLoopFile), path, dir.empty() ? "." : dir, spec);
+  loop_from_text(read_input_file(path, "loop file", InputCaps::kLoopFile), path, dir.empty() ? "." : dir,
+                 spec);
 }
 
-void loop_from_text(const std::string& text, const std::string& path, const std::string& base_dir, LoopSpec& spec) {
+void loop_from_text(const std::string& text, const std::string& path, const std::string& base_dir,
+                    LoopSpec& spec) {
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(path + ": empty loop file");
   json j;
   try {

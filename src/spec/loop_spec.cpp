@@ -8,19 +8,26 @@ namespace hybridsim {
 
 const char* to_string(Derivative d) {
   switch (d) {
-    case Derivative::Analog: return "analog";
-    case Derivative::Filtered: return "filtered";
-    case Derivative::Digital: return "digital";
+    case Derivative::Analog:
+      return "analog";
+    case Derivative::Filtered:
+      return "filtered";
+    case Derivative::Digital:
+      return "digital";
   }
   return "?";
 }
 
 const char* to_string(InputSpec::Kind k) {
   switch (k) {
-    case InputSpec::Kind::Initial: return "initial";
-    case InputSpec::Kind::Step: return "step";
-    case InputSpec::Kind::Impulse: return "impulse";
-    case InputSpec::Kind::Sine: return "sine";
+    case InputSpec::Kind::Initial:
+      return "initial";
+    case InputSpec::Kind::Step:
+      return "step";
+    case InputSpec::Kind::Impulse:
+      return "impulse";
+    case InputSpec::Kind::Sine:
+      return "sine";
   }
   return "?";
 }
@@ -29,9 +36,7 @@ const char* to_string(SolverSpec::Integrator i) {
   return i == SolverSpec::Integrator::Cvode ? "cvode" : "exact";
 }
 
-const char* to_string(SolverSpec::Method m) {
-  return m == SolverSpec::Method::Adams ? "adams" : "bdf";
-}
+const char* to_string(SolverSpec::Method m) { return m == SolverSpec::Method::Adams ? "adams" : "bdf"; }
 
 double LoopSpec::horizon() const {
   if (!update.enabled) return 0.0;
@@ -71,13 +76,16 @@ void validate(const LoopSpec& s) {
   if (p.A.rows() != static_cast<long>(n) || p.A.cols() != static_cast<long>(n))
     fail("loop: A must be " + std::to_string(n) + "x" + std::to_string(n));
   if (p.B.rows() != static_cast<long>(n)) fail("loop: B must have " + std::to_string(n) + " rows");
-  if (p.E.size() != static_cast<long>(n)) fail("loop: input_gain must have " + std::to_string(n) + " entries");
-  if (!p.A.allFinite() || !p.B.allFinite() || !p.E.allFinite()) fail("loop: A, B and input_gain must be finite");
+  if (p.E.size() != static_cast<long>(n))
+    fail("loop: input_gain must have " + std::to_string(n) + " entries");
+  if (!p.A.allFinite() || !p.B.allFinite() || !p.E.allFinite())
+    fail("loop: A, B and input_gain must be finite");
   for (const auto& st : p.states)
     if (!std::isfinite(st.initial)) fail("loop: state '" + st.name + "' has a non-finite initial value");
   if (s.channels.empty()) fail("loop: no ADC channels");
   for (const auto& c : s.channels) {
-    if (c.row.size() != static_cast<long>(n)) fail("loop: channel '" + c.name + "' must read " + std::to_string(n) + " states");
+    if (c.row.size() != static_cast<long>(n))
+      fail("loop: channel '" + c.name + "' must read " + std::to_string(n) + " states");
     if (!c.row.allFinite()) fail("loop: channel '" + c.name + "' has non-finite weights");
   }
   if (s.functions.size() != p.m())
@@ -85,18 +93,21 @@ void validate(const LoopSpec& s) {
          " DAC columns (one function drives one DAC)");
   for (const auto& f : s.functions) {
     if (f.inputs.size() != f.table.inputs())
-      fail("loop: function '" + f.table.name() + "' has " + std::to_string(f.inputs.size()) + " inputs but its table has " +
-           std::to_string(f.table.inputs()));
+      fail("loop: function '" + f.table.name() + "' has " + std::to_string(f.inputs.size()) +
+           " inputs but its table has " + std::to_string(f.table.inputs()));
     for (auto k : f.inputs)
-      if (k >= s.channels.size()) fail("loop: function '" + f.table.name() + "' reads a channel that does not exist");
+      if (k >= s.channels.size())
+        fail("loop: function '" + f.table.name() + "' reads a channel that does not exist");
   }
 
   const double T = s.timing.frame_s;
   positive_finite(T, "--frame");
   positive_finite(s.timing.duration_s, "--duration");
   if (T > s.timing.duration_s)
-    fail("--frame: the frame (" + num(T) + " s) is longer than the run (--duration " + num(s.timing.duration_s) + " s)");
-  if (s.frames() > (std::int64_t{1} << 40)) fail("--duration: too many frames (" + std::to_string(s.frames()) + ")");
+    fail("--frame: the frame (" + num(T) + " s) is longer than the run (--duration " +
+         num(s.timing.duration_s) + " s)");
+  if (s.frames() > (std::int64_t{1} << 40))
+    fail("--duration: too many frames (" + std::to_string(s.frames()) + ")");
   const double D = s.dac_delay();
   if (!std::isnan(s.timing.dac_delay_s)) positive_finite(s.timing.dac_delay_s, "--dac-delay");
   if (D > T * (1 + 1e-12)) fail("--dac-delay: " + num(D) + " s is longer than the frame (" + num(T) + " s)");
@@ -104,20 +115,28 @@ void validate(const LoopSpec& s) {
     fail("--conversion-time: must be >= 0, got " + num(s.adc.conversion_time_s));
   const double conv_all = s.adc.conversion_time_s * static_cast<double>(s.channels.size());
   if (conv_all > D * (1 + 1e-12))
-    fail("--conversion-time: converting " + std::to_string(s.channels.size()) + " channels takes " + num(conv_all) +
-         " s, more than the DAC delay (" + num(D) + " s)");
-  if (s.update.enabled && !std::isnan(s.update.horizon_s) && (!std::isfinite(s.update.horizon_s) || s.update.horizon_s < 0))
+    fail("--conversion-time: converting " + std::to_string(s.channels.size()) + " channels takes " +
+         num(conv_all) + " s, more than the DAC delay (" + num(D) + " s)");
+  if (s.update.enabled && !std::isnan(s.update.horizon_s) &&
+      (!std::isfinite(s.update.horizon_s) || s.update.horizon_s < 0))
     fail("--horizon: must be >= 0, got " + num(s.update.horizon_s));
-  if (!std::isfinite(s.update.tf_s) || s.update.tf_s < 0) fail("--tf: must be >= 0, got " + num(s.update.tf_s));
+  if (!std::isfinite(s.update.tf_s) || s.update.tf_s < 0)
+    fail("--tf: must be >= 0, got " + num(s.update.tf_s));
   if (s.update.enabled && s.update.derivative == Derivative::Filtered && s.update.tf_s <= 0)
     fail("--tf: the filtered derivative needs a positive T_f");
-  if (s.adc.bits < 0 || s.adc.bits > 32) fail("--adc-bits: must be 1..32 (0 = off), got " + std::to_string(s.adc.bits));
-  if (s.dac.bits < 0 || s.dac.bits > 32) fail("--dac-bits: must be 1..32 (0 = off), got " + std::to_string(s.dac.bits));
-  if (!std::isfinite(s.adc.range) || s.adc.range <= 0) fail("--adc-range: must be positive, got " + num(s.adc.range));
-  if (!std::isfinite(s.dac.range) || s.dac.range <= 0) fail("--dac-range: must be positive, got " + num(s.dac.range));
-  if (!std::isfinite(s.adc.noise_rms) || s.adc.noise_rms < 0) fail("--noise: must be >= 0, got " + num(s.adc.noise_rms));
+  if (s.adc.bits < 0 || s.adc.bits > 32)
+    fail("--adc-bits: must be 1..32 (0 = off), got " + std::to_string(s.adc.bits));
+  if (s.dac.bits < 0 || s.dac.bits > 32)
+    fail("--dac-bits: must be 1..32 (0 = off), got " + std::to_string(s.dac.bits));
+  if (!std::isfinite(s.adc.range) || s.adc.range <= 0)
+    fail("--adc-range: must be positive, got " + num(s.adc.range));
+  if (!std::isfinite(s.dac.range) || s.dac.range <= 0)
+    fail("--dac-range: must be positive, got " + num(s.dac.range));
+  if (!std::isfinite(s.adc.noise_rms) || s.adc.noise_rms < 0)
+    fail("--noise: must be >= 0, got " + num(s.adc.noise_rms));
   if (!std::isfinite(s.input.amplitude)) fail("--amplitude: must be finite");
-  if (s.input.kind == InputSpec::Kind::Sine && (!std::isfinite(s.input.freq_rad_s) || s.input.freq_rad_s <= 0))
+  if (s.input.kind == InputSpec::Kind::Sine &&
+      (!std::isfinite(s.input.freq_rad_s) || s.input.freq_rad_s <= 0))
     fail("--input-freq: a sine input needs a positive frequency");
   const double rtol = s.solver.effective_rtol(), atol = s.solver.effective_atol();
   if (!(rtol > 0 && rtol < 1)) fail("--rtol: must be in (0, 1), got " + num(rtol));

@@ -60,16 +60,14 @@ Extrapolation parse_extrapolation(const std::string& s, const std::string& what)
   }
   if (t == "linear") return Extrapolation::Linear;
   if (t == "clamp") return Extrapolation::Clamp;
-  throw InputError(what + ": unknown extrapolation " + squote(s) +
-                   " (expected 'linear' or 'clamp')");
+  throw InputError(what + ": unknown extrapolation " + squote(s) + " (expected 'linear' or 'clamp')");
 }
 
 // ---------------------------------------------------------------------------------------
 // FunctionTable
 
-FunctionTable::FunctionTable(std::string name, std::vector<TableAxis> axes,
-                             std::vector<double> values, Extrapolation extrapolation,
-                             const std::string& origin)
+FunctionTable::FunctionTable(std::string name, std::vector<TableAxis> axes, std::vector<double> values,
+                             Extrapolation extrapolation, const std::string& origin)
     : name_(std::move(name)),
       axes_(std::move(axes)),
       values_(std::move(values)),
@@ -78,8 +76,7 @@ FunctionTable::FunctionTable(std::string name, std::vector<TableAxis> axes,
   const std::size_t d = axes_.size();
   if (d == 0) fail("table " + squote(name_) + " has no inputs (need 1 to 4)");
   if (d > kMaxInputs)
-    fail("table " + squote(name_) + " has " + std::to_string(d) +
-         " inputs (at most 4 are supported)");
+    fail("table " + squote(name_) + " has " + std::to_string(d) + " inputs (at most 4 are supported)");
 
   std::size_t count = 1;
   bool overflow = false;
@@ -93,12 +90,11 @@ FunctionTable::FunctionTable(std::string name, std::vector<TableAxis> axes,
       if (!std::isfinite(bp[i]))
         fail(an + " breakpoint " + std::to_string(i) + " is not finite (" + fmt(bp[i]) + ")");
       if (i > 0 && !(bp[i] > bp[i - 1]))
-        fail(an + " breakpoints not strictly increasing at index " + std::to_string(i) + " (" +
-             fmt(bp[i]) + " after " + fmt(bp[i - 1]) + ")");
+        fail(an + " breakpoints not strictly increasing at index " + std::to_string(i) + " (" + fmt(bp[i]) +
+             " after " + fmt(bp[i - 1]) + ")");
     }
     if (!std::isfinite(bp.back() - bp.front()))
-      fail(an + " breakpoint range is too large (" + fmt(bp.front()) + " to " + fmt(bp.back()) +
-           ")");
+      fail(an + " breakpoint range is too large (" + fmt(bp.front()) + " to " + fmt(bp.back()) + ")");
     if (__builtin_mul_overflow(count, bp.size(), &count)) overflow = true;
   }
   if (overflow || values_.size() != count) {
@@ -110,8 +106,7 @@ FunctionTable::FunctionTable(std::string name, std::vector<TableAxis> axes,
   }
 
   strides_.assign(d, 1);
-  for (std::size_t a = d - 1; a > 0; --a)
-    strides_[a - 1] = strides_[a] * axes_[a].breakpoints.size();
+  for (std::size_t a = d - 1; a > 0; --a) strides_[a - 1] = strides_[a] * axes_[a].breakpoints.size();
 
   for (std::size_t k = 0; k < values_.size(); ++k) {
     if (std::isfinite(values_[k])) continue;
@@ -122,8 +117,8 @@ FunctionTable::FunctionTable(std::string name, std::vector<TableAxis> axes,
       rest %= strides_[a];
       at += (a ? ", " : "") + axes_[a].name + " = " + fmt(axes_[a].breakpoints[i]);
     }
-    fail("table " + squote(name_) + " value " + std::to_string(k) + " (at " + at +
-         ") is not finite (" + fmt(values_[k]) + ")");
+    fail("table " + squote(name_) + " value " + std::to_string(k) + " (at " + at + ") is not finite (" +
+         fmt(values_[k]) + ")");
   }
 
   info_.resize(d);
@@ -168,10 +163,9 @@ std::size_t FunctionTable::find_cell(std::size_t axis, double v) const {
 
 namespace {
 template <std::size_t D>
-inline double interpolate_n(const double* values, const std::size_t* strides,
-                            const double* const* bp, const double* const* inv_width,
-                            const double* lo, const double* hi, bool clamp, const double* input,
-                            const std::size_t* cell) {
+inline double interpolate_n(const double* values, const std::size_t* strides, const double* const* bp,
+                            const double* const* inv_width, const double* lo, const double* hi, bool clamp,
+                            const double* input, const std::size_t* cell) {
   double t[D];
   std::size_t off = 0;
   for (std::size_t a = 0; a < D; ++a) {
@@ -236,8 +230,8 @@ void FunctionTable::gradient(const double* input, double* grad) const {
   for (std::size_t a = 0; a < d; ++a) {
     const AxisInfo& in = info_[a];
     cell[a] = find_cell(a, input[a]);
-    t[a] = cell_fraction(input[a], axes_[a].breakpoints.data(), in.inv_width.data(), cell[a], clamp,
-                         in.lo, in.hi);
+    t[a] = cell_fraction(input[a], axes_[a].breakpoints.data(), in.inv_width.data(), cell[a], clamp, in.lo,
+                         in.hi);
     off += cell[a] * strides_[a];
   }
   for (std::size_t a = 0; a < d; ++a) {

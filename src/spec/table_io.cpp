@@ -150,8 +150,7 @@ class CsvParser {
       name_ = std::string(value);
     } else if (key == "extrapolation") {
       if (extrapolation_) fail(line_no, "duplicate 'extrapolation' directive");
-      extrapolation_ =
-          parse_extrapolation(std::string(value), origin_ + ":" + std::to_string(line_no));
+      extrapolation_ = parse_extrapolation(std::string(value), origin_ + ":" + std::to_string(line_no));
     }
   }
 
@@ -161,8 +160,7 @@ class CsvParser {
     for (std::size_t k = 0; k < fields.size(); ++k) {
       double dummy;
       if (parse_number(fields[k], dummy) != NumParse::NotNumber)
-        fail(line_no,
-             "expected a header line naming the columns (e.g. 'x,xdot,F'), found " + squote(t));
+        fail(line_no, "expected a header line naming the columns (e.g. 'x,xdot,F'), found " + squote(t));
       if (fields[k].empty())
         fail(line_no, "empty column name in header (column " + std::to_string(k + 1) + ")");
       for (std::size_t m = 0; m < k; ++m)
@@ -170,11 +168,10 @@ class CsvParser {
           fail(line_no, "duplicate column name " + squote(fields[k]) + " in header");
     }
     if (fields.size() < 2)
-      fail(line_no,
-           "header needs at least one input column and the output column, found " + squote(t));
+      fail(line_no, "header needs at least one input column and the output column, found " + squote(t));
     if (fields.size() > FunctionTable::kMaxInputs + 1)
-      fail(line_no, "header has " + std::to_string(fields.size() - 1) +
-                        " input columns (at most 4 are supported)");
+      fail(line_no,
+           "header has " + std::to_string(fields.size() - 1) + " input columns (at most 4 are supported)");
     for (auto f : fields) names_.emplace_back(f);
     d_ = names_.size() - 1;
     bp_.assign(d_, {});
@@ -188,8 +185,7 @@ class CsvParser {
     const auto fields = split_fields(t);
     if (fields.size() != names_.size())
       fail(line_no, "expected " + std::to_string(names_.size()) + " fields (" +
-                        join_names(names_, names_.size()) + "), found " +
-                        std::to_string(fields.size()));
+                        join_names(names_, names_.size()) + "), found " + std::to_string(fields.size()));
     double out = 0.0;
     for (std::size_t k = 0; k < fields.size(); ++k) {
       double v;
@@ -238,9 +234,9 @@ class CsvParser {
       if (closed_[j]) {
         if (idx_[j] + 1 != bp_[j].size())
           fail(line_no, "row out of grid order: " + squote(names_[ks]) + " changes before " +
-                            squote(names_[j]) + " reaches its last breakpoint (expected " +
-                            names_[ks] + " = " + fmt(prev_[ks]) + ", " + names_[j] + " = " +
-                            fmt(bp_[j][idx_[j] + 1]) + ")");
+                            squote(names_[j]) + " reaches its last breakpoint (expected " + names_[ks] +
+                            " = " + fmt(prev_[ks]) + ", " + names_[j] + " = " + fmt(bp_[j][idx_[j] + 1]) +
+                            ")");
       } else {
         if (bp_[j].size() < 2)
           fail(line_no, axis(j) + " has only 1 breakpoint (" + fmt(bp_[j][0]) + ") before " +
@@ -249,8 +245,8 @@ class CsvParser {
       }
       if (cur_[j] != bp_[j][0])
         fail(line_no, "row out of grid order: when " + squote(names_[ks]) + " advances, " +
-                          squote(names_[j]) + " must restart at its first breakpoint " +
-                          fmt(bp_[j][0]) + ", found " + fmt(cur_[j]));
+                          squote(names_[j]) + " must restart at its first breakpoint " + fmt(bp_[j][0]) +
+                          ", found " + fmt(cur_[j]));
       idx_[j] = 0;
     }
     // Axis ks advances by one breakpoint.
@@ -265,14 +261,14 @@ class CsvParser {
         fail(line_no, msg + ", found " + names_[ks] + " = " + fmt(cur_[ks]));
       }
       if (cur_[ks] != bp[idx_[ks] + 1])
-        fail(line_no, "row out of grid order: expected " + names_[ks] + " = " +
-                          fmt(bp[idx_[ks] + 1]) + " (breakpoint " + std::to_string(idx_[ks] + 1) +
-                          " of " + std::to_string(bp.size()) + "), found " + fmt(cur_[ks]));
+        fail(line_no, "row out of grid order: expected " + names_[ks] + " = " + fmt(bp[idx_[ks] + 1]) +
+                          " (breakpoint " + std::to_string(idx_[ks] + 1) + " of " +
+                          std::to_string(bp.size()) + "), found " + fmt(cur_[ks]));
     } else {
       if (!(cur_[ks] > bp.back()))
         fail(line_no, axis(ks) + " breakpoints not strictly increasing at index " +
-                          std::to_string(bp.size()) + " (" + fmt(cur_[ks]) + " after " +
-                          fmt(bp.back()) + ")");
+                          std::to_string(bp.size()) + " (" + fmt(cur_[ks]) + " after " + fmt(bp.back()) +
+                          ")");
       bp.push_back(cur_[ks]);
     }
     ++idx_[ks];
@@ -286,14 +282,13 @@ class CsvParser {
         std::size_t need = 1;
         for (auto n : sizes) need *= n;
         fail(last_data_line_, "incomplete grid: found " + std::to_string(rows_) + " rows, the " +
-                                  grid_text(sizes) + " grid of (" + join_names(names_, d_) +
-                                  ") needs " + std::to_string(need));
+                                  grid_text(sizes) + " grid of (" + join_names(names_, d_) + ") needs " +
+                                  std::to_string(need));
       }
     }
     for (std::size_t k = 0; k < d_; ++k) {
       if (sizes[k] < 2)
-        fail(last_data_line_,
-             axis(k) + " has only 1 breakpoint (" + fmt(bp_[k][0]) + "); need at least 2");
+        fail(last_data_line_, axis(k) + " has only 1 breakpoint (" + fmt(bp_[k][0]) + "); need at least 2");
     }
     std::vector<TableAxis> axes(d_);
     for (std::size_t k = 0; k < d_; ++k) {
@@ -334,8 +329,8 @@ class JsonParser {
     static const char* const kKeys[] = {"name",   "inputs",        "breakpoints",
                                         "values", "extrapolation", "description"};
     for (auto it = j.begin(); it != j.end(); ++it) {
-      if (std::find_if(std::begin(kKeys), std::end(kKeys),
-                       [&](const char* k) { return it.key() == k; }) == std::end(kKeys))
+      if (std::find_if(std::begin(kKeys), std::end(kKeys), [&](const char* k) { return it.key() == k; }) ==
+          std::end(kKeys))
         fail("", "unknown key " + squote(it.key()) +
                      " (expected name, inputs, breakpoints, values, extrapolation, "
                      "description)");
@@ -366,8 +361,7 @@ class JsonParser {
         fail(path, "expected a non-empty string, found " + type_name(n));
       axes[k].name = n.get<std::string>();
       for (std::size_t m = 0; m < k; ++m)
-        if (axes[m].name == axes[k].name)
-          fail(path, "duplicate input name " + squote(axes[k].name));
+        if (axes[m].name == axes[k].name) fail(path, "duplicate input name " + squote(axes[k].name));
     }
     d_ = axes.size();
 
@@ -381,8 +375,8 @@ class JsonParser {
       const json& b = bps[k];
       const std::string path = "breakpoints[" + std::to_string(k) + "]";
       if (!b.is_array() || b.size() < 2)
-        fail(path, "expected an array of at least 2 numbers (axis " + squote(axes[k].name) +
-                       "), found " + describe(b));
+        fail(path, "expected an array of at least 2 numbers (axis " + squote(axes[k].name) + "), found " +
+                       describe(b));
       auto& out = axes[k].breakpoints;
       out.reserve(b.size());
       for (std::size_t i = 0; i < b.size(); ++i) {
@@ -514,9 +508,8 @@ FunctionTable table_from_text(const std::string& text, const std::string& path) 
     // input, report the line of the last non-blank character.
     std::size_t at = e.byte > 0 ? static_cast<std::size_t>(e.byte) - 1 : 0;
     if (at >= text.size()) at = text.find_last_not_of(" \t\r\n");
-    const std::size_t line =
-        1 + static_cast<std::size_t>(
-                std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+    const std::size_t line = 1 + static_cast<std::size_t>(std::count(
+                                     text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
     throw InputError(path + ":" + std::to_string(line) + ": invalid JSON: " + parse_reason(e));
   }
   return table_from_json(j, path);

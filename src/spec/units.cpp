@@ -21,8 +21,10 @@ std::pair<double, std::string> split(const std::string& text, const std::string&
   const char* e = t.data() + t.size();
   auto r = std::from_chars(b, e, v);
   if (r.ec == std::errc::result_out_of_range)
-    throw InputError(flag + ": '" + text + "' is out of range (a number's magnitude must be within about 1e-308 to 1e308)");
-  if (r.ec != std::errc() || r.ptr == b) throw InputError(flag + ": '" + text + "' is not a number with a unit");
+    throw InputError(flag + ": '" + text +
+                     "' is out of range (a number's magnitude must be within about 1e-308 to 1e308)");
+  if (r.ec != std::errc() || r.ptr == b)
+    throw InputError(flag + ": '" + text + "' is not a number with a unit");
   if (!std::isfinite(v)) throw InputError(flag + ": '" + text + "' is not finite");
   return {v, trim_blanks(std::string(r.ptr, e))};
 }
@@ -31,7 +33,8 @@ std::pair<double, std::string> split(const std::string& text, const std::string&
 /// ("1e308min" is not infinity).
 double scaled(double v, double scale, const std::string& text, const std::string& flag) {
   const double r = v * scale;
-  if (!std::isfinite(r)) throw InputError(flag + ": '" + text + "' is too large (overflows a double in its unit)");
+  if (!std::isfinite(r))
+    throw InputError(flag + ": '" + text + "' is too large (overflows a double in its unit)");
   return r;
 }
 

@@ -46,7 +46,8 @@ std::vector<std::string> csv_columns(const FrameLayout& L, const FrameNames& nam
   std::vector<std::string> cols = {"frame", "t"};
   for (std::size_t i = 0; i < L.nstates; ++i) cols.push_back(name(names.states, i, "x"));
   for (std::size_t k = 0; k < L.nchannels; ++k)
-    for (const char* suffix : {"_raw", "_adc", "_upd"}) cols.push_back(name(names.channels, k, "ch") + suffix);
+    for (const char* suffix : {"_raw", "_adc", "_upd"})
+      cols.push_back(name(names.channels, k, "ch") + suffix);
   for (std::size_t j = 0; j < L.nfunctions; ++j) cols.push_back(name(names.functions, j, "F"));
   if (L.nfunctions == 1)
     cols.push_back("dac");

@@ -34,7 +34,8 @@ void LcmPublisher::encode(frame_batch_t& many, std::size_t k) const {
   for (auto* a : {&many.t, &many.wake_latency_us, &many.compute_us}) a->resize(k);
   many.overrun.resize(k);
   many.computed.resize(k);
-  for (auto* a : {&many.state, &many.raw, &many.adc, &many.updated, &many.function_value, &many.dac}) a->resize(k);
+  for (auto* a : {&many.state, &many.raw, &many.adc, &many.updated, &many.function_value, &many.dac})
+    a->resize(k);
   for (std::size_t m = 0; m < k; ++m) {
     const QueuedFrame& s = queue_.frame(m);
     many.seq[m] = s.seq;
@@ -46,7 +47,7 @@ void LcmPublisher::encode(frame_batch_t& many, std::size_t k) const {
     many.overrun[m] = s.timing.overrun;
     many.computed[m] = s.timing.computed;
     layout_.unpack(queue_.values(m), {&many.state[m], &many.raw[m], &many.adc[m], &many.updated[m],
-                                                &many.function_value[m], &many.dac[m]});
+                                      &many.function_value[m], &many.dac[m]});
   }
 }
 

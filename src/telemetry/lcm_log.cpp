@@ -31,7 +31,9 @@ std::uint32_t be32(const unsigned char* p) {
   return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | p[3];
 }
 
-std::int16_t be16(const unsigned char* p) { return static_cast<std::int16_t>((std::uint16_t{p[0]} << 8) | p[1]); }
+std::int16_t be16(const unsigned char* p) {
+  return static_cast<std::int16_t>((std::uint16_t{p[0]} << 8) | p[1]);
+}
 
 // LCM's generated decoders resize every array to the size the message claims before
 // reading it: a negative size throws, a huge one allocates gigabytes for a 100-byte
@@ -40,7 +42,7 @@ constexpr std::size_t kFingerprint = 8;
 
 /// Whether a frame_t of `len` bytes holds the arrays its sizes promise.
 bool frame_fits(const unsigned char* d, std::size_t len) {
-  std::size_t pos = kFingerprint + 6 * 8 + 2;  // seq .. compute_us, overrun, computed
+  std::size_t pos = kFingerprint + 6 * 8 + 2;   // seq .. compute_us, overrun, computed
   for (const std::size_t arrays : {1, 3, 2}) {  // state; raw, adc, updated; function_value, dac
     if (len < pos + 2) return false;
     const std::int16_t size = be16(d + pos);
@@ -55,10 +57,12 @@ bool batch_fits(const unsigned char* d, std::size_t len) {
   const std::size_t head = kFingerprint + 8 + 4 + 3 * 2;  // batch_seq, count, nstates, nchannels, nfunctions
   if (len < head) return false;
   const auto count = static_cast<std::int32_t>(be32(d + kFingerprint + 8));
-  const std::int16_t ns = be16(d + kFingerprint + 12), nc = be16(d + kFingerprint + 14), nf = be16(d + kFingerprint + 16);
+  const std::int16_t ns = be16(d + kFingerprint + 12), nc = be16(d + kFingerprint + 14),
+                     nf = be16(d + kFingerprint + 16);
   if (count < 0 || ns < 0 || nc < 0 || nf < 0) return false;
   // Per frame: 6 eight-byte scalars, 2 booleans, the value rows. At most 2^31 * 2^22: no overflow.
-  const std::uint64_t per = 6 * 8 + 2 + 8 * (std::uint64_t(ns) + 3 * std::uint64_t(nc) + 2 * std::uint64_t(nf));
+  const std::uint64_t per =
+      6 * 8 + 2 + 8 * (std::uint64_t(ns) + 3 * std::uint64_t(nc) + 2 * std::uint64_t(nf));
   return head + std::uint64_t(count) * per <= len;
 }
 
@@ -77,8 +81,8 @@ bool run_fits(const unsigned char* d, std::size_t len) {
     return true;
   };
   if (!string_fits() || !string_fits() || !string_fits()) return false;  // status, loop, clock
-  pos += 3 * 8 + 2 * 8 + 1 + 2 * 4 + 4 * 8 + 1 + 4 * 8 + 6 * 8 + 8;       // frame_s .. overruns
-  return string_fits() && string_fits();                                    // config_json, summary_json
+  pos += 3 * 8 + 2 * 8 + 1 + 2 * 4 + 4 * 8 + 1 + 4 * 8 + 6 * 8 + 8;      // frame_s .. overruns
+  return string_fits() && string_fits();                                 // config_json, summary_json
 }
 
 /// Decodes `m` from the event's data; false when it does not decode. The sizes were
@@ -135,7 +139,8 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
   LcmLog log;
   log.path = path;
   if (bytes.size() > InputCaps::kRecording)
-    throw InputError(path + ": recording is " + std::to_string(bytes.size()) + " bytes, over the cap for a recording");
+    throw InputError(path + ": recording is " + std::to_string(bytes.size()) +
+                     " bytes, over the cap for a recording");
   const auto* buf = reinterpret_cast<const unsigned char*>(bytes.data());
   log.bytes = bytes.size();
   if (bytes.empty()) {
@@ -146,8 +151,9 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
   std::vector<RawFrame> raw;
   std::vector<double> pool;
 
-  auto add_frame = [&](std::int64_t seq, std::int64_t frame, double t, const FrameTiming& tm, std::size_t ns, std::size_t nc,
-                       std::size_t nf, const std::vector<double>* parts[FrameLayout::kParts]) {
+  auto add_frame = [&](std::int64_t seq, std::int64_t frame, double t, const FrameTiming& tm, std::size_t ns,
+                       std::size_t nc, std::size_t nf,
+                       const std::vector<double>* parts[FrameLayout::kParts]) {
     RawFrame r{seq, frame, t, tm, {ns, nc, nf}, pool.size()};
     for (int p = 0; p < FrameLayout::kParts; ++p) pool.insert(pool.end(), parts[p]->begin(), parts[p]->end());
     raw.push_back(r);
@@ -162,17 +168,22 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
       std::size_t s = o + 1;
       while (s + 4 <= n && be32(&buf[s]) != kSync) ++s;
       if (s + 4 > n) {
-        log.problems.push_back({o, -1, "bytes " + std::to_string(o) + " to " + std::to_string(n) + ": not an LCM event (" +
-                                           std::to_string(n - o) + " bytes of garbage or a cut-off event at the end), skipped"});
+        log.problems.push_back({o, -1,
+                                "bytes " + std::to_string(o) + " to " + std::to_string(n) +
+                                    ": not an LCM event (" + std::to_string(n - o) +
+                                    " bytes of garbage or a cut-off event at the end), skipped"});
         break;
       }
-      log.problems.push_back({o, -1, "bytes " + std::to_string(o) + " to " + std::to_string(s) +
-                                         ": not an LCM event (corrupt), skipped to the next event"});
+      log.problems.push_back({o, -1,
+                              "bytes " + std::to_string(o) + " to " + std::to_string(s) +
+                                  ": not an LCM event (corrupt), skipped to the next event"});
       o = s;
     }
     if (n - o < kHeader) {
-      log.problems.push_back({o, index, offset_text(o) + ": event " + std::to_string(index) + " is truncated (header cut off, " +
-                                            std::to_string(n - o) + " of " + std::to_string(kHeader) + " bytes)"});
+      log.problems.push_back({o, index,
+                              offset_text(o) + ": event " + std::to_string(index) +
+                                  " is truncated (header cut off, " + std::to_string(n - o) + " of " +
+                                  std::to_string(kHeader) + " bytes)"});
       break;
     }
     const std::uint32_t clen = be32(&buf[o + 20]), dlen = be32(&buf[o + 24]);
@@ -184,13 +195,16 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
       std::size_t s = o + 1;
       while (s + 4 <= n && be32(&buf[s]) != kSync) ++s;
       if (sane_channel && s + 4 > n) {
-        log.problems.push_back({o, index, offset_text(o) + ": event " + std::to_string(index) + " is truncated (needs " +
-                                              std::to_string(need) + " bytes, " + std::to_string(n - o) + " left)"});
+        log.problems.push_back({o, index,
+                                offset_text(o) + ": event " + std::to_string(index) +
+                                    " is truncated (needs " + std::to_string(need) + " bytes, " +
+                                    std::to_string(n - o) + " left)"});
         break;
       }
-      log.problems.push_back({o, index, offset_text(o) + ": event " + std::to_string(index) + " has a corrupt header (channel " +
-                                            std::to_string(clen) + " bytes, data " + std::to_string(dlen) +
-                                            " bytes), skipped to the next event"});
+      log.problems.push_back({o, index,
+                              offset_text(o) + ": event " + std::to_string(index) +
+                                  " has a corrupt header (channel " + std::to_string(clen) + " bytes, data " +
+                                  std::to_string(dlen) + " bytes), skipped to the next event"});
       o = s;
       continue;
     }
@@ -201,8 +215,10 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
     const std::int64_t ev = index++;
     ++log.events;
     auto undecodable = [&](const char* type) {
-      log.problems.push_back({at, ev, offset_text(at) + ": event " + std::to_string(ev) + " on " + channel +
-                                          " does not decode as hybridsim." + type + " (corrupt or another type), skipped"});
+      log.problems.push_back({at, ev,
+                              offset_text(at) + ": event " + std::to_string(ev) + " on " + channel +
+                                  " does not decode as hybridsim." + type +
+                                  " (corrupt or another type), skipped"});
     };
     if (channel == ch.frame) {
       frame_t m;
@@ -211,10 +227,16 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
         continue;
       }
       ++log.frame_messages;
-      const std::vector<double>* parts[FrameLayout::kParts] = {&m.state, &m.raw, &m.adc, &m.updated, &m.function_value, &m.dac};
-      add_frame(m.seq, m.frame, m.t, FrameTiming{.wall_time_ns = m.wall_time_ns, .wake_latency_us = m.wake_latency_us, .compute_us = m.compute_us, .overrun = m.overrun != 0, .computed = m.computed != 0},
-                static_cast<std::size_t>(m.nstates), static_cast<std::size_t>(m.nchannels), static_cast<std::size_t>(m.nfunctions),
-                parts);
+      const std::vector<double>* parts[FrameLayout::kParts] = {&m.state,          &m.raw, &m.adc, &m.updated,
+                                                               &m.function_value, &m.dac};
+      add_frame(m.seq, m.frame, m.t,
+                FrameTiming{.wall_time_ns = m.wall_time_ns,
+                            .wake_latency_us = m.wake_latency_us,
+                            .compute_us = m.compute_us,
+                            .overrun = m.overrun != 0,
+                            .computed = m.computed != 0},
+                static_cast<std::size_t>(m.nstates), static_cast<std::size_t>(m.nchannels),
+                static_cast<std::size_t>(m.nfunctions), parts);
     } else if (channel == ch.frames) {
       frame_batch_t m;
       if (!batch_fits(data, dlen) || !decode(m, data, dlen)) {
@@ -223,9 +245,14 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
       }
       ++log.frame_messages;
       for (std::int32_t i = 0; i < m.count; ++i) {
-        const std::vector<double>* parts[FrameLayout::kParts] = {&m.state[i], &m.raw[i], &m.adc[i], &m.updated[i], &m.function_value[i], &m.dac[i]};
+        const std::vector<double>* parts[FrameLayout::kParts] = {
+            &m.state[i], &m.raw[i], &m.adc[i], &m.updated[i], &m.function_value[i], &m.dac[i]};
         add_frame(m.seq[i], m.frame[i], m.t[i],
-                  FrameTiming{.wall_time_ns = m.wall_time_ns[i], .wake_latency_us = m.wake_latency_us[i], .compute_us = m.compute_us[i], .overrun = m.overrun[i] != 0, .computed = m.computed[i] != 0},
+                  FrameTiming{.wall_time_ns = m.wall_time_ns[i],
+                              .wake_latency_us = m.wake_latency_us[i],
+                              .compute_us = m.compute_us[i],
+                              .overrun = m.overrun[i] != 0,
+                              .computed = m.computed[i] != 0},
                   static_cast<std::size_t>(m.nstates), static_cast<std::size_t>(m.nchannels),
                   static_cast<std::size_t>(m.nfunctions), parts);
       }
@@ -258,15 +285,18 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
     }
   }
   if (damaged > 0)
-    log.problems.push_back({0, -1, std::to_string(damaged) + " frame" + (damaged == 1 ? "" : "s") +
-                                       " with impossible numbering (the first: seq " + std::to_string(raw[first_damaged].seq) +
-                                       ", frame " + std::to_string(raw[first_damaged].frame) +
-                                       "; a sequence number is at least 0, at most the frame index" +
-                                       (offered >= 0 ? ", below the " + std::to_string(offered) + " frames offered" : std::string()) +
-                                       "), skipped"});
+    log.problems.push_back(
+        {0, -1,
+         std::to_string(damaged) + " frame" + (damaged == 1 ? "" : "s") +
+             " with impossible numbering (the first: seq " + std::to_string(raw[first_damaged].seq) +
+             ", frame " + std::to_string(raw[first_damaged].frame) +
+             "; a sequence number is at least 0, at most the frame index" +
+             (offered >= 0 ? ", below the " + std::to_string(offered) + " frames offered" : std::string()) +
+             "), skipped"});
 
   // Order by sequence number, drop duplicates, check the shape and the gaps.
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return raw[a].seq < raw[b].seq; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return raw[a].seq < raw[b].seq; });
   auto& F = log.frames;
   if (!order.empty()) {  // raw may hold only damaged frames
     static_cast<FrameLayout&>(F) = raw[order[0]].layout;

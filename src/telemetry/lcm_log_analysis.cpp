@@ -23,7 +23,9 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
 
   nlohmann::json problems = nlohmann::json::array();
   for (const auto& p : log.problems)
-    problems.push_back({{"offset", p.offset}, {"event", p.event >= 0 ? nlohmann::json(p.event) : nlohmann::json()}, {"what", p.what}});
+    problems.push_back({{"offset", p.offset},
+                        {"event", p.event >= 0 ? nlohmann::json(p.event) : nlohmann::json()},
+                        {"what", p.what}});
   nlohmann::json gaps = nlohmann::json::array();
   for (const auto& g : log.gaps)
     gaps.push_back({{"after_seq", g.after_seq >= 0 ? nlohmann::json(g.after_seq) : nlohmann::json()},
@@ -36,8 +38,9 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
               {"frame_messages", log.frame_messages},
               {"other_events", log.other_events},
               {"run_messages", !log.last_run ? nlohmann::json(0)
-                               : log.last_run->seq >= 0 && log.last_run->seq < INT64_MAX ? nlohmann::json(log.last_run->seq + 1)
-                                                                                         : nlohmann::json()},
+                               : log.last_run->seq >= 0 && log.last_run->seq < INT64_MAX
+                                   ? nlohmann::json(log.last_run->seq + 1)
+                                   : nlohmann::json()},
               {"end_message", log.last_run && log.last_run->status == "end"},
               {"frames", F.size()},
               {"first_frame", F.size() ? nlohmann::json(F.frame.front()) : nlohmann::json()},
@@ -66,11 +69,13 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
 
   // Timing of the logged frames, counted as the real-time runner counts (timing_stats.hpp):
   // computed frames from the startup grace on, in frame order.
-  const nlohmann::json live_timing = summary.is_object() && summary.contains("timing") ? summary["timing"] : nlohmann::json();
+  const nlohmann::json live_timing =
+      summary.is_object() && summary.contains("timing") ? summary["timing"] : nlohmann::json();
   if (run && log.clock == Clock::Realtime) {
     std::int64_t grace = 0;
     // An integer only: a recorded 1e300 would overflow the conversion.
-    if (live_timing.is_object() && live_timing.contains("startup_grace") && live_timing["startup_grace"].is_number_integer())
+    if (live_timing.is_object() && live_timing.contains("startup_grace") &&
+        live_timing["startup_grace"].is_number_integer())
       grace = live_timing["startup_grace"].get<std::int64_t>();
     auto wake = std::make_unique<LatencyHistogram>(), comp = std::make_unique<LatencyHistogram>();
     std::int64_t overruns = 0, slips = 0, counted = 0;
@@ -96,9 +101,10 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
       bool same = true;
       for (const char* k : {"wake_latency_us", "compute_us"})
         for (const char* q : {"count", "p50", "p99", "max"})
-          same = same && live_timing.contains(k) && live_timing[k].is_object() && live_timing[k].contains(q) &&
-                 live_timing[k][q] == j["timing"][k][q];
-      for (const char* k : {"overruns", "slips"}) same = same && live_timing.contains(k) && live_timing[k] == j["timing"][k];
+          same = same && live_timing.contains(k) && live_timing[k].is_object() &&
+                 live_timing[k].contains(q) && live_timing[k][q] == j["timing"][k][q];
+      for (const char* k : {"overruns", "slips"})
+        same = same && live_timing.contains(k) && live_timing[k] == j["timing"][k];
       j["timing_matches_live"] = same;
     }
   } else {
@@ -127,9 +133,10 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
     const int every = std::max(1, run->publish_every);
     std::vector<double> y(best_len);
     std::int64_t left_range = -1;
-    const double range = j["config"].is_object() && j["config"].contains("adc_range") && j["config"]["adc_range"].is_number()
-                             ? j["config"]["adc_range"].get<double>()
-                             : kNaN;
+    const double range =
+        j["config"].is_object() && j["config"].contains("adc_range") && j["config"]["adc_range"].is_number()
+            ? j["config"]["adc_range"].get<double>()
+            : kNaN;
     for (std::size_t i = 0; i < best_len; ++i) {
       y[i] = F.raw(best + i, 0);
       if (left_range < 0 && std::isfinite(range))
@@ -143,15 +150,17 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
     out.segment_frames = static_cast<std::int64_t>(best_len);
     const bool has_end = run->status == "end";
     const std::int64_t frames_done = run->frames_done;
-    const std::int64_t expected = frames_done / every + (frames_done % every > 0 ? 1 : 0);  // rounded up, no overflow
+    const std::int64_t expected =
+        frames_done / every + (frames_done % every > 0 ? 1 : 0);  // rounded up, no overflow
     out.measured_whole = has_end && F.frame[best] == 0 && static_cast<std::int64_t>(best_len) == expected;
     Measurement m = measure(y, run->frame_s * every, run->a, run->zeta);
     // As the live run does (run_command): a run that stopped early is divergent, and the
     // frame its channels left the ADC range is reported.
     const bool completed = has_end ? run->completed : true;
     // Recorded frame indices may be anything up to INT64_MAX: an overflowing one is not known.
-    if (m.diverged_frame >= 0 && (__builtin_mul_overflow(m.diverged_frame, std::int64_t{every}, &m.diverged_frame) ||
-                                  __builtin_add_overflow(m.diverged_frame, F.frame[best], &m.diverged_frame)))
+    if (m.diverged_frame >= 0 &&
+        (__builtin_mul_overflow(m.diverged_frame, std::int64_t{every}, &m.diverged_frame) ||
+         __builtin_add_overflow(m.diverged_frame, F.frame[best], &m.diverged_frame)))
       m.diverged_frame = -1;
     if (m.diverged_frame < 0 && (m.divergent || !completed)) m.diverged_frame = left_range;
     if (!completed) m.divergent = true;
@@ -170,7 +179,8 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
     live = summary["measured"];
     if (out.measured.ok && out.measured.oscillatory) {
       auto diff = [&](const char* k, double v) {
-        return live.contains(k) && live[k].is_number() ? num(std::abs(v - live[k].get<double>())) : nlohmann::json();
+        return live.contains(k) && live[k].is_number() ? num(std::abs(v - live[k].get<double>()))
+                                                       : nlohmann::json();
       };
       j["agreement"] = {{"zeta_hat", diff("zeta_hat", out.measured.figures.zeta_hat)},
                         {"freq_ratio", diff("freq_ratio", out.measured.figures.freq_ratio)}};
@@ -179,7 +189,8 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
   j["live_measured"] = live;
   j["live_timing"] = live_timing;
   j["lcm"] = summary.is_object() && summary.contains("lcm") ? summary["lcm"] : nlohmann::json();
-  if (run && run->status != "end") j["log"]["note"] = "no end message: the recording stopped before the run ended";
+  if (run && run->status != "end")
+    j["log"]["note"] = "no end message: the recording stopped before the run ended";
   out.json = std::move(j);
   return out;
 }

@@ -22,7 +22,8 @@ void write_frames_csv(const LcmLog& log, const std::string& path) {
   if (config.contains("states"))
     for (const auto& s : config["states"]) names.states.push_back(s.value("name", ""));
   if (config.contains("channels"))
-    for (const auto& c : config["channels"]) names.channels.push_back(c.is_string() ? c.get<std::string>() : "");
+    for (const auto& c : config["channels"])
+      names.channels.push_back(c.is_string() ? c.get<std::string>() : "");
   if (config.contains("functions"))
     for (const auto& fn : config["functions"]) names.functions.push_back(fn.value("name", ""));
   // The filtered differentiators' states follow the patch's, one per channel.
@@ -59,6 +60,5 @@ void write_frames_csv(const LcmLog& log, const std::string& path) {
   if (f != stdout) std::fclose(f);
   if (bad) throw RunError("--csv: " + path + ": write failed");
 }
-
 
 }  // namespace hybridsim

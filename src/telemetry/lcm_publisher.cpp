@@ -50,16 +50,21 @@ LcmPublisher::LcmPublisher(const LcmSettings& settings, const Emulator& em, cons
   if (settings_.publish_every < 1) throw InputError("--publish-every: must be at least 1");
   if (settings_.batch < 0) throw InputError("--lcm-batch: must be 0 (automatic) or more");
   if (settings_.channel_prefix.empty()) throw InputError("--lcm-channel: the channel prefix cannot be empty");
-  if (settings_.channel_prefix.size() > 50) throw InputError("--lcm-channel: the channel prefix is longer than 50 characters");
-  batch_ = settings_.batch > 0 ? settings_.batch
-                               : lcm_auto_batch(settings_.clock == Clock::Realtime ? 1.0 / (frame_s_ * settings_.publish_every) : 0.0);
+  if (settings_.channel_prefix.size() > 50)
+    throw InputError("--lcm-channel: the channel prefix is longer than 50 characters");
+  batch_ = settings_.batch > 0
+               ? settings_.batch
+               : lcm_auto_batch(
+                     settings_.clock == Clock::Realtime ? 1.0 / (frame_s_ * settings_.publish_every) : 0.0);
   if (!lcm_) {
     check_lcm_url(settings_.url);
     lcm_ = std::make_shared<lcm::LCM>(url_);
     if (!lcm_->good())
-      throw InputError("--lcm-url: '" + url_ + "': LCM could not open it (see LCM's message above; --no-lcm runs without LCM)");
+      throw InputError("--lcm-url: '" + url_ +
+                       "': LCM could not open it (see LCM's message above; --no-lcm runs without LCM)");
   }
-  queue_.reset(std::max<std::size_t>(settings_.queue_frames, static_cast<std::size_t>(2 * batch_)), layout_.width());
+  queue_.reset(std::max<std::size_t>(settings_.queue_frames, static_cast<std::size_t>(2 * batch_)),
+               layout_.width());
   wake_hist_ = std::make_unique<LatencyHistogram>();
   compute_hist_ = std::make_unique<LatencyHistogram>();
   thread_ = std::thread([this] { thread_main(); });
@@ -86,7 +91,8 @@ void LcmPublisher::on_frame(const FrameRecord& r) {
       frames_done_.store(r.frame + 1, std::memory_order_relaxed);
       return;
     }
-    while ((h = queue_.reserve()) == FrameQueue::kFull) std::this_thread::sleep_for(std::chrono::microseconds(20));
+    while ((h = queue_.reserve()) == FrameQueue::kFull)
+      std::this_thread::sleep_for(std::chrono::microseconds(20));
   }
   QueuedFrame& s = queue_.slot(h);
   s.seq = seq;
@@ -145,7 +151,6 @@ std::size_t LcmPublisher::drain(std::size_t max_frames, bool partial) {
   return total;
 }
 
-
 double lcm_publisher_period_s(const LcmSettings& s, double frame_s, int batch) {
   if (s.publisher_period_s > 0) return s.publisher_period_s;
   if (s.clock != Clock::Realtime) return 100e-6;
@@ -167,7 +172,8 @@ void LcmPublisher::thread_main() {
   }
   publish_run("start", nullptr, nullptr);
   auto last_run = clock::now();
-  const auto idle = std::chrono::nanoseconds(static_cast<long>(lcm_publisher_period_s(settings_, frame_s_, batch_) * 1e9));
+  const auto idle =
+      std::chrono::nanoseconds(static_cast<long>(lcm_publisher_period_s(settings_, frame_s_, batch_) * 1e9));
   for (;;) {
     const bool stopping = stop_.load(std::memory_order_acquire);
     const std::size_t n = drain(static_cast<std::size_t>(batch_) * 64, stopping);

@@ -28,7 +28,6 @@ RunOutcome RunOutcome::of(const RunStats& stats, const Measurement& m, const The
   return o;
 }
 
-
 void LcmPublisher::publish_run(const char* status, const nlohmann::json* summary, const RunOutcome* outcome) {
   run_t m;
   m.seq = run_messages_;
@@ -50,7 +49,9 @@ void LcmPublisher::publish_run(const char* status, const nlohmann::json* summary
   m.publish_errors = errors_;
   m.measured_ok = false;
   m.zeta_hat = m.freq_ratio = m.theory_zeta_hat = m.theory_freq_ratio = kNaN;
-  auto fig = [](const LatencyHistogram& h, double q) { return h.count() ? (q >= 1 ? h.max() : h.percentile(q)) : kNaN; };
+  auto fig = [](const LatencyHistogram& h, double q) {
+    return h.count() ? (q >= 1 ? h.max() : h.percentile(q)) : kNaN;
+  };
   m.wake_latency_p50_us = fig(*wake_hist_, 0.5);
   m.wake_latency_p99_us = fig(*wake_hist_, 0.99);
   m.wake_latency_max_us = fig(*wake_hist_, 1);
@@ -95,6 +96,5 @@ nlohmann::json LcmPublisher::lcm_json_now() const {
           {"publish_errors", errors_},
           {"queue_high_water", high_water_}};
 }
-
 
 }  // namespace hybridsim

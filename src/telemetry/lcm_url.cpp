@@ -30,23 +30,26 @@ void check_lcm_url(const std::string& given) {
   const std::string who = from_env && std::getenv("LCM_DEFAULT_URL") ? "LCM_DEFAULT_URL" : "--lcm-url";
   auto bad = [&](const std::string& why) {
     return InputError(who + ": '" + url + "': " + why +
-                      " (expected udpm://GROUP:PORT?ttl=N, file://PATH, memq:// or tcpq://HOST:PORT; --no-lcm runs without LCM)");
+                      " (expected udpm://GROUP:PORT?ttl=N, file://PATH, memq:// or tcpq://HOST:PORT; "
+                      "--no-lcm runs without LCM)");
   };
   const auto sep = url.find("://");
   if (sep == std::string::npos || sep == 0) throw bad("not an LCM URL");
   const std::string provider = url.substr(0, sep);
   std::string rest = url.substr(sep + 3), network = rest, args;
-  if (const auto q = rest.find('?'); q != std::string::npos) network = rest.substr(0, q), args = rest.substr(q + 1);
+  if (const auto q = rest.find('?'); q != std::string::npos)
+    network = rest.substr(0, q), args = rest.substr(q + 1);
   if (provider == "udpm" || provider == "mpudpm") {
     if (network.empty()) return;  // LCM's default group and port
     const auto colon = network.rfind(':');
     const std::string host = network.substr(0, colon);
     unsigned b[4];
     char tail = 0;
-    if (std::sscanf(host.c_str(), "%u.%u.%u.%u%c", &b[0], &b[1], &b[2], &b[3], &tail) != 4 || b[0] > 255 || b[1] > 255 ||
-        b[2] > 255 || b[3] > 255)
+    if (std::sscanf(host.c_str(), "%u.%u.%u.%u%c", &b[0], &b[1], &b[2], &b[3], &tail) != 4 || b[0] > 255 ||
+        b[1] > 255 || b[2] > 255 || b[3] > 255)
       throw bad("'" + host + "' is not an IPv4 multicast address");
-    if (b[0] < 224 || b[0] > 239) throw bad("'" + host + "' is not a multicast address (224.0.0.0 to 239.255.255.255)");
+    if (b[0] < 224 || b[0] > 239)
+      throw bad("'" + host + "' is not a multicast address (224.0.0.0 to 239.255.255.255)");
     if (colon != std::string::npos) {
       const std::string port = network.substr(colon + 1);
       char* end = nullptr;
@@ -60,7 +63,8 @@ void check_lcm_url(const std::string& given) {
       i = amp + 1;
       const auto eq = kv.find('=');
       const std::string k = kv.substr(0, eq);
-      if (k != "ttl" && k != "recv_buf_size" && k != "transmit_only") throw bad("unknown udpm option '" + k + "'");
+      if (k != "ttl" && k != "recv_buf_size" && k != "transmit_only")
+        throw bad("unknown udpm option '" + k + "'");
       if (eq == std::string::npos) throw bad("option '" + k + "' needs a value");
       const std::string v = kv.substr(eq + 1);
       char* end = nullptr;

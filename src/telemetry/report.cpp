@@ -34,19 +34,23 @@ nlohmann::json config_json(const LoopSpec& s) {
   c["seed"] = s.adc.seed;
   c["input"] = to_string(s.input.kind);
   c["amplitude"] = s.input.amplitude;
-  c["input_freq_rad_s"] = s.input.kind == InputSpec::Kind::Sine ? nlohmann::json(s.input.freq_rad_s) : nlohmann::json();
+  c["input_freq_rad_s"] =
+      s.input.kind == InputSpec::Kind::Sine ? nlohmann::json(s.input.freq_rad_s) : nlohmann::json();
   c["integrator"] = to_string(s.solver.integrator);
   c["solver"] = to_string(s.solver.method);
   c["rtol"] = s.solver.effective_rtol();
   c["atol"] = s.solver.effective_atol();
   c["clock"] = clock_name(Clock::Virtual);
-  nlohmann::json states = nlohmann::json::array(), channels = nlohmann::json::array(), functions = nlohmann::json::array();
+  nlohmann::json states = nlohmann::json::array(), channels = nlohmann::json::array(),
+                 functions = nlohmann::json::array();
   for (const auto& st : s.patch.states) states.push_back({{"name", st.name}, {"initial", st.initial}});
   for (const auto& ch : s.channels) channels.push_back(ch.name);
   for (const auto& f : s.functions) {
     nlohmann::json inputs = nlohmann::json::array();
     for (auto k : f.inputs) inputs.push_back(s.channels[k].name);
-    functions.push_back({{"name", f.table.name()}, {"inputs", inputs}, {"extrapolation", to_string(f.table.extrapolation())}});
+    functions.push_back({{"name", f.table.name()},
+                         {"inputs", inputs},
+                         {"extrapolation", to_string(f.table.extrapolation())}});
   }
   c["states"] = states;
   c["channels"] = channels;

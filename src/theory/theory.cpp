@@ -104,8 +104,8 @@ struct Scaling {
   Eigen::VectorXd xu;       ///< [x; u]
   Eigen::VectorXd channel;  ///< one per channel word
 };
-Scaling loop_scaling(const Eigen::MatrixXd& M, const Eigen::MatrixXd& feed, const Eigen::MatrixXd& J, double T,
-                     double gain) {
+Scaling loop_scaling(const Eigen::MatrixXd& M, const Eigen::MatrixXd& feed, const Eigen::MatrixXd& J,
+                     double T, double gain) {
   const long nxu = M.rows(), m = J.rows(), N = nxu - m;
   Eigen::MatrixXd L(nxu, nxu);
   L.topRows(N) = M.topRows(N) * T;
@@ -129,7 +129,8 @@ double eigen_condition(const Eigen::MatrixXd& B, std::complex<double> z) {
   const double norm = B.norm();
   // The shift keeps the LU's last pivot off an exact zero.
   const std::complex<double> shift = z + std::complex<double>(1, 1) * (1e-14 * (norm + std::abs(z)));
-  const Eigen::PartialPivLU<Eigen::MatrixXcd> lu(B.cast<std::complex<double>>() - shift * Eigen::MatrixXcd::Identity(n, n));
+  const Eigen::PartialPivLU<Eigen::MatrixXcd> lu(B.cast<std::complex<double>>() -
+                                                 shift * Eigen::MatrixXcd::Identity(n, n));
   const Eigen::VectorXcd start = Eigen::VectorXcd::Constant(n, std::complex<double>(1.0, 0.5));
   Eigen::VectorXcd x = lu.solve(start), y = lu.transpose().solve(start);
   x = lu.solve((x / x.norm()).eval());
@@ -171,7 +172,8 @@ Eigen::VectorXcd eigenvalues_isolated(const Eigen::MatrixXd& B) {
     } else {
       Eigen::MatrixXd R(m, m);
       for (long r = 0; r < m; ++r)
-        for (long c = 0; c < m; ++c) R(r, c) = B(active[static_cast<std::size_t>(r)], active[static_cast<std::size_t>(c)]);
+        for (long c = 0; c < m; ++c)
+          R(r, c) = B(active[static_cast<std::size_t>(r)], active[static_cast<std::size_t>(c)]);
       es.compute(R, false);
     }
     if (es.info() != Eigen::Success) throw RunError("theory: eigenvalue computation failed");
@@ -189,7 +191,8 @@ Eigen::MatrixXd table_jacobian(const LoopSpec& spec, const std::vector<double>& 
     double in[FunctionTable::kMaxInputs] = {}, g[FunctionTable::kMaxInputs] = {};
     for (std::size_t i = 0; i < f.inputs.size(); ++i) in[i] = op.empty() ? 0.0 : op[f.inputs[i]];
     f.table.gradient(in, g);
-    for (std::size_t i = 0; i < f.inputs.size(); ++i) J(static_cast<long>(j), static_cast<long>(f.inputs[i])) += g[i];
+    for (std::size_t i = 0; i < f.inputs.size(); ++i)
+      J(static_cast<long>(j), static_cast<long>(f.inputs[i])) += g[i];
   }
   return J;
 }
@@ -323,7 +326,8 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
     }
     R.max_abs_root_error = cond_max * std::numeric_limits<double>::epsilon() * R.balanced_transition.norm();
   }
-  R.marginal_band = std::isnan(R.max_abs_root_error) ? kMarginalBand : std::max(kMarginalBand, 100 * R.max_abs_root_error);
+  R.marginal_band =
+      std::isnan(R.max_abs_root_error) ? kMarginalBand : std::max(kMarginalBand, 100 * R.max_abs_root_error);
   R.marginal = std::abs(R.max_abs_root - 1.0) < R.marginal_band;
   R.stable = !R.marginal && R.max_abs_root < 1.0;
 
@@ -380,7 +384,8 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
     return best_i;
   };
   R.principal = nearest([&](const ZRoot& r, int) { return !ideal_pair || r.z.imag() >= 0; });
-  R.oscillatory = ideal_pair && R.principal >= 0 && R.roots[static_cast<std::size_t>(R.principal)].z.imag() > 0;
+  R.oscillatory =
+      ideal_pair && R.principal >= 0 && R.roots[static_cast<std::size_t>(R.principal)].z.imag() > 0;
   std::vector<int> principal_set;
   if (R.principal >= 0) principal_set.push_back(R.principal);
   if (ideal_pair && R.principal >= 0 && !R.oscillatory) {
@@ -398,7 +403,8 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
     principal_set = R.real_roots;
   }
   for (std::size_t i = 0; i < R.roots.size(); ++i) {
-    if (std::find(principal_set.begin(), principal_set.end(), static_cast<int>(i)) != principal_set.end()) continue;
+    if (std::find(principal_set.begin(), principal_set.end(), static_cast<int>(i)) != principal_set.end())
+      continue;
     // The principal root's conjugate is not extraneous.
     if (R.oscillatory && std::abs(R.roots[i].z - std::conj(R.roots[R.principal].z)) <= 1e-12 * R.roots[i].abs)
       continue;
@@ -425,6 +431,8 @@ std::vector<double> root_conditions(const TheoryResult& r) {
   return out;
 }
 
-const char* stability_verdict(const TheoryResult& r) { return r.marginal ? "marginal" : r.stable ? "stable" : "unstable"; }
+const char* stability_verdict(const TheoryResult& r) {
+  return r.marginal ? "marginal" : r.stable ? "stable" : "unstable";
+}
 
 }  // namespace hybridsim

@@ -59,15 +59,24 @@ void BM_Loop(benchmark::State& st, SolverSpec::Integrator integ, double aT, bool
 
 }  // namespace
 
-BENCHMARK_CAPTURE(BM_Loop, cvode_aT0.01, SolverSpec::Integrator::Cvode, 0.01, false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Loop, exact_aT0.01, SolverSpec::Integrator::Exact, 0.01, false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Loop, cvode_aT0.1, SolverSpec::Integrator::Cvode, 0.1, false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Loop, exact_aT0.1, SolverSpec::Integrator::Exact, 0.1, false)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Loop, cvode_update_aT0.01, SolverSpec::Integrator::Cvode, 0.01, true)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Loop, exact_update_aT0.01, SolverSpec::Integrator::Exact, 0.01, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, cvode_aT0 .01, SolverSpec::Integrator::Cvode, 0.01, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, exact_aT0 .01, SolverSpec::Integrator::Exact, 0.01, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, cvode_aT0 .1, SolverSpec::Integrator::Cvode, 0.1, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, exact_aT0 .1, SolverSpec::Integrator::Exact, 0.1, false)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, cvode_update_aT0 .01, SolverSpec::Integrator::Cvode, 0.01, true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, exact_update_aT0 .01, SolverSpec::Integrator::Exact, 0.01, true)
+    ->Unit(benchmark::kMillisecond);
 
 // A tighter tolerance for comparison.
-BENCHMARK_CAPTURE(BM_Loop, cvode_rtol1e-12_aT0.01, SolverSpec::Integrator::Cvode, 0.01, false, 1e-12)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Loop, cvode_bdf_aT0.01, SolverSpec::Integrator::Cvode, 0.01, false, 1e-10, SolverSpec::Method::Bdf)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, cvode_rtol1e - 12_aT0.01, SolverSpec::Integrator::Cvode, 0.01, false, 1e-12)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, cvode_bdf_aT0 .01, SolverSpec::Integrator::Cvode, 0.01, false, 1e-10,
+                  SolverSpec::Method::Bdf)
+    ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_MAIN();

@@ -76,9 +76,7 @@ double env_number(const char* name, double dflt, double lo, double hi) {
   return std::clamp(std::atof(v), lo, hi);
 }
 
-std::string temp_log_path() {
-  return "/tmp/hybridsim-bench-lcm-" + std::to_string(getpid()) + ".lcmlog";
-}
+std::string temp_log_path() { return "/tmp/hybridsim-bench-lcm-" + std::to_string(getpid()) + ".lcmlog"; }
 
 // ---- virtual clock: frames per second, LCM off and on ---------------------------------
 
@@ -119,7 +117,8 @@ double timed_virtual_run(const LoopSpec& spec, const std::string& url, LcmStats*
 void BM_VirtualFrames(benchmark::State& state, SolverSpec::Integrator integ, bool with_udpm) {
   const LoopSpec spec = virtual_loop(integ);
   const std::string log = temp_log_path();
-  std::vector<std::pair<std::string, std::string>> modes = {{"off", ""}, {"memq", "memq://"}, {"file", "file://" + log}};
+  std::vector<std::pair<std::string, std::string>> modes = {
+      {"off", ""}, {"memq", "memq://"}, {"file", "file://" + log}};
   if (with_udpm) modes.push_back({"udpm", udpm_url()});
   std::vector<double> secs(modes.size(), 0.0);
   std::int64_t frames = 0, dropped = 0, errors = 0;
@@ -208,9 +207,14 @@ RtFigures realtime_run(const LoopSpec& spec, const std::string& url, RtLcm mode)
   f.frames = t.frames;
   if (std::getenv("HYBRIDSIM_BENCH_RT_VERBOSE")) {
     for (const auto& w : warnings) std::fprintf(stderr, "  warning: %s\n", w.c_str());
-    std::fprintf(stderr, "  %-7s compute p50 %7.3f p99 %8.3f p99.9 %9.3f max %9.1f us, wake p99 %8.1f us, %lld overruns, %lld slips, %lld dropped\n",
-                 mode == RtLcm::Off ? "off" : mode == RtLcm::On ? "on" : "untuned", f.p50, f.p99, f.p999, f.max, f.wake_p99,
-                 static_cast<long long>(f.overruns), static_cast<long long>(f.slips), static_cast<long long>(f.dropped));
+    std::fprintf(stderr,
+                 "  %-7s compute p50 %7.3f p99 %8.3f p99.9 %9.3f max %9.1f us, wake p99 %8.1f us, %lld "
+                 "overruns, %lld slips, %lld dropped\n",
+                 mode == RtLcm::Off  ? "off"
+                 : mode == RtLcm::On ? "on"
+                                     : "untuned",
+                 f.p50, f.p99, f.p999, f.max, f.wake_p99, static_cast<long long>(f.overruns),
+                 static_cast<long long>(f.slips), static_cast<long long>(f.dropped));
   }
   return f;
 }
@@ -294,7 +298,8 @@ void BM_PublishHandOff(benchmark::State& state, bool untuned) {
         timed.timing = &t;
         const auto t0 = std::chrono::steady_clock::now();
         pub->on_frame(timed);
-        ns->push_back(std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count());
+        ns->push_back(
+            std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count());
       }
     } timed;
     timed.pub = &pub;
@@ -309,7 +314,9 @@ void BM_PublishHandOff(benchmark::State& state, bool untuned) {
     dropped += pub.stats().frames_dropped;
   }
   std::sort(ns.begin(), ns.end());
-  auto q = [&](double p) { return ns.empty() ? 0.0 : ns[std::min(ns.size() - 1, static_cast<std::size_t>(p * ns.size()))]; };
+  auto q = [&](double p) {
+    return ns.empty() ? 0.0 : ns[std::min(ns.size() - 1, static_cast<std::size_t>(p * ns.size()))];
+  };
   state.counters["publish_p50_ns"] = q(0.5);
   state.counters["publish_p99_ns"] = q(0.99);
   state.counters["publish_p999_ns"] = q(0.999);
@@ -321,9 +328,10 @@ const int kRegistered = [] {
   using I = SolverSpec::Integrator;
   const bool udpm = !udpm_url().empty();
   if (udpm && !loopback_only()) {
-    std::fprintf(stderr,
-                 "bench_lcm: HYBRIDSIM_BENCH_UDPM_URL is set but this process sees a network interface other than "
-                 "loopback: udpm benchmarks are skipped (run inside /work/shared/tools/netns-run)\n");
+    std::fprintf(
+        stderr,
+        "bench_lcm: HYBRIDSIM_BENCH_UDPM_URL is set but this process sees a network interface other than "
+        "loopback: udpm benchmarks are skipped (run inside /work/shared/tools/netns-run)\n");
   }
   const bool with_udpm = udpm && loopback_only();
   benchmark::RegisterBenchmark("BM_VirtualFrames/cvode", BM_VirtualFrames, I::Cvode, with_udpm)

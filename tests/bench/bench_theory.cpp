@@ -26,7 +26,8 @@ void BM_Analyse(benchmark::State& state) {
   }
   benchmark::DoNotOptimize(sink);
   state.SetLabel(to_string(m));
-  state.counters["evals_per_s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["evals_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Analyse)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 
@@ -42,8 +43,8 @@ SweepOptions grid20(bool measure, unsigned threads) {
   SweepOptions o;
   o.zetas.clear();
   o.aTs.clear();
-  for (int i = 0; i < 20; ++i) o.zetas.push_back(0.05 + 0.045 * i);                  // 0.05 .. 0.905
-  for (int i = 0; i < 20; ++i) o.aTs.push_back(0.005 * std::pow(60.0, i / 19.0));     // 0.005 .. 0.3
+  for (int i = 0; i < 20; ++i) o.zetas.push_back(0.05 + 0.045 * i);                // 0.05 .. 0.905
+  for (int i = 0; i < 20; ++i) o.aTs.push_back(0.005 * std::pow(60.0, i / 19.0));  // 0.005 .. 0.3
   o.measure = measure;
   o.threads = threads;
   return o;
@@ -56,10 +57,16 @@ void BM_Sweep20x20(benchmark::State& state) {
   for (auto _ : state) points += run_sweep(o).size();
   state.SetLabel(std::string(o.measure ? "theory+measured" : "theory only") + ", " +
                  (o.threads ? std::to_string(o.threads) + " thread" : std::string("all cores")));
-  state.counters["points_per_s"] = benchmark::Counter(static_cast<double>(points), benchmark::Counter::kIsRate);
+  state.counters["points_per_s"] =
+      benchmark::Counter(static_cast<double>(points), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_Sweep20x20)->Args({0, 1})->Args({0, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_Sweep20x20)->Args({1, 1})->Args({1, 0})->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1);
+BENCHMARK(BM_Sweep20x20)
+    ->Args({1, 1})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
 
 }  // namespace
 

@@ -10,7 +10,8 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {
-    const auto log = hybridsim::parse_lcm_log(std::string_view(reinterpret_cast<const char*>(data), size), "fuzz.lcmlog");
+    const auto log =
+        hybridsim::parse_lcm_log(std::string_view(reinterpret_cast<const char*>(data), size), "fuzz.lcmlog");
     (void)hybridsim::analyze_lcm_log(log);
   } catch (const hybridsim::InputError&) {
   }

@@ -18,10 +18,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   try {
     double v = 0;
     switch (data[0] % 4) {
-      case 0: v = hybridsim::parse_duration(text, flag); break;
-      case 1: v = hybridsim::parse_duration(text, flag, true); break;
-      case 2: v = hybridsim::parse_frequency(text, flag); break;
-      default: v = hybridsim::parse_number(text, flag); break;
+      case 0:
+        v = hybridsim::parse_duration(text, flag);
+        break;
+      case 1:
+        v = hybridsim::parse_duration(text, flag, true);
+        break;
+      case 2:
+        v = hybridsim::parse_frequency(text, flag);
+        break;
+      default:
+        v = hybridsim::parse_number(text, flag);
+        break;
     }
     if (std::isnan(v) || (std::isinf(v) && data[0] % 4 != 1)) std::abort();
   } catch (const hybridsim::InputError& e) {

@@ -18,7 +18,7 @@ class AnalogModel {
  public:
   explicit AnalogModel(const LoopSpec& spec);
 
-  std::size_t states() const { return n_aug_; }        ///< augmented state count
+  std::size_t states() const { return n_aug_; }  ///< augmented state count
   std::size_t patch_states() const { return n_; }
   std::size_t dacs() const { return m_; }
   std::size_t channels() const { return C0_.rows(); }

@@ -76,8 +76,8 @@ class ExactIntegrator final : public AnalogIntegrator {
   // The moving rows: z[0:R] <- P z with P R x Z. At compile-time sizes the products stay
   // in a local array (registers) until all rows are done; the runtime sizes go through
   // tmp_. The same sums in the same order.
-  [[gnu::always_inline]] static inline void product(const double* P, const double* z, double* out, std::size_t R,
-                                                    std::size_t Z) {
+  [[gnu::always_inline]] static inline void product(const double* P, const double* z, double* out,
+                                                    std::size_t R, std::size_t Z) {
     for (std::size_t r = 0; r < R; ++r) out[r] = dot(P + r * Z, z, Z);
   }
   [[gnu::always_inline]] inline void multiply(const double* P, std::size_t R, std::size_t Z) {
@@ -109,8 +109,8 @@ class ExactIntegrator final : public AnalogIntegrator {
   void advance_any(double t);
 
   std::size_t N_ = 0, m_ = 0, Z_ = 0, R_ = 0;
-  bool updating_ = false;                 // analog or filtered rate updating: feed != raw
-  std::vector<double> phi_;  // exp(M segment_i)'s moving rows, row-major, one after another
+  bool updating_ = false;                     // analog or filtered rate updating: feed != raw
+  std::vector<double> phi_;                   // exp(M segment_i)'s moving rows, row-major, one after another
   std::vector<double> raw_rows_, feed_rows_;  // per channel, Z each
   static constexpr std::size_t kDense = static_cast<std::size_t>(-1);
   std::vector<std::size_t> unit_;  // per channel: j when its raw row is e_j, else kDense

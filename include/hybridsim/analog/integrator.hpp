@@ -42,8 +42,7 @@ class AnalogIntegrator {
   /// channel channels[i]'s variable, feed[i] what its ADC is fed (raw, or raw + h v' with
   /// analog or filtered rate updating). The integrator answers because it alone knows
   /// its full state (the exact one carries the DAC and input generator in it).
-  virtual void read_channels(const std::size_t* channels, std::size_t count, double* raw,
-                             double* feed) = 0;
+  virtual void read_channels(const std::size_t* channels, std::size_t count, double* raw, double* feed) = 0;
   virtual double time() const = 0;
   virtual IntegratorStats stats() const = 0;
 };

@@ -41,7 +41,7 @@ const char* to_string(DampingErrorKind k);
 /// The errors of one loop by the exact theory, in the paper's convention.
 struct LoopErrors {
   bool stable = false;
-  bool has_pair = false;    ///< the principal root is complex (a damped frequency exists)
+  bool has_pair = false;  ///< the principal root is complex (a damped frequency exists)
   double max_abs_root = 0;
   double freq_error = std::numeric_limits<double>::quiet_NaN();     ///< |freq_ratio - 1|
   double damping_error = std::numeric_limits<double>::quiet_NaN();  ///< per the kind
@@ -96,8 +96,8 @@ std::vector<FrameRateAnswer> required_frame_rate(const FrameRateQuery& q);
 
 /// The first aT in [lo, hi] (log-grid scan, then bisection) where max|z| reaches 1, NaN
 /// when none; `unstable_at_lo` is set when the loop is already unstable at lo.
-double stability_limit_aT(double zeta, Mechanism m, double tf_ratio, double lo, double hi, int points_per_decade,
-                          bool* unstable_at_lo = nullptr);
+double stability_limit_aT(double zeta, Mechanism m, double tf_ratio, double lo, double hi,
+                          int points_per_decade, bool* unstable_at_lo = nullptr);
 
 /// {"bound": {max_error, max_error_pct, damping_error, freq_error}, "a_rad_s", "zeta",
 ///  "mechanisms": [{name, found, max_aT, max_frame_s, frames_per_radian, frames_per_cycle,

@@ -15,14 +15,14 @@ namespace hybridsim {
 
 /// The measured dominant mode of a run.
 struct Measurement {
-  bool ok = false;          ///< a mode was identified
-  bool divergent = false;   ///< the response grew without bound: unstable, not fitted
-  bool oscillatory = true;  ///< false: the dominant mode is real
-  std::int64_t diverged_frame = -1;  ///< first frame whose channel feed left the ADC range
-  double sigma = 0, omega = 0;       ///< 1/s, rad/s
-  RootFigures figures;               ///< against the ideal a and zeta
-  double freq_ratio_uncertainty = 0; ///< fit resolution (ModeFit::sigma_uncertainty), relative
-  double zeta_hat_uncertainty = 0;   ///< fit resolution, absolute
+  bool ok = false;                    ///< a mode was identified
+  bool divergent = false;             ///< the response grew without bound: unstable, not fitted
+  bool oscillatory = true;            ///< false: the dominant mode is real
+  std::int64_t diverged_frame = -1;   ///< first frame whose channel feed left the ADC range
+  double sigma = 0, omega = 0;        ///< 1/s, rad/s
+  RootFigures figures;                ///< against the ideal a and zeta
+  double freq_ratio_uncertainty = 0;  ///< fit resolution (ModeFit::sigma_uncertainty), relative
+  double zeta_hat_uncertainty = 0;    ///< fit resolution, absolute
   std::size_t samples_used = 0;
   std::size_t stride = 1;  ///< frames per recorded sample (ResponseRecorder::stride)
   /// Real dominant mode (oscillatory false): the fitted real roots, the split principal
@@ -96,11 +96,13 @@ class ResponseRecorder final : public FrameSink {
 
 /// Measures the dominant mode of `y` (sampled every T) and expresses it against the
 /// ideal a and zeta (TheoryResult::a, ::zeta).
-Measurement measure(const std::vector<double>& y, double T, double a, double zeta, const ModeFitOptions& opt = {});
+Measurement measure(const std::vector<double>& y, double T, double a, double zeta,
+                    const ModeFitOptions& opt = {});
 
 /// measure() on a recorder's samples (at its stride, frame time T); a run the recorder
 /// stopped for divergence is reported divergent whatever the fit of the frames before.
-Measurement measure(const ResponseRecorder& rec, double T, double a, double zeta, const ModeFitOptions& opt = {});
+Measurement measure(const ResponseRecorder& rec, double T, double a, double zeta,
+                    const ModeFitOptions& opt = {});
 
 /// measured.{ok, divergent, oscillatory, diverged_frame, sigma, omega, freq_ratio (null
 /// unless oscillatory), zeta_hat, a_hat_ratio, zeta_std, real_roots [{z, sigma}] (null

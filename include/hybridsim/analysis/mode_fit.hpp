@@ -43,31 +43,31 @@ struct RealRoot {
 
 /// Result of fitting the dominant mode.
 struct ModeFit {
-  bool ok = false;           ///< a pair was identified
-  bool divergent = false;    ///< response grew without bound: reported unstable, not fitted
-  bool oscillatory = true;   ///< false: the dominant mode is real (overdamped), omega = 0
-  long diverged_at = -1;     ///< first sample index exceeding divergence_limit (if divergent)
-  double sigma = 0;          ///< decay rate, 1/s (negative when decaying)
-  double omega = 0;          ///< damped angular frequency, rad/s (>= 0)
+  bool ok = false;          ///< a pair was identified
+  bool divergent = false;   ///< response grew without bound: reported unstable, not fitted
+  bool oscillatory = true;  ///< false: the dominant mode is real (overdamped), omega = 0
+  long diverged_at = -1;    ///< first sample index exceeding divergence_limit (if divergent)
+  double sigma = 0;         ///< decay rate, 1/s (negative when decaying)
+  double omega = 0;         ///< damped angular frequency, rad/s (>= 0)
   /// Fit resolution, 1/s: the spread of refits of this record (bootstrap with its
   /// residual's noise level, disjoint sample groups, model order + 2). Not a calibrated
   /// 1-sigma across noise realisations of a loop that feeds its noise back.
   double sigma_uncertainty = 0;
   double omega_uncertainty = 0;  ///< same for omega, rad/s
-  double residual_rms = 0;   ///< RMS of the fit residual relative to the signal RMS
+  double residual_rms = 0;       ///< RMS of the fit residual relative to the signal RMS
   std::size_t samples_used = 0;
   std::size_t stride = 1;
-  std::size_t order = 0;     ///< model order used (number of fitted modes)
-  long skip = 0;             ///< samples skipped at the start
+  std::size_t order = 0;  ///< model order used (number of fitted modes)
+  long skip = 0;          ///< samples skipped at the start
   /// Real modes of the fit near the selection (a split principal pair: both roots,
   /// slower first) when the dominant mode is real; sigma is then the slower one's.
   std::vector<RealRoot> real_roots;
   /// Another significant mode almost as near the ideal root as the selected one
   /// (distance within kAmbiguity of it): the choice between them is not clear-cut.
   bool ambiguous = false;
-  double alt_sigma = 0;      ///< that other mode's decay rate, 1/s (if ambiguous)
-  double alt_omega = 0;      ///< and its damped frequency, rad/s (0: real)
-  std::string message;       ///< why not ok, in words
+  double alt_sigma = 0;  ///< that other mode's decay rate, 1/s (if ambiguous)
+  double alt_omega = 0;  ///< and its damped frequency, rad/s (0: real)
+  std::string message;   ///< why not ok, in words
 };
 
 /// Two candidate modes count as near-equal when the farther one's z-plane distance to

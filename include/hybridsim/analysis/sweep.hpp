@@ -20,7 +20,8 @@ namespace hybridsim {
 /// "lo:hi:xF" (geometric, factor F > 1, for log axes), "v" or "v1,v2,...". Throws
 /// InputError "FLAG: ..." on a bad range, a step <= 0, a factor <= 1, lo > hi, or more
 /// than max_points values.
-std::vector<double> parse_sweep_values(const std::string& text, const std::string& flag, std::size_t max_points = 100000);
+std::vector<double> parse_sweep_values(const std::string& text, const std::string& flag,
+                                       std::size_t max_points = 100000);
 
 /// What to sweep.
 struct SweepOptions {
@@ -31,7 +32,7 @@ struct SweepOptions {
   double tf_ratio = 0.5;                  ///< T_f = tf_ratio T for the filtered mechanism
   bool measure = true;                    ///< run the emulator at every point
   SolverSpec::Integrator integrator = SolverSpec::Integrator::Exact;
-  unsigned threads = 0;                   ///< 0: std::thread::hardware_concurrency()
+  unsigned threads = 0;  ///< 0: std::thread::hardware_concurrency()
   /// Called (serialised, from worker threads) after each point with (done, total).
   std::function<void(std::size_t, std::size_t)> progress;
 };

@@ -41,9 +41,9 @@ class DigitalComputer {
 
   std::size_t channels() const { return nch_; }
   std::size_t functions() const { return cursors_.size(); }
-  double raw(std::size_t k) const { return raw_[k]; }      ///< the channel's variable
-  double adc(std::size_t k) const { return word_[k]; }     ///< the converted word
-  double updated(std::size_t k) const { return shown_in_[k]; }  ///< the table's input
+  double raw(std::size_t k) const { return raw_[k]; }            ///< the channel's variable
+  double adc(std::size_t k) const { return word_[k]; }           ///< the converted word
+  double updated(std::size_t k) const { return shown_in_[k]; }   ///< the table's input
   double function_value(std::size_t j) const { return fn_[j]; }  ///< before DAC quantization
 
   std::uint64_t adc_saturations() const { return adc_.quantizer().saturations(); }
@@ -86,7 +86,7 @@ class DigitalComputer {
   const double* shown_in_ = nullptr;
   ComputeFn compute_ = nullptr;
   bool digital_update_;
-  bool adc_plain_;  // the ADC neither adds noise nor quantizes
+  bool adc_plain_;           // the ADC neither adds noise nor quantizes
   double digital_gain_ = 0;  // h / T of the backward difference
 };
 

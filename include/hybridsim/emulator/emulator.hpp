@@ -26,11 +26,11 @@ struct TimingReport;  // realtime/timing_stats.hpp: the core only holds it
 /// during the call.
 struct FrameRecord {
   std::int64_t frame = 0;
-  double t = 0;                          ///< n T, the frame's first sample instant
-  const double* state = nullptr;         ///< augmented analog state at t (before quantization)
+  double t = 0;                              ///< n T, the frame's first sample instant
+  const double* state = nullptr;             ///< augmented analog state at t (before quantization)
   const DigitalComputer* digital = nullptr;  ///< raw / adc / updated / function values
-  const double* dac = nullptr;           ///< DAC outputs held after this frame's DAC event
-  const FrameTiming* timing = nullptr;   ///< real-time runs only; null in a virtual run
+  const double* dac = nullptr;               ///< DAC outputs held after this frame's DAC event
+  const FrameTiming* timing = nullptr;       ///< real-time runs only; null in a virtual run
 
   /// false: the frame slipped (digital's updated/function values are the last computed frame's).
   bool computed() const { return !timing || timing->computed; }

@@ -36,14 +36,14 @@ struct RealtimeOptions {
   enum class Overrun { Hold, Stop };
   SampleAt sample_at = SampleAt::Frame;  ///< Wake: latch at the measured wake-up time (sample-hold only)
   Overrun overrun = Overrun::Hold;
-  std::int64_t startup_grace = 0;        ///< first frames whose overruns and slips are not counted
-  int rt_priority = 0;                   ///< > 0: SCHED_FIFO, the digital thread at this priority, the
-                                         ///< analog one below (it preempts the analog on a shared CPU)
-  int cpu = -1;                          ///< >= 0: pin the digital thread to this CPU
-  int analog_cpu = -1;                   ///< >= 0: pin the analog thread to this CPU
-  bool lock_memory = true;               ///< mlockall (skipped with a warning where not permitted)
-  bool min_timer_slack = true;           ///< PR_SET_TIMERSLACK 1 ns on both threads
-  double compute_load_s = 0;             ///< busy work added to every frame's computation
+  std::int64_t startup_grace = 0;  ///< first frames whose overruns and slips are not counted
+  int rt_priority = 0;             ///< > 0: SCHED_FIFO, the digital thread at this priority, the
+                                   ///< analog one below (it preempts the analog on a shared CPU)
+  int cpu = -1;                    ///< >= 0: pin the digital thread to this CPU
+  int analog_cpu = -1;             ///< >= 0: pin the analog thread to this CPU
+  bool lock_memory = true;         ///< mlockall (skipped with a warning where not permitted)
+  bool min_timer_slack = true;     ///< PR_SET_TIMERSLACK 1 ns on both threads
+  double compute_load_s = 0;       ///< busy work added to every frame's computation
   /// Frames to run; < 0: spec.frames(); kForever: until stopped.
   std::int64_t frames = -1;
   static constexpr std::int64_t kForever = std::numeric_limits<std::int64_t>::max();

@@ -27,8 +27,8 @@ struct LatencySummary {
 /// being written (relaxed atomics: a concurrent read may miss the newest sample).
 class LatencyHistogram {
  public:
-  static constexpr int kBins = 1400;       ///< 0.01 us .. ~10^10 us at 2% per bin
-  static constexpr double kFirst = 0.01;   ///< upper edge of bin 0, us
+  static constexpr int kBins = 1400;      ///< 0.01 us .. ~10^10 us at 2% per bin
+  static constexpr double kFirst = 0.01;  ///< upper edge of bin 0, us
   static constexpr double kRatio = 1.02;
 
   LatencyHistogram();
@@ -65,31 +65,31 @@ struct TimingReport {
   std::string sample_at = "frame";  ///< frame | wake
   std::string overrun_policy = "hold";
   double frame_s = 0;
-  std::int64_t startup_grace = 0;       ///< frames not counted at the start
-  std::int64_t frames = 0;              ///< frames run (computed + slipped)
+  std::int64_t startup_grace = 0;  ///< frames not counted at the start
+  std::int64_t frames = 0;         ///< frames run (computed + slipped)
   std::int64_t frames_computed = 0;
-  std::int64_t overruns = 0;            ///< computed frames that missed their DAC deadline (after the grace)
-  std::int64_t slips = 0;               ///< frames never computed (after the grace)
-  std::int64_t dac_holds = 0;           ///< DAC events that kept the old value (after the grace)
+  std::int64_t overruns = 0;   ///< computed frames that missed their DAC deadline (after the grace)
+  std::int64_t slips = 0;      ///< frames never computed (after the grace)
+  std::int64_t dac_holds = 0;  ///< DAC events that kept the old value (after the grace)
   std::int64_t grace_overruns = 0, grace_slips = 0;  ///< the same within the grace
-  double max_overrun_us = 0;            ///< latest result past its deadline
-  LatencySummary wake_latency_us;       ///< wake-up time - t0 - n T
-  LatencySummary compute_us;            ///< wake-up to result in the DAC register
-  LatencySummary sample_to_dac_us;      ///< sample instant to result in the DAC register
-  LatencySummary analog_lag_us;         ///< analog plant behind the wall clock at each DAC event (ahead: < 0,
-                                        ///< exact in min; percentiles of such values read as 0)
+  double max_overrun_us = 0;                         ///< latest result past its deadline
+  LatencySummary wake_latency_us;                    ///< wake-up time - t0 - n T
+  LatencySummary compute_us;                         ///< wake-up to result in the DAC register
+  LatencySummary sample_to_dac_us;                   ///< sample instant to result in the DAC register
+  LatencySummary analog_lag_us;  ///< analog plant behind the wall clock at each DAC event (ahead: < 0,
+                                 ///< exact in min; percentiles of such values read as 0)
   double wall_s = 0;
   bool stopped_by_signal = false;
   bool stopped_by_overrun = false;
   // Real-time hygiene actually obtained.
   std::string policy = "SCHED_OTHER";
   int rt_priority = 0;
-  int cpu = -1;                         ///< the digital thread's CPU (-1: not pinned)
-  int analog_cpu = -1;                  ///< the analog thread's CPU (-1: not pinned)
+  int cpu = -1;         ///< the digital thread's CPU (-1: not pinned)
+  int analog_cpu = -1;  ///< the analog thread's CPU (-1: not pinned)
   bool memory_locked = false;
   bool timer_slack_min = false;
   std::vector<std::string> warnings;
-  std::vector<FrameTimingLog> log;      ///< per frame, only when asked for (RealtimeOptions::keep_log)
+  std::vector<FrameTimingLog> log;  ///< per frame, only when asked for (RealtimeOptions::keep_log)
 };
 
 /// timing.{clock, sample_at, overrun_policy, wake_latency_us, compute_us, sample_to_dac_us,

@@ -19,9 +19,9 @@ struct FrameEvent {
 
 /// The events sharing one offset, in the order they happen (samples just before the DAC).
 struct FrameInstant {
-  double offset = 0;              ///< seconds after nT
+  double offset = 0;  ///< seconds after nT
   std::vector<FrameEvent> events;
-  bool compute_after = false;     ///< the last sample of the frame is here: compute then
+  bool compute_after = false;  ///< the last sample of the frame is here: compute then
 };
 
 /// The per-frame template: instants in increasing offset (the first at offset 0), and

@@ -9,8 +9,8 @@ namespace hybridsim {
 /// The size caps of each kind of input (docs/robustness.md). A recording's events carry
 /// 32-bit lengths that LCM's decoders take as int, so a log may not exceed 2 GiB - 1.
 struct InputCaps {
-  static constexpr std::uint64_t kTable = std::uint64_t{64} << 20;       // 64 MiB
-  static constexpr std::uint64_t kLoopFile = std::uint64_t{16} << 20;    // 16 MiB
+  static constexpr std::uint64_t kTable = std::uint64_t{64} << 20;           // 64 MiB
+  static constexpr std::uint64_t kLoopFile = std::uint64_t{16} << 20;        // 16 MiB
   static constexpr std::uint64_t kRecording = (std::uint64_t{1} << 31) - 1;  // 2 GiB - 1
 };
 

@@ -16,10 +16,12 @@ void load_loop_file(const std::string& path, LoopSpec& spec);
 
 /// The same from the file's text (`path` names it in messages, `base_dir` resolves table
 /// files given by name).
-void loop_from_text(const std::string& text, const std::string& path, const std::string& base_dir, LoopSpec& spec);
+void loop_from_text(const std::string& text, const std::string& path, const std::string& base_dir,
+                    LoopSpec& spec);
 
 /// The same from a parsed document; `origin` names it in messages, `base_dir` resolves
 /// table files given by name.
-void loop_from_json(const nlohmann::json& j, const std::string& origin, const std::string& base_dir, LoopSpec& spec);
+void loop_from_json(const nlohmann::json& j, const std::string& origin, const std::string& base_dir,
+                    LoopSpec& spec);
 
 }  // namespace hybridsim

@@ -23,8 +23,7 @@ struct StateSpec {
 
 /// A user-supplied nonlinear right-hand side for the analog patch:
 /// xdot = g(t, x, u, f), x the patch states, u the DAC outputs, f the input f(t).
-using NonlinearRhs =
-    std::function<void(double t, const double* x, const double* u, double f, double* xdot)>;
+using NonlinearRhs = std::function<void(double t, const double* x, const double* u, double f, double* xdot)>;
 
 /// The analog computer's patch: integrators and summers, as a linear state space
 /// x' = A x + B u + E f(t), where u are the DAC outputs (zero-order hold). When `rhs` is
@@ -87,16 +86,16 @@ struct AdcSpec {
 
 /// The DACs (one per function), zero-order hold.
 struct DacSpec {
-  int bits = 0;         ///< 0: no quantization
-  double range = 100.0; ///< full scale: codes cover [-range, range)
+  int bits = 0;          ///< 0: no quantization
+  double range = 100.0;  ///< full scale: codes cover [-range, range)
 };
 
 /// The forcing f(t) of the loop.
 struct InputSpec {
   enum class Kind { Initial, Step, Impulse, Sine };
   Kind kind = Kind::Initial;
-  double amplitude = 1.0;     ///< step height, impulse area, sine amplitude
-  double freq_rad_s = 0.0;    ///< sine frequency
+  double amplitude = 1.0;   ///< step height, impulse area, sine amplitude
+  double freq_rad_s = 0.0;  ///< sine frequency
 };
 const char* to_string(InputSpec::Kind k);
 
@@ -144,9 +143,7 @@ struct LoopSpec {
 
   double frame() const { return timing.frame_s; }
   /// The effective DAC delay (T when unset).
-  double dac_delay() const {
-    return std::isnan(timing.dac_delay_s) ? timing.frame_s : timing.dac_delay_s;
-  }
+  double dac_delay() const { return std::isnan(timing.dac_delay_s) ? timing.frame_s : timing.dac_delay_s; }
   /// The effective update horizon h (0 when updating is off).
   double horizon() const;
   /// Number of frames run: floor(duration / T), from an integer count.

@@ -16,8 +16,8 @@ inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 /// Fraction of the way through cell i of an axis at input v (outside [0, 1] when
 /// extrapolating linearly). Exactly 0 at bp[i] and exactly 1 at bp[i+1].
-inline double cell_fraction(double v, const double* bp, const double* inv_width, std::size_t i,
-                            bool clamp, double lo, double hi) {
+inline double cell_fraction(double v, const double* bp, const double* inv_width, std::size_t i, bool clamp,
+                            double lo, double hi) {
   if (clamp) v = v < lo ? lo : (v > hi ? hi : v);
   const double t = (v - bp[i]) * inv_width[i];
   return v == bp[i + 1] ? 1.0 : t;
@@ -47,15 +47,24 @@ inline double mlerp(const double* p, const std::size_t* strides, const double* t
 template <class F, class None>
 [[gnu::always_inline]] inline auto with_table_shape(std::size_t inputs, bool clamp, F&& f, None&& none) {
   switch (2 * inputs + (clamp ? 1 : 0)) {
-    case 2: return f.template operator()<1, false>();
-    case 3: return f.template operator()<1, true>();
-    case 4: return f.template operator()<2, false>();
-    case 5: return f.template operator()<2, true>();
-    case 6: return f.template operator()<3, false>();
-    case 7: return f.template operator()<3, true>();
-    case 8: return f.template operator()<4, false>();
-    case 9: return f.template operator()<4, true>();
-    default: return none();
+    case 2:
+      return f.template operator()<1, false>();
+    case 3:
+      return f.template operator()<1, true>();
+    case 4:
+      return f.template operator()<2, false>();
+    case 5:
+      return f.template operator()<2, true>();
+    case 6:
+      return f.template operator()<3, false>();
+    case 7:
+      return f.template operator()<3, true>();
+    case 8:
+      return f.template operator()<4, false>();
+    case 9:
+      return f.template operator()<4, true>();
+    default:
+      return none();
   }
 }
 

@@ -49,14 +49,20 @@ class FrameQueue {
 
   // --- Consumer (one thread).
   /// Frames pushed and not yet popped (a consistent lower bound while the producer runs).
-  std::size_t waiting() const { return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_relaxed); }
+  std::size_t waiting() const {
+    return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_relaxed);
+  }
   /// The k-th waiting frame from the oldest, and its values.
-  const QueuedFrame& frame(std::size_t k) const { return frames_[(tail_.load(std::memory_order_relaxed) + k) % capacity_]; }
+  const QueuedFrame& frame(std::size_t k) const {
+    return frames_[(tail_.load(std::memory_order_relaxed) + k) % capacity_];
+  }
   const double* values(std::size_t k) const {
     return values_.data() + ((tail_.load(std::memory_order_relaxed) + k) % capacity_) * width_;
   }
   /// Frees the k oldest frames for the producer.
-  void pop(std::size_t k) { tail_.store(tail_.load(std::memory_order_relaxed) + k, std::memory_order_release); }
+  void pop(std::size_t k) {
+    tail_.store(tail_.load(std::memory_order_relaxed) + k, std::memory_order_release);
+  }
 
  private:
   std::size_t capacity_ = 0, width_ = 0;

@@ -21,8 +21,8 @@ namespace hybridsim {
 
 /// Something wrong in a log, where it is.
 struct LogProblem {
-  std::uint64_t offset = 0;   ///< byte offset in the file
-  std::int64_t event = -1;    ///< index of the event among those read (-1: between events)
+  std::uint64_t offset = 0;  ///< byte offset in the file
+  std::int64_t event = -1;   ///< index of the event among those read (-1: between events)
   std::string what;
 };
 
@@ -49,17 +49,17 @@ struct LoggedFrames : FrameLayout {
 struct LcmLog {
   std::string path;
   std::uint64_t bytes = 0;
-  std::int64_t events = 0;         ///< whole events read
-  std::int64_t frame_messages = 0; ///< frame_t and frame_batch_t messages decoded
-  std::int64_t other_events = 0;   ///< events on channels other than PREFIX_*
+  std::int64_t events = 0;          ///< whole events read
+  std::int64_t frame_messages = 0;  ///< frame_t and frame_batch_t messages decoded
+  std::int64_t other_events = 0;    ///< events on channels other than PREFIX_*
   std::vector<LogProblem> problems;
   std::optional<run_t> first_run, last_run;  ///< first and last run_t (last: "end" when whole)
-  std::optional<Clock> clock;      ///< the last run_t's clock; nullopt: no run_t, or a clock not known here
+  std::optional<Clock> clock;  ///< the last run_t's clock; nullopt: no run_t, or a clock not known here
   LoggedFrames frames;
   std::vector<SeqGap> gaps;
-  std::int64_t missing = 0;        ///< frames missing by sequence number (sum of gaps)
+  std::int64_t missing = 0;  ///< frames missing by sequence number (sum of gaps)
   std::int64_t duplicates = 0;
-  bool mixed_shapes = false;       ///< frames of different sizes (several runs in one log?)
+  bool mixed_shapes = false;  ///< frames of different sizes (several runs in one log?)
 };
 
 /// Reads `path`. Throws InputError when it cannot be opened, is not a regular file or is
@@ -69,7 +69,8 @@ LcmLog read_lcm_log(const std::string& path, const std::string& channel_prefix =
 
 /// The same from the file's bytes (`path` names it). Every length in the log is bounded
 /// by the bytes present: a damaged event costs no more memory than its own bytes.
-LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std::string& channel_prefix = "HYBRIDSIM");
+LcmLog parse_lcm_log(std::string_view bytes, const std::string& path,
+                     const std::string& channel_prefix = "HYBRIDSIM");
 
 /// The analysis of a log, the run's own numbers beside it.
 struct LogAnalysis {

@@ -31,7 +31,7 @@ class LCM;
 
 namespace hybridsim {
 
-class frame_t;        // the generated LCM types (lcm/*.lcm)
+class frame_t;  // the generated LCM types (lcm/*.lcm)
 class frame_batch_t;
 
 /// CLOCK_REALTIME now, ns since the epoch.
@@ -39,12 +39,12 @@ std::int64_t wall_time_now_ns();
 
 /// How a run publishes.
 struct LcmSettings {
-  std::string url;                  ///< "": LCM's default (LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
+  std::string url;  ///< "": LCM's default (LCM_DEFAULT_URL, else udpm://239.255.76.67:7667?ttl=0)
   std::string channel_prefix = "HYBRIDSIM";  ///< channels PREFIX_FRAME, PREFIX_FRAMES, PREFIX_RUN
-  int publish_every = 1;            ///< publish every N-th frame (frame % N == 0)
-  int batch = 0;                    ///< frames per message; 0: automatic (lcm_auto_batch)
-  std::size_t queue_frames = 16384; ///< capacity of the queue to the publisher thread
-  bool block_when_full = false;     ///< wait for room instead of dropping (virtual runs)
+  int publish_every = 1;                     ///< publish every N-th frame (frame % N == 0)
+  int batch = 0;                             ///< frames per message; 0: automatic (lcm_auto_batch)
+  std::size_t queue_frames = 16384;          ///< capacity of the queue to the publisher thread
+  bool block_when_full = false;              ///< wait for room instead of dropping (virtual runs)
   /// How often the publisher thread wakes to drain the queue, s; 0: automatic (real time:
   /// about 5 messages' worth of frames, 0.5 to 5 ms; virtual: 100 us).
   double publisher_period_s = 0;
@@ -53,13 +53,12 @@ struct LcmSettings {
   /// threads (which keep theirs, or run SCHED_FIFO with --rt-priority); 0: the same as the
   /// loop's. Virtual runs wait for the publisher, so it keeps their priority.
   int publisher_nice = 10;
-  Clock clock = Clock::Virtual;     ///< reported in run_t
+  Clock clock = Clock::Virtual;  ///< reported in run_t
   /// The ideal a and zeta the measurement is expressed against (TheoryResult::a, ::zeta),
   /// carried in run_t so that `hybridsim analyze` measures the same way; NaN: spec.a, spec.zeta.
   double ref_a = std::numeric_limits<double>::quiet_NaN();
   double ref_zeta = std::numeric_limits<double>::quiet_NaN();
 };
-
 
 /// Frames per message for a published rate of `frames_per_s`: 1 up to 1000 messages/s
 /// (which a stock lcm-logger records completely), else enough to stay at or below
@@ -84,8 +83,8 @@ struct LcmStats {
   std::int64_t frames_dropped = 0;    ///< queue full
   std::int64_t messages = 0;          ///< frame messages sent
   std::int64_t run_messages = 0;
-  std::int64_t publish_errors = 0;    ///< messages LCM failed to send
-  std::size_t queue_high_water = 0;   ///< most frames ever waiting
+  std::int64_t publish_errors = 0;   ///< messages LCM failed to send
+  std::size_t queue_high_water = 0;  ///< most frames ever waiting
 };
 
 /// What the "end" run message reports of a run, taken from its typed results.
@@ -123,7 +122,8 @@ class LcmPublisher final : public FrameSink {
   /// Drains the queue, publishes the "end" run message with `summary` (the run's summary
   /// JSON, carried as text) and `outcome`'s figures (none: not completed, figures NaN),
   /// and stops the thread. Returns lcm_json(). Idempotent.
-  nlohmann::json finish(const nlohmann::json& summary, const std::optional<RunOutcome>& outcome = std::nullopt);
+  nlohmann::json finish(const nlohmann::json& summary,
+                        const std::optional<RunOutcome>& outcome = std::nullopt);
 
   /// The summary's "lcm" part: url, channels, publish_every, batch, queue_frames, and the
   /// counters of LcmStats. Both are exact after finish() (before it, publisher-thread

@@ -10,7 +10,7 @@ namespace hybridsim {
 
 /// A prediction in the paper's convention.
 struct PaperFigures {
-  std::string source;  ///< "series 3.3/3.4", "paper's text", ...
+  std::string source;                                            ///< "series 3.3/3.4", "paper's text", ...
   double freq_ratio = std::numeric_limits<double>::quiet_NaN();  ///< NaN: not given
   double zeta_hat = std::numeric_limits<double>::quiet_NaN();
   std::string note;

@@ -51,25 +51,25 @@ inline constexpr double kConditionCheckBand = 1e-4;
 
 /// What the theory predicts for a loop.
 struct TheoryResult {
-  Eigen::MatrixXd transition;      ///< one-frame transition matrix (homogeneous part)
+  Eigen::MatrixXd transition;  ///< one-frame transition matrix (homogeneous part)
   /// The same map in balanced coordinates: transition = S balanced S^-1, S =
   /// diag(scaling), powers of two; its eigenvalues are the ones reported.
   Eigen::MatrixXd balanced_transition;
   Eigen::VectorXd scaling;
   std::vector<std::string> state_names;
-  std::vector<ZRoot> roots;        ///< every nonzero eigenvalue, by decreasing |z|
-  int delay_roots = 0;             ///< eigenvalues at z = 0 (pure delays), not listed
-  double max_abs_root = 0;         ///< stability margin: stable when < 1 - marginal_band
+  std::vector<ZRoot> roots;  ///< every nonzero eigenvalue, by decreasing |z|
+  int delay_roots = 0;       ///< eigenvalues at z = 0 (pure delays), not listed
+  double max_abs_root = 0;   ///< stability margin: stable when < 1 - marginal_band
   /// Estimated error of max_abs_root, kappa eps |Psi~| of the largest roots; NaN when
   /// max|z| is farther than kConditionCheckBand from 1 (not needed for the verdict).
   double max_abs_root_error = std::numeric_limits<double>::quiet_NaN();
   /// max(kMarginalBand, 100 max_abs_root_error): inside it the verdict is "marginal".
   double marginal_band = kMarginalBand;
-  bool marginal = false;           ///< |max|z| - 1| < marginal_band: neither stable nor unstable
-  bool stable = false;             ///< max|z| < 1 and not marginal
+  bool marginal = false;  ///< |max|z| - 1| < marginal_band: neither stable nor unstable
+  bool stable = false;    ///< max|z| < 1 and not marginal
   /// The ideal loop: the patch with the linearised tables and no sampling.
   std::vector<std::complex<double>> ideal_roots;
-  double a = 0, zeta = 0;          ///< of the ideal dominant pair (a = |s|, zeta = -Re s/|s|)
+  double a = 0, zeta = 0;  ///< of the ideal dominant pair (a = |s|, zeta = -Re s/|s|)
   /// The principal root is complex: the ideal pair is (zeta < 1) and the hybrid loop's
   /// pair has not split into real roots.
   bool oscillatory = false;
@@ -82,9 +82,9 @@ struct TheoryResult {
   std::vector<int> real_roots;
   /// Index in roots of the principal root (Im z >= 0); when split, the slower real root.
   int principal = -1;
-  RootFigures figures;             ///< of the principal root (freq_ratio 0 when split)
-  std::vector<int> extraneous;     ///< indices in roots of the other roots
-  std::string message;             ///< e.g. "unstable (max|z| = 1.03)", "zeta >= 1: ..."
+  RootFigures figures;          ///< of the principal root (freq_ratio 0 when split)
+  std::vector<int> extraneous;  ///< indices in roots of the other roots
+  std::string message;          ///< e.g. "unstable (max|z| = 1.03)", "zeta >= 1: ..."
 };
 
 /// Analyses `spec` exactly (matrix exponentials of the patch over the schedule's
