@@ -2,6 +2,7 @@
 // test_lcm_helpers.hpp and /work/shared/tools/netns-run); skipped where one cannot be made.
 // A stock lcm-logger records real-time runs at 1 kHz and 10 kHz, no frame lost, and
 // `hybridsim analyze` on its log reproduces each run's own measurement.
+#include <cstdio>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -83,9 +84,24 @@ bool sanitized() {
   return false;
 }
 
+/// A real-time run recorded by lcm-logger, run again once if the logger missed datagrams:
+/// UDP multicast to a second process on a 2-core VM can drop one when the machine is busy
+/// (seen right after a build), which says nothing of hybridsim. A second miss fails.
+LoggedRun logged_run_retrying_a_lossy_recording(const std::string& args, std::int64_t frames) {
+  LoggedRun r = logged_run(args);
+  if (!r.ns.permitted || r.code != 0) return r;
+  const auto log = hybridsim::read_lcm_log(r.log);
+  if (log.missing == 0 && static_cast<std::int64_t>(log.frames.size()) == frames) return r;
+  std::fprintf(stderr, "lcm-logger missed %lld frames of %lld; running once more\n",
+               static_cast<long long>(frames - static_cast<std::int64_t>(log.frames.size())),
+               static_cast<long long>(frames));
+  return logged_run(args);
+}
+
 TEST(LcmUdpm, LcmLoggerRecordsA1kHzRealTimeRunCompletely) {
   if (!*HYBRIDSIM_LCM_LOGGER) GTEST_SKIP() << "lcm-logger not installed (liblcm-bin)";
-  const auto r = logged_run("--clock realtime --frame 1ms --duration 2s --integrator exact --update");
+  const auto r = logged_run_retrying_a_lossy_recording(
+      "--clock realtime --frame 1ms --duration 2s --integrator exact --update", 2000);
   if (!r.ns.permitted) GTEST_SKIP() << r.ns.why;
   expect_complete_and_reproduced(r, 2000);
 }
