@@ -10,40 +10,18 @@
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/analysis/measurement.hpp"
 #include "hybridsim/theory/theory.hpp"
+#include "mechanism_loops.hpp"
 
 using namespace hybridsim;
 
 namespace {
 
-enum class Mech { None, Analog, Filtered, Digital };
+using mechtest::Mech;
+using mechtest::name;
 
-const char* name(Mech m) {
-  switch (m) {
-    case Mech::None:
-      return "none";
-    case Mech::Analog:
-      return "analog";
-    case Mech::Filtered:
-      return "filtered";
-    case Mech::Digital:
-      return "digital";
-  }
-  return "?";
-}
-
+// At the built-in loop's default a (1 Hz).
 LoopSpec make(double zeta, double aT, Mech mech) {
-  BuiltinLoopParams p;
-  p.zeta = zeta;
-  LoopSpec s = make_builtin_loop(p);
-  s.timing.frame_s = aT / s.a;
-  s.update.enabled = mech != Mech::None;
-  if (mech == Mech::Filtered) {
-    s.update.derivative = Derivative::Filtered;
-    s.update.tf_s = 0.5 * s.timing.frame_s;
-  }
-  if (mech == Mech::Digital) s.update.derivative = Derivative::Digital;
-  s.solver.integrator = SolverSpec::Integrator::Exact;
-  return s;
+  return mechtest::make_loop(hybridsim::BuiltinLoopParams{}.a, zeta, aT, mech);
 }
 
 // Long enough for a clean fit: a few periods, stopping before the response sinks to the
