@@ -206,7 +206,18 @@ std::string fmt(double v) {
 
 }  // namespace
 
-TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
+namespace {
+
+// The frame map, its roots, the stability verdict and the ideal loop: everything but the
+// choice of the principal root (principal, oscillatory, split, real_roots, extraneous,
+// figures), which may need this at other frame times.
+struct FrameAnalysis {
+  TheoryResult R;
+  std::complex<double> s_ideal;  ///< the dominant ideal root (Im >= 0)
+  bool ideal_pair = false;       ///< it is complex
+};
+
+FrameAnalysis analyse_frame(const LoopSpec& spec, const TheoryOptions& opt) {
   validate(spec);
   if (!opt.operating_point.empty() && opt.operating_point.size() != spec.channels.size())
     throw InputError("--op: needs one value per channel (" + std::to_string(spec.channels.size()) + ")");
@@ -371,40 +382,173 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
     R.zeta = spec.zeta;
   }
 
-  // The principal root: nearest e^{s T} of the ideal root, taken with Im z >= 0.
-  const std::complex<double> target = std::exp(s_ideal * T);
-  auto nearest = [&](auto&& admit) {
-    int best_i = -1;
-    double best = 1e300;
-    for (std::size_t i = 0; i < R.roots.size(); ++i) {
-      if (!admit(R.roots[i], static_cast<int>(i))) continue;
-      const double dz = std::abs(R.roots[i].z - target);
-      if (dz < best) best = dz, best_i = static_cast<int>(i);
+  if (R.marginal) {
+    R.message = "marginal (max|z| = " + fmt(R.max_abs_root) + " is within " + fmt(R.marginal_band) +
+                " of 1: stability cannot be decided)";
+  } else if (!R.stable) {
+    R.message = "unstable (max|z| = " + fmt(R.max_abs_root) + ")";
+  } else if (!ideal_pair) {
+    R.message = "zeta >= 1: the ideal loop has no oscillatory pair (overdamped); the dominant root is real";
+  }
+  return {std::move(R), s_ideal, ideal_pair};
+}
+
+// The same loop with every time of the frame scaled by lambda (frame, DAC delay, update
+// horizon, T_f, conversion time): the frame shrinks against the loop's own dynamics.
+LoopSpec scaled_frame(const LoopSpec& spec, double lambda) {
+  LoopSpec s = spec;
+  s.timing.frame_s *= lambda;
+  s.timing.duration_s *= lambda;
+  if (!std::isnan(s.timing.dac_delay_s)) s.timing.dac_delay_s *= lambda;
+  if (!std::isnan(s.update.horizon_s)) s.update.horizon_s *= lambda;
+  s.update.tf_s *= lambda;
+  s.adc.conversion_time_s *= lambda;
+  return s;
+}
+
+// The roots that belong to the ideal dominant root: its pair (two, conjugate at small
+// frames) or, for a real ideal root, that one root. Indices into roots.
+using RootSet = std::vector<int>;
+
+// The best and second-best assignment of `count` distinct roots to the predicted
+// positions, by the sum of distances; the second best as a set of roots differs from the
+// best (so a pair's two members swapping does not count as an alternative).
+struct Match {
+  RootSet best;
+  double cost = 1e300, runner_up = 1e300;
+};
+Match match_roots(const std::vector<ZRoot>& roots, const std::vector<std::complex<double>>& predicted) {
+  Match m;
+  const int n = static_cast<int>(roots.size());
+  auto dist = [&](int i, std::size_t k) { return std::abs(roots[static_cast<std::size_t>(i)].z - predicted[k]); };
+  auto offer = [&](RootSet set, double cost) {
+    RootSet sorted = set, best_sorted = m.best;
+    std::sort(sorted.begin(), sorted.end());
+    std::sort(best_sorted.begin(), best_sorted.end());
+    if (sorted == best_sorted) {
+      m.cost = std::min(m.cost, cost);
+    } else if (cost < m.cost) {
+      m.runner_up = m.cost;
+      m.best = std::move(set);
+      m.cost = cost;
+    } else {
+      m.runner_up = std::min(m.runner_up, cost);
     }
-    return best_i;
   };
-  R.principal = nearest([&](const ZRoot& r, int) { return !ideal_pair || r.z.imag() >= 0; });
-  R.oscillatory =
-      ideal_pair && R.principal >= 0 && R.roots[static_cast<std::size_t>(R.principal)].z.imag() > 0;
-  std::vector<int> principal_set;
-  if (R.principal >= 0) principal_set.push_back(R.principal);
-  if (ideal_pair && R.principal >= 0 && !R.oscillatory) {
-    // The hybrid pair has split into real roots: the other is the next real root nearest
-    // the ideal one. Report both, the slower (largest |z|) as the principal. Past a
-    // second meeting the other has joined an extraneous root in a new complex pair, and
-    // only one real root is left.
-    R.split = true;
-    const int other = nearest([&](const ZRoot& r, int i) { return i != R.principal && r.z.imag() == 0; });
-    if (other >= 0)
-      R.real_roots = {std::min(R.principal, other), std::max(R.principal, other)};  // roots sorted by |z|
-    else
-      R.real_roots = {R.principal};
-    R.principal = R.real_roots[0];
-    principal_set = R.real_roots;
+  if (predicted.size() == 1) {
+    for (int i = 0; i < n; ++i) offer({i}, dist(i, 0));
+  } else {
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j)
+        if (i != j) offer({i, j}, dist(i, 0) + dist(j, 1));
+  }
+  return m;
+}
+
+// The assignment is trusted when the next candidate set is this much farther away.
+constexpr double kUnambiguous = 4.0;
+
+// The principal set at the given frame: the roots nearest e^{s_ideal T} (the pair: the
+// nearest with Im z >= 0 and its conjugate). While the frame is short against the loop
+// that choice is unambiguous; where another root is nearly as near (a filter pole, an
+// extraneous root on its way up), the principal set is followed from a shorter frame
+// instead: each step predicts the tracked roots from their s values at the last two
+// frames, and a step is halved until the match is unambiguous. The principal root is
+// defined by continuity in the frame time, and nearness is only its small-frame limit.
+RootSet principal_set(const LoopSpec& spec, const TheoryOptions& opt, const FrameAnalysis& at_one) {
+  const TheoryResult& R = at_one.R;
+  if (R.roots.empty()) return {};
+  const double T = spec.frame();
+  auto nearest_set = [&](const std::vector<ZRoot>& roots, double frame, double* ratio) {
+    const std::complex<double> target = std::exp(at_one.s_ideal * frame);
+    std::vector<std::complex<double>> predicted{target};
+    if (at_one.ideal_pair) predicted.push_back(std::conj(target));
+    const Match m = match_roots(roots, predicted);
+    *ratio = m.runner_up / std::max(m.cost, 1e-300);
+    return m.best;
+  };
+  double ratio = 0;
+  RootSet set = nearest_set(R.roots, T, &ratio);
+  if (ratio >= kUnambiguous || set.empty()) return set;
+
+  // Shrink the frame until the choice is clear.
+  double lambda = 1.0;
+  FrameAnalysis cur;
+  RootSet tracked;
+  for (int k = 0; k < 60; ++k) {
+    lambda *= 0.5;
+    cur = analyse_frame(scaled_frame(spec, lambda), opt);
+    tracked = nearest_set(cur.R.roots, lambda * T, &ratio);
+    if (ratio >= kUnambiguous) break;
+  }
+  if (tracked.empty()) return set;
+  auto s_of = [](const ZRoot& r) { return std::complex<double>(r.sigma, r.omega); };
+  std::vector<std::complex<double>> s_now, s_prev;
+  for (int i : tracked) s_now.push_back(s_of(cur.R.roots[static_cast<std::size_t>(i)]));
+  double lambda_prev = -1;
+  while (lambda < 1.0) {
+    double step = std::min(1.0, 2 * lambda);
+    for (int tries = 0;; ++tries) {
+      const FrameAnalysis next = analyse_frame(scaled_frame(spec, step), opt);
+      std::vector<std::complex<double>> predicted;
+      for (std::size_t k = 0; k < s_now.size(); ++k) {
+        std::complex<double> s_pred = s_now[k];
+        if (lambda_prev > 0) s_pred += (s_now[k] - s_prev[k]) * ((step - lambda) / (lambda - lambda_prev));
+        predicted.push_back(std::exp(s_pred * (step * T)));
+      }
+      const Match m = match_roots(next.R.roots, predicted);
+      // At a meeting of two roots no step resolves them: past a few halvings the nearest
+      // assignment is taken as it is.
+      if (m.best.empty()) return set;
+      if (m.runner_up >= kUnambiguous * m.cost || tries >= 12) {
+        s_prev = s_now;
+        s_now.clear();
+        for (int i : m.best) s_now.push_back(s_of(next.R.roots[static_cast<std::size_t>(i)]));
+        lambda_prev = lambda;
+        lambda = step;
+        if (lambda >= 1.0) return m.best;  // same roots as R: analyse_frame is deterministic
+        break;
+      }
+      step = lambda + 0.5 * (step - lambda);
+    }
+  }
+  return set;
+}
+
+}  // namespace
+
+TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
+  FrameAnalysis fa = analyse_frame(spec, opt);
+  TheoryResult& R = fa.R;
+  const bool ideal_pair = fa.ideal_pair;
+  RootSet set = principal_set(spec, opt, fa);
+  std::sort(set.begin(), set.end());  // roots are sorted by decreasing |z|
+  auto is_real = [&](int i) { return R.roots[static_cast<std::size_t>(i)].z.imag() == 0; };
+  std::vector<int> in_set;
+  if (!set.empty()) {
+    if (!ideal_pair) {
+      R.principal = set[0];
+      in_set = {set[0]};
+    } else {
+      RootSet reals;
+      for (int i : set)
+        if (is_real(i)) reals.push_back(i);
+      if (reals.empty()) {
+        // Still a complex pair: the member with Im z > 0 (the other is its conjugate).
+        R.principal = R.roots[static_cast<std::size_t>(set[0])].z.imag() > 0 ? set[0] : set[1];
+        R.oscillatory = true;
+      } else {
+        // The pair has split into real roots; past a second meeting one of them has joined
+        // an extraneous root in a new complex pair, and only one real root is left.
+        R.split = true;
+        R.real_roots = reals;
+        R.principal = reals[0];
+      }
+      in_set = R.oscillatory ? RootSet{R.principal} : R.real_roots;
+    }
   }
   for (std::size_t i = 0; i < R.roots.size(); ++i) {
-    if (std::find(principal_set.begin(), principal_set.end(), static_cast<int>(i)) != principal_set.end())
-      continue;
+    if (std::find(in_set.begin(), in_set.end(), static_cast<int>(i)) != in_set.end()) continue;
     // The principal root's conjugate is not extraneous.
     if (R.oscillatory && std::abs(R.roots[i].z - std::conj(R.roots[R.principal].z)) <= 1e-12 * R.roots[i].abs)
       continue;
@@ -414,16 +558,9 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
     const auto& p = R.roots[static_cast<std::size_t>(R.principal)];
     R.figures = figures_of(p.sigma, p.omega, R.a, R.zeta);
   }
-  if (R.marginal) {
-    R.message = "marginal (max|z| = " + fmt(R.max_abs_root) + " is within " + fmt(R.marginal_band) +
-                " of 1: stability cannot be decided)";
-  } else if (!R.stable) {
-    R.message = "unstable (max|z| = " + fmt(R.max_abs_root) + ")";
-  } else if (!ideal_pair) {
-    R.message = "zeta >= 1: the ideal loop has no oscillatory pair (overdamped); the dominant root is real";
-  }
-  return R;
+  return std::move(R);
 }
+
 
 std::vector<double> root_conditions(const TheoryResult& r) {
   std::vector<double> out;
