@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <complex>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -97,9 +98,12 @@ MatL frame_map(const Case& c) {
     G(2, 0) = 1 / Tf, G(2, 2) = -1 / Tf;
     G(3, 1) = 1 / Tf, G(3, 3) = -1 / Tf;
   }
+  std::vector<std::pair<ld, MatL>> expms;  // every basis column advances by the same intervals
   auto advance = [&](VecL& s, ld dt) {
     if (dt <= 0) return;
-    const VecL y = expm(G, dt) * s.head(na + 1);
+    auto it = std::find_if(expms.begin(), expms.end(), [&](const auto& e) { return e.first == dt; });
+    if (it == expms.end()) it = expms.insert(expms.end(), {dt, expm(G, dt)});
+    const VecL y = it->second * s.head(na + 1);
     s.head(na + 1) = y;
   };
   auto word = [&](const VecL& s, int k) -> ld {
@@ -149,48 +153,59 @@ struct Figures {
   std::vector<double> real_z;
 };
 
-// Figures of the principal root among `roots` (dimensionless: a = 1, frame aT).
-Figures figures_from_roots(const std::vector<std::complex<ld>>& roots, double zeta, double aT) {
+// Figures of the principal root (dimensionless: a = 1, frame aT), the root defined by
+// continuity in the frame time: the roots of the map at aT k/N, k = 1..N, are followed
+// from the smallest frame (where the pair is the one nearest e^{s_ideal aT}, unambiguous)
+// by assigning, at each step, the distinct roots nearest the tracked ones' linear
+// extrapolation in z. `roots_at(aT)` gives the map's nonzero roots at a frame.
+using RootsAt = std::function<std::vector<std::complex<ld>>(double)>;
+constexpr int kTrackSteps = 400;
+
+Figures tracked_figures(const RootsAt& roots_at, double zeta, double aT) {
   Figures f;
   const std::complex<ld> s_ideal(-zeta, std::sqrt(1.0L - zeta * zeta));
-  const std::complex<ld> target = std::exp(s_ideal * static_cast<ld>(aT));
-  int best = -1;
-  ld bd = 1e300L;
-  for (std::size_t i = 0; i < roots.size(); ++i) {
-    f.max_abs = std::max(f.max_abs, static_cast<double>(std::abs(roots[i])));
-    if (roots[i].imag() < 0) continue;
-    const ld d = std::abs(roots[i] - target);
-    if (d < bd) bd = d, best = static_cast<int>(i);
+  std::vector<std::complex<ld>> roots = roots_at(aT / kTrackSteps);
+  // The start: the root nearest e^{s_ideal aT/N} with Im >= 0, and its conjugate.
+  const std::complex<ld> t0 = std::exp(s_ideal * static_cast<ld>(aT / kTrackSteps));
+  std::size_t b = 0;
+  for (std::size_t i = 1; i < roots.size(); ++i)
+    if (std::abs(roots[i] - t0) < std::abs(roots[b] - t0)) b = i;
+  std::array<std::complex<ld>, 2> cur = {roots[b], std::conj(roots[b])}, prev = cur;
+  for (int k = 2; k <= kTrackSteps; ++k) {
+    roots = roots_at(aT * k / kTrackSteps);
+    std::array<std::complex<ld>, 2> pred;
+    for (int m = 0; m < 2; ++m) pred[m] = k == 2 ? cur[m] : 2.0L * cur[m] - prev[m];
+    ld best = 1e300L;
+    std::size_t bi = 0, bj = 0;
+    for (std::size_t i = 0; i < roots.size(); ++i)
+      for (std::size_t j = 0; j < roots.size(); ++j) {
+        if (i == j) continue;
+        const ld d = std::abs(roots[i] - pred[0]) + std::abs(roots[j] - pred[1]);
+        if (d < best) best = d, bi = i, bj = j;
+      }
+    prev = cur;
+    cur = {roots[bi], roots[bj]};
   }
-  std::complex<ld> z = roots[static_cast<std::size_t>(best)];
-  if (std::abs(z.imag()) <= 1e-15L * std::abs(z)) {
-    // A split pair: the other real root nearest the ideal one; the slower one counts.
-    int other = -1;
-    ld od = 1e300L;
-    for (std::size_t i = 0; i < roots.size(); ++i) {
-      if (static_cast<int>(i) == best || std::abs(roots[i].imag()) > 1e-15L * std::abs(roots[i])) continue;
-      const ld d = std::abs(roots[i] - target);
-      if (d < od) od = d, other = static_cast<int>(i);
-    }
-    f.split = true;
-    ld z1 = roots[static_cast<std::size_t>(best)].real();
-    if (other < 0) {
-      // The pair's other real root has joined an extraneous root in a new complex pair.
-      f.real_z = {static_cast<double>(z1)};
-    } else {
-      ld z2 = roots[static_cast<std::size_t>(other)].real();
-      if (std::abs(z2) > std::abs(z1)) std::swap(z1, z2);
-      f.real_z = {static_cast<double>(z1), static_cast<double>(z2)};
-    }
-    f.zeta_hat = static_cast<double>(-std::log(std::abs(z1)) / aT);
+  roots = roots_at(aT);
+  for (const auto& r : roots) f.max_abs = std::max(f.max_abs, static_cast<double>(std::abs(r)));
+  auto is_real = [](std::complex<ld> z) { return std::abs(z.imag()) <= 1e-15L * std::abs(z); };
+  if (!is_real(cur[0]) && !is_real(cur[1])) {
+    const std::complex<ld> z = cur[0].imag() > 0 ? cur[0] : cur[1];
+    f.oscillatory = true;
+    const ld sigma = std::log(std::abs(z)) / aT, omega = std::atan2(z.imag(), z.real()) / aT;
+    f.freq_ratio = static_cast<double>(omega / std::sqrt(1.0L - zeta * zeta));
+    f.zeta_hat = static_cast<double>(-sigma);
+    f.a_hat_ratio = static_cast<double>(std::hypot(sigma, omega));
+    f.zeta_std = static_cast<double>(-sigma / std::hypot(sigma, omega));
     return f;
   }
-  f.oscillatory = true;
-  const ld sigma = std::log(std::abs(z)) / aT, omega = std::atan2(z.imag(), z.real()) / aT;
-  f.freq_ratio = static_cast<double>(omega / std::sqrt(1.0L - zeta * zeta));
-  f.zeta_hat = static_cast<double>(-sigma);
-  f.a_hat_ratio = static_cast<double>(std::hypot(sigma, omega));
-  f.zeta_std = static_cast<double>(-sigma / std::hypot(sigma, omega));
+  // A split pair, both real roots slower first; past a second meeting one of them has
+  // joined an extraneous root in a new complex pair and only the real one is left.
+  f.split = true;
+  for (const auto& z : cur)
+    if (is_real(z)) f.real_z.push_back(static_cast<double>(z.real()));
+  std::sort(f.real_z.begin(), f.real_z.end(), [](double x, double y) { return std::abs(x) > std::abs(y); });
+  f.zeta_hat = -std::log(std::abs(f.real_z[0])) / aT;
   return f;
 }
 
@@ -202,8 +217,25 @@ std::vector<std::complex<ld>> nonzero_eigenvalues(const MatL& Psi) {
   return out;
 }
 
+double reference_max_abs(const Case& c) {
+  double m = 0;
+  for (const auto& z : nonzero_eigenvalues(frame_map(c))) m = std::max(m, static_cast<double>(std::abs(z)));
+  return m;
+}
+
 Figures reference(const Case& c) {
-  return figures_from_roots(nonzero_eigenvalues(frame_map(c)), c.zeta, c.aT);
+  return tracked_figures(
+      [c](double aT) {
+        Case at = c;
+        at.aT = aT;
+        return nonzero_eigenvalues(frame_map(at));
+      },
+      c.zeta, c.aT);
+}
+
+std::vector<ld> poly_a1(ld z, ld t) { return {1, -2, 1 + 2 * z * t + t * t / 2, -2 * z * t + t * t / 2}; }
+std::vector<ld> poly_b1(ld z, ld t) {
+  return {1, -2, 1 + 5 * z * t + 2 * t * t, -(8 * z * t + t * t), 3 * z * t};
 }
 
 // Roots of a monic polynomial (highest power first) as eigenvalues of its companion
@@ -226,6 +258,11 @@ std::vector<std::complex<ld>> poly_roots_ld(const std::vector<ld>& p) {
     out.push_back(z);
   }
   return out;
+}
+
+// The figures of a printed characteristic polynomial p(zeta, aT), followed in aT.
+Figures poly_figures(std::vector<ld> (*poly)(ld, ld), double zeta, double aT) {
+  return tracked_figures([&](double t) { return poly_roots_ld(poly(zeta, t)); }, zeta, aT);
 }
 
 Figures figures_of_product(const TheoryResult& t, double zeta) {
@@ -277,12 +314,12 @@ double reference_stability_limit(Case c) {
     hi = lo * 1.25;
     if (hi > 3) return 3;
     c.aT = hi;
-    if (reference(c).max_abs >= 1) break;
+    if (reference_max_abs(c) >= 1) break;
     lo = hi;
   }
   for (int i = 0; i < 50; ++i) {
     c.aT = std::sqrt(lo * hi);
-    (reference(c).max_abs < 1 ? lo : hi) = c.aT;
+    (reference_max_abs(c) < 1 ? lo : hi) = c.aT;
   }
   return lo;
 }
@@ -336,15 +373,12 @@ std::vector<Case> grid() {
 TEST(TheoryScaling, ReferenceMapReproducesA1AndB1) {
   for (double zeta : {0.02, 0.2, 0.7, 0.95})
     for (double aT : {0.01, 0.1, 0.5}) {
-      const ld z = zeta, t = aT;
       Case c;
       c.zeta = zeta, c.aT = aT;
       c.mech = Mechanism::None;
-      const auto a1 = poly_roots_ld({1, -2, 1 + 2 * z * t + t * t / 2, -2 * z * t + t * t / 2});
-      expect_same(reference(c), figures_from_roots(a1, zeta, aT), "A.1 " + c.name());
+      expect_same(reference(c), poly_figures(poly_a1, zeta, aT), "A.1 " + c.name());
       c.mech = Mechanism::Analog;
-      const auto b1 = poly_roots_ld({1, -2, 1 + 5 * z * t + 2 * t * t, -(8 * z * t + t * t), 3 * z * t});
-      expect_same(reference(c), figures_from_roots(b1, zeta, aT), "B.1 " + c.name());
+      expect_same(reference(c), poly_figures(poly_b1, zeta, aT), "B.1 " + c.name());
     }
 }
 
@@ -366,15 +400,12 @@ TEST(TheoryScaling, PaperTimingMatchesClosedPolynomialsAtEveryFrequency) {
   for (double zeta : {0.02, 0.2, 0.5, 0.95})
     for (double aT : {0.001, 0.01, 0.1, 0.3, 0.7})
       for (double a : kA) {
-        const ld z = zeta, t = aT;
         Case c;
         c.zeta = zeta, c.aT = aT, c.mech = Mechanism::None;
-        const auto a1 = poly_roots_ld({1, -2, 1 + 2 * z * t + t * t / 2, -2 * z * t + t * t / 2});
-        expect_same(figures_of_product(analyse(spec_at(c, a)), zeta), figures_from_roots(a1, zeta, aT),
+        expect_same(figures_of_product(analyse(spec_at(c, a)), zeta), poly_figures(poly_a1, zeta, aT),
                     "A.1 " + c.name() + " a " + std::to_string(a));
         c.mech = Mechanism::Analog;
-        const auto b1 = poly_roots_ld({1, -2, 1 + 5 * z * t + 2 * t * t, -(8 * z * t + t * t), 3 * z * t});
-        expect_same(figures_of_product(analyse(spec_at(c, a)), zeta), figures_from_roots(b1, zeta, aT),
+        expect_same(figures_of_product(analyse(spec_at(c, a)), zeta), poly_figures(poly_b1, zeta, aT),
                     "B.1 " + c.name() + " a " + std::to_string(a));
       }
 }

@@ -420,7 +420,9 @@ struct Match {
 Match match_roots(const std::vector<ZRoot>& roots, const std::vector<std::complex<double>>& predicted) {
   Match m;
   const int n = static_cast<int>(roots.size());
-  auto dist = [&](int i, std::size_t k) { return std::abs(roots[static_cast<std::size_t>(i)].z - predicted[k]); };
+  auto dist = [&](int i, std::size_t k) {
+    return std::abs(roots[static_cast<std::size_t>(i)].z - predicted[k]);
+  };
   auto offer = [&](RootSet set, double cost) {
     RootSet sorted = set, best_sorted = m.best;
     std::sort(sorted.begin(), sorted.end());
@@ -482,28 +484,33 @@ RootSet principal_set(const LoopSpec& spec, const TheoryOptions& opt, const Fram
     if (ratio >= kUnambiguous) break;
   }
   if (tracked.empty()) return set;
-  auto s_of = [](const ZRoot& r) { return std::complex<double>(r.sigma, r.omega); };
-  std::vector<std::complex<double>> s_now, s_prev;
-  for (int i : tracked) s_now.push_back(s_of(cur.R.roots[static_cast<std::size_t>(i)]));
-  double lambda_prev = -1;
+  // Climb back to the full frame. The prediction is linear in the frame time, in z (s is
+  // no use there: a root passing through z = 0, as a split pair's faster member does, has
+  // s -> -inf); the first step, with no earlier point, keeps s fixed (z -> z^(step/lambda)).
+  // A step that leaves the match ambiguous is halved; a good one lets the next grow.
+  std::vector<std::complex<double>> z_now, z_prev;
+  for (int i : tracked) z_now.push_back(cur.R.roots[static_cast<std::size_t>(i)].z);
+  double lambda_prev = -1, h = lambda;
   while (lambda < 1.0) {
-    double step = std::min(1.0, 2 * lambda);
+    double step = std::min(1.0, lambda + h);
     for (int tries = 0;; ++tries) {
       const FrameAnalysis next = analyse_frame(scaled_frame(spec, step), opt);
       std::vector<std::complex<double>> predicted;
-      for (std::size_t k = 0; k < s_now.size(); ++k) {
-        std::complex<double> s_pred = s_now[k];
-        if (lambda_prev > 0) s_pred += (s_now[k] - s_prev[k]) * ((step - lambda) / (lambda - lambda_prev));
-        predicted.push_back(std::exp(s_pred * (step * T)));
+      for (std::size_t k = 0; k < z_now.size(); ++k) {
+        if (lambda_prev > 0)
+          predicted.push_back(z_now[k] + (z_now[k] - z_prev[k]) * ((step - lambda) / (lambda - lambda_prev)));
+        else
+          predicted.push_back(std::pow(z_now[k], step / lambda));
       }
       const Match m = match_roots(next.R.roots, predicted);
-      // At a meeting of two roots no step resolves them: past a few halvings the nearest
-      // assignment is taken as it is.
       if (m.best.empty()) return set;
+      // At a meeting of a tracked root with another no step resolves them: past a few
+      // halvings the nearest assignment is taken as it is.
       if (m.runner_up >= kUnambiguous * m.cost || tries >= 12) {
-        s_prev = s_now;
-        s_now.clear();
-        for (int i : m.best) s_now.push_back(s_of(next.R.roots[static_cast<std::size_t>(i)]));
+        z_prev = z_now;
+        z_now.clear();
+        for (int i : m.best) z_now.push_back(next.R.roots[static_cast<std::size_t>(i)].z);
+        h = 2 * (step - lambda);
         lambda_prev = lambda;
         lambda = step;
         if (lambda >= 1.0) return m.best;  // same roots as R: analyse_frame is deterministic
@@ -560,7 +567,6 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
   }
   return std::move(R);
 }
-
 
 std::vector<double> root_conditions(const TheoryResult& r) {
   std::vector<double> out;
