@@ -49,16 +49,10 @@ struct Expected {
 };
 
 Expected expected_of(const TheoryResult& t, double T) {
-  const auto& p = t.roots.at(static_cast<std::size_t>(t.principal));
-  if (p.z.imag() > 0) return {true, t.figures.freq_ratio, t.figures.zeta_hat};
-  const std::complex<double> zi =
-      std::exp(std::complex<double>(-t.zeta * t.a, t.a * std::sqrt(1 - t.zeta * t.zeta)) * T);
-  double zmax = p.z.real(), dbest = INFINITY;
-  for (const auto& r : t.roots) {
-    if (r.z.imag() != 0 || &r == &p || r.z.real() <= 0) continue;
-    const double d = std::abs(r.z - zi);
-    if (d < dbest) dbest = d, zmax = std::max(p.z.real(), r.z.real());
-  }
+  if (t.oscillatory) return {true, t.figures.freq_ratio, t.figures.zeta_hat};
+  // A split pair: the theory lists its real roots slower first (test_theory_scaling
+  // checks that choice against its own continuation of the roots in aT).
+  const double zmax = t.roots.at(static_cast<std::size_t>(t.real_roots.at(0))).z.real();
   return {false, NAN, -std::log(zmax) / (T * t.a)};
 }
 
@@ -70,7 +64,8 @@ void size_run(LoopSpec& s, const TheoryResult& t) {
   s.timing.duration_s = frames * s.frame();
 }
 
-int g_split_cases = 0;  // grid cases whose principal pair split into two real roots
+int g_split_cases = 0;      // grid cases whose principal pair split into two real roots
+int g_ambiguous_cases = 0;  // cases where the fit named the theory's principal as the other candidate
 
 void expect_principal(LoopSpec s, const std::string& what, double tol = 1e-6) {
   const TheoryResult t = analyse(s);
@@ -84,6 +79,24 @@ void expect_principal(LoopSpec s, const std::string& what, double tol = 1e-6) {
   const Measurement m = measure(rec, s.frame(), s.a, s.zeta);
   ASSERT_TRUE(m.ok) << what << ": " << m.message;
   const Expected e = expected_of(t, s.frame());
+  // Where one record cannot tell the principal mode from an extraneous one (a lone real
+  // mode beside a complex one), the fit must say so and name the other: then one of the
+  // two is the theory's principal root.
+  auto matches = [&](double sigma, double omega) {
+    const double a = s.a, zeta_hat = -sigma / a;
+    if (std::abs(zeta_hat - e.zeta_hat) > tol) return false;
+    if (!e.oscillatory) return omega == 0;
+    return omega > 0 && std::abs(omega / (a * std::sqrt(1 - s.zeta * s.zeta)) / e.freq_ratio - 1.0) <= tol;
+  };
+  if (m.ambiguous && !matches(m.sigma, m.oscillatory ? m.omega : 0.0)) {
+    ++g_ambiguous_cases;
+    EXPECT_TRUE(matches(m.alt_sigma, m.alt_omega))
+        << what << ": neither the reported mode (sigma " << m.sigma << ", omega " << m.omega
+        << ") nor the named candidate (sigma " << m.alt_sigma << ", omega " << m.alt_omega
+        << ") is the theory's principal (zeta_hat " << e.zeta_hat << ", freq_ratio " << e.freq_ratio << ")";
+    EXPECT_NE(m.message.find("near-equal candidates"), std::string::npos) << what << ": " << m.message;
+    return;
+  }
   ASSERT_EQ(m.oscillatory, e.oscillatory)
       << what << " zeta_hat measured " << m.figures.zeta_hat << " theory " << e.zeta_hat;
   EXPECT_NEAR(m.figures.zeta_hat, e.zeta_hat, tol) << what << " freq_ratio measured " << m.figures.freq_ratio;
@@ -109,6 +122,7 @@ TEST_P(NearTheLimit, PrincipalModeUpTo99PercentOfTheLimit) {
     }
   }
   RecordProperty("split_cases_so_far", g_split_cases);
+  RecordProperty("ambiguous_cases_so_far", g_ambiguous_cases);
 }
 
 INSTANTIATE_TEST_SUITE_P(Mechanisms, NearTheLimit,
