@@ -280,27 +280,21 @@ Pick select_by_ideal(const Pencil& p, double kT, double dt, cd s_ideal, double e
   std::size_t next = 1;
   if (!pick.complex && s_ideal.imag() > 0) {
     // The ideal loop oscillates, so a real principal is a member of a split pair. When
-    // the nearest mode is a lone real one and a complex mode is there too, one record
-    // cannot tell which is the loop's own: an extraneous real root (the DAC delay's,
-    // rising from z = 0) beside the principal pair, or the slower member of a split pair
-    // beside a complex pair its faster member formed with that extraneous root. The two
-    // configurations look alike (no updating, aT 0.3: zeta 0.8 is the first, 0.85 the
-    // second), and only the root paths in T tell them apart. Extraneous roots start fast
-    // (near z = 0, or at a filter pole e^{-T/T_f}), so the slower of the two is reported
-    // and the other is always named as the near-equal candidate.
+    // the nearest mode is a lone real one and a complex mode is not much farther, one
+    // record cannot tell which is the loop's own: an extraneous real root (the DAC
+    // delay's, rising from z = 0) beside the principal pair, or the slower member of a
+    // split pair beside a complex pair its faster member formed with that extraneous root
+    // (or beside the updating's extraneous pair). The configurations look alike (no
+    // updating, aT 0.3: zeta 0.8 is the first, 0.85 the second, at distance ratios 2.2
+    // and 3.1), and only the roots' paths in T tell them apart (the theory follows them).
+    // So the nearest is reported and the complex one is named as the other candidate.
     int reals = 0;
     for (std::size_t j = 0; j < c.size(); ++j)
       if (p.w[static_cast<std::size_t>(c[j].i)].imag() == 0 && (j == 0 || !same(c[0], c[j]))) ++reals;
     if (reals < 2) {
       for (std::size_t j = 1; j < c.size(); ++j) {
         if (p.w[static_cast<std::size_t>(c[j].i)].imag() == 0) continue;
-        if (c[j].s.real() > c[0].s.real()) {
-          pick.idx = c[j].i;
-          pick.complex = true;
-          pick.alt = c[0].i;
-        } else {
-          pick.alt = c[j].i;
-        }
+        if (c[j].d <= kLoneRealAmbiguity * c[0].d) pick.alt = c[j].i;
         return pick;
       }
     }

@@ -418,32 +418,34 @@ struct Match {
   double cost = 1e300, runner_up = 1e300;
 };
 Match match_roots(const std::vector<ZRoot>& roots, const std::vector<std::complex<double>>& predicted) {
-  Match m;
+  // Allocation-free in the loop: this runs on every analyse() (the fast path).
   const int n = static_cast<int>(roots.size());
   auto dist = [&](int i, std::size_t k) {
     return std::abs(roots[static_cast<std::size_t>(i)].z - predicted[k]);
   };
-  auto offer = [&](RootSet set, double cost) {
-    RootSet sorted = set, best_sorted = m.best;
-    std::sort(sorted.begin(), sorted.end());
-    std::sort(best_sorted.begin(), best_sorted.end());
-    if (sorted == best_sorted) {
-      m.cost = std::min(m.cost, cost);
-    } else if (cost < m.cost) {
-      m.runner_up = m.cost;
-      m.best = std::move(set);
-      m.cost = cost;
+  int bi = -1, bj = -1;  // the best set, as (i, j) in assignment order; j = -1 for one root
+  double cost = 1e300, runner_up = 1e300;
+  auto offer = [&](int i, int j, double c) {
+    const bool same_set = bi >= 0 && ((i == bi && j == bj) || (i == bj && j == bi));
+    if (same_set) {
+      if (c < cost) bi = i, bj = j, cost = c;
+    } else if (c < cost) {
+      runner_up = cost;
+      bi = i, bj = j, cost = c;
     } else {
-      m.runner_up = std::min(m.runner_up, cost);
+      runner_up = std::min(runner_up, c);
     }
   };
   if (predicted.size() == 1) {
-    for (int i = 0; i < n; ++i) offer({i}, dist(i, 0));
+    for (int i = 0; i < n; ++i) offer(i, -1, dist(i, 0));
   } else {
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j)
-        if (i != j) offer({i, j}, dist(i, 0) + dist(j, 1));
+        if (i != j) offer(i, j, dist(i, 0) + dist(j, 1));
   }
+  Match m;
+  m.cost = cost, m.runner_up = runner_up;
+  if (bi >= 0) m.best = bj >= 0 ? RootSet{bi, bj} : RootSet{bi};
   return m;
 }
 
@@ -473,47 +475,66 @@ RootSet principal_set(const LoopSpec& spec, const TheoryOptions& opt, const Fram
   RootSet set = nearest_set(R.roots, T, &ratio);
   if (ratio >= kUnambiguous || set.empty()) return set;
 
-  // Shrink the frame until the choice is clear.
-  double lambda = 1.0;
-  FrameAnalysis cur;
+  // Shrink the frame until the choice is clear, keeping each level's roots for the climb.
+  struct Level {
+    double lambda;
+    std::vector<ZRoot> roots;
+  };
+  std::vector<Level> levels{{1.0, R.roots}};
   RootSet tracked;
   for (int k = 0; k < 60; ++k) {
-    lambda *= 0.5;
-    cur = analyse_frame(scaled_frame(spec, lambda), opt);
-    tracked = nearest_set(cur.R.roots, lambda * T, &ratio);
+    const double lambda = levels.back().lambda * 0.5;
+    levels.push_back({lambda, analyse_frame(scaled_frame(spec, lambda), opt).R.roots});
+    tracked = nearest_set(levels.back().roots, lambda * T, &ratio);
     if (ratio >= kUnambiguous) break;
   }
-  if (tracked.empty()) return set;
-  // Climb back to the full frame. The prediction is linear in the frame time, in z (s is
-  // no use there: a root passing through z = 0, as a split pair's faster member does, has
-  // s -> -inf); the first step, with no earlier point, keeps s fixed (z -> z^(step/lambda)).
-  // A step that leaves the match ambiguous is halved; a good one lets the next grow.
+  if (tracked.empty() || ratio < kUnambiguous) return set;
+  // Climb back to the full frame through the kept levels, halving a step that leaves the
+  // match ambiguous. The prediction is linear in the frame time: in s while the tracked
+  // roots stay clear of z = 0 (a root of fixed s is then predicted exactly), else in z (a
+  // root passing through z = 0, as a split pair's faster member does, has s -> -inf);
+  // the first step, with no earlier point, keeps s fixed (z -> z^(step/lambda)).
+  auto s_of = [&](std::complex<double> z, double lambda) { return std::log(z) / (lambda * T); };
   std::vector<std::complex<double>> z_now, z_prev;
-  for (int i : tracked) z_now.push_back(cur.R.roots[static_cast<std::size_t>(i)].z);
-  double lambda_prev = -1, h = lambda;
+  double lambda = levels.back().lambda;
+  for (int i : tracked) z_now.push_back(levels.back().roots[static_cast<std::size_t>(i)].z);
+  levels.pop_back();
+  double lambda_prev = -1;
   while (lambda < 1.0) {
-    double step = std::min(1.0, lambda + h);
+    double step = levels.back().lambda;
     for (int tries = 0;; ++tries) {
-      const FrameAnalysis next = analyse_frame(scaled_frame(spec, step), opt);
+      const bool kept = step == levels.back().lambda;
+      const std::vector<ZRoot> fresh =
+          kept ? std::vector<ZRoot>{} : analyse_frame(scaled_frame(spec, step), opt).R.roots;
+      const std::vector<ZRoot>& roots = kept ? levels.back().roots : fresh;
+      bool clear_of_zero = lambda_prev > 0;
+      for (std::size_t k = 0; k < z_now.size() && clear_of_zero; ++k)
+        clear_of_zero = std::abs(z_now[k]) > 0.05 && std::abs(z_prev[k]) > 0.05 &&
+                        std::abs(std::arg(z_now[k])) < 2.5 && std::abs(std::arg(z_prev[k])) < 2.5;
       std::vector<std::complex<double>> predicted;
       for (std::size_t k = 0; k < z_now.size(); ++k) {
-        if (lambda_prev > 0)
-          predicted.push_back(z_now[k] + (z_now[k] - z_prev[k]) * ((step - lambda) / (lambda - lambda_prev)));
-        else
+        const double r = (step - lambda) / (lambda - lambda_prev);
+        if (clear_of_zero) {
+          const std::complex<double> s0 = s_of(z_prev[k], lambda_prev), s1 = s_of(z_now[k], lambda);
+          predicted.push_back(std::exp((s1 + (s1 - s0) * r) * (step * T)));
+        } else if (lambda_prev > 0) {
+          predicted.push_back(z_now[k] + (z_now[k] - z_prev[k]) * r);
+        } else {
           predicted.push_back(std::pow(z_now[k], step / lambda));
+        }
       }
-      const Match m = match_roots(next.R.roots, predicted);
+      const Match m = match_roots(roots, predicted);
       if (m.best.empty()) return set;
       // At a meeting of a tracked root with another no step resolves them: past a few
       // halvings the nearest assignment is taken as it is.
       if (m.runner_up >= kUnambiguous * m.cost || tries >= 12) {
         z_prev = z_now;
         z_now.clear();
-        for (int i : m.best) z_now.push_back(next.R.roots[static_cast<std::size_t>(i)].z);
-        h = 2 * (step - lambda);
+        for (int i : m.best) z_now.push_back(roots[static_cast<std::size_t>(i)].z);
         lambda_prev = lambda;
         lambda = step;
-        if (lambda >= 1.0) return m.best;  // same roots as R: analyse_frame is deterministic
+        if (kept) levels.pop_back();
+        if (lambda >= 1.0) return m.best;  // indices into R.roots: the level kept at 1
         break;
       }
       step = lambda + 0.5 * (step - lambda);

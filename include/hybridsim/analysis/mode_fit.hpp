@@ -74,6 +74,13 @@ struct ModeFit {
 /// the ideal root is within this factor of the nearer one's.
 inline constexpr double kAmbiguity = 1.25;
 
+/// The wider factor for a lone real mode nearest the ideal root of an oscillating loop
+/// with a complex mode beside it: whether the real one is a split pair's slower member or
+/// an extraneous root is decided by the roots' paths in T, which one record does not
+/// show (no updating, zeta 0.7-0.8 near the stability limit: the complex mode is the
+/// principal at distance ratios up to ~2.7).
+inline constexpr double kLoneRealAmbiguity = 4.0;
+
 /// Fits the dominant (slowest decaying, oscillatory if any) mode of `y`, uniformly
 /// sampled every `dt` seconds. Works from aT = 0.001 to the stability limit with
 /// extraneous (fast) modes present, to ~1e-9 relative on noise-free linear responses;
