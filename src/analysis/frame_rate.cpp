@@ -7,6 +7,7 @@
 #include "hybridsim/spec/builtin_loop.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/theory/theory.hpp"
+#include "search_grid.hpp"
 
 namespace hybridsim {
 
@@ -21,26 +22,8 @@ std::string fmt(double v) {
   return os.str();
 }
 
-// Bisection on a log scale between lo (pred true) and hi (pred false): the boundary.
-double bisect_log(double lo, double hi, const std::function<bool(double)>& pred) {
-  for (int i = 0; i < 200 && hi / lo - 1 > 1e-13; ++i) {
-    const double mid = std::sqrt(lo * hi);
-    if (pred(mid))
-      lo = mid;
-    else
-      hi = mid;
-  }
-  return std::sqrt(lo * hi);
-}
-
-// The log grid from lo to hi (both included).
-std::vector<double> log_grid(double lo, double hi, int per_decade) {
-  std::vector<double> g;
-  const int n = std::max(1, static_cast<int>(std::ceil(std::log10(hi / lo) * per_decade)));
-  for (int i = 0; i <= n; ++i) g.push_back(lo * std::pow(hi / lo, static_cast<double>(i) / n));
-  g.back() = hi;
-  return g;
-}
+using detail::bisect_log;
+using detail::log_grid;
 
 }  // namespace
 
@@ -88,12 +71,10 @@ std::vector<Mechanism> parse_mechanisms(const std::string& list, const std::stri
   return out;
 }
 
-LoopSpec make_mechanism_loop(double a, double zeta, double aT, Mechanism m, double tf_ratio) {
-  BuiltinLoopParams p;
-  p.a = a;
-  p.zeta = zeta;
-  LoopSpec s = make_builtin_loop(p);
-  s.timing.frame_s = aT / a;
+void apply_mechanism(LoopSpec& s, double T, Mechanism m, double tf_ratio) {
+  s.timing.frame_s = T;
+  s.timing.dac_delay_s = std::numeric_limits<double>::quiet_NaN();
+  s.update = UpdateSpec{};
   s.update.enabled = m != Mechanism::None;
   if (m == Mechanism::Filtered) {
     s.update.derivative = Derivative::Filtered;
@@ -102,6 +83,14 @@ LoopSpec make_mechanism_loop(double a, double zeta, double aT, Mechanism m, doub
   if (m == Mechanism::Digital) s.update.derivative = Derivative::Digital;
   // The run must hold at least one frame; callers that run the loop size it themselves.
   s.timing.duration_s = std::max(s.timing.duration_s, 2 * s.timing.frame_s);
+}
+
+LoopSpec make_mechanism_loop(double a, double zeta, double aT, Mechanism m, double tf_ratio) {
+  BuiltinLoopParams p;
+  p.a = a;
+  p.zeta = zeta;
+  LoopSpec s = make_builtin_loop(p);
+  apply_mechanism(s, aT / a, m, tf_ratio);
   return s;
 }
 

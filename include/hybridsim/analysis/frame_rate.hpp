@@ -27,6 +27,11 @@ std::vector<Mechanism> parse_mechanisms(const std::string& list, const std::stri
 /// none, analog, filtered, digital.
 std::vector<Mechanism> all_mechanisms();
 
+/// Sets `s` to frame T with the mechanism's updating and the paper's timing: the DAC at
+/// the next frame clock, h automatic, T_f = tf_ratio T when filtered; the duration at
+/// least two frames. Every other field (patch, channels, converters) is kept.
+void apply_mechanism(LoopSpec& s, double T, Mechanism m, double tf_ratio = 0.5);
+
 /// The built-in loop (a, zeta) with frame T = aT / a and the mechanism's updating; the
 /// filtered differentiator's lag is T_f = tf_ratio T. Initial condition x(0) = 1.
 LoopSpec make_mechanism_loop(double a, double zeta, double aT, Mechanism m, double tf_ratio = 0.5);
