@@ -11,8 +11,8 @@
 namespace test_loops {
 
 /// A linear table F = ka * first + kb * second on a 3 x 3 grid (exact under interpolation).
-inline nlohmann::json linear_table(const std::string& name, const std::string& first, const std::string& second,
-                                   double ka, double kb, double ra, double rb) {
+inline nlohmann::json linear_table(const std::string& name, const std::string& first,
+                                   const std::string& second, double ka, double kb, double ra, double rb) {
   nlohmann::json values = nlohmann::json::array();
   for (double x : {-ra, 0.0, ra}) {
     nlohmann::json row = nlohmann::json::array();
@@ -28,13 +28,14 @@ inline nlohmann::json linear_table(const std::string& name, const std::string& f
 
 /// The paper's loop x'' = -F(x, x') + f, F = a^2 x + 2 zeta a x' tabulated, as a loop file.
 inline nlohmann::json paper_loop(double a, double zeta) {
-  return {{"name", "paper-loop"},
-          {"states", {{{"name", "x"}, {"initial", 1.0}}, {{"name", "xdot"}, {"initial", 0.0}}}},
-          {"A", {{0, 1}, {0, 0}}},
-          {"input", {{"xdot", 1}}},
-          {"channels", {{{"name", "x"}, {"state", "x"}}, {{"name", "xdot"}, {"state", "xdot"}}}},
-          {"functions",
-           {{{"dac", {{"xdot", -1}}}, {"table", linear_table("F", "x", "xdot", a * a, 2 * zeta * a, 4, 25)}}}}};
+  return {
+      {"name", "paper-loop"},
+      {"states", {{{"name", "x"}, {"initial", 1.0}}, {{"name", "xdot"}, {"initial", 0.0}}}},
+      {"A", {{0, 1}, {0, 0}}},
+      {"input", {{"xdot", 1}}},
+      {"channels", {{{"name", "x"}, {"state", "x"}}, {{"name", "xdot"}, {"state", "xdot"}}}},
+      {"functions",
+       {{{"dac", {{"xdot", -1}}}, {"table", linear_table("F", "x", "xdot", a * a, 2 * zeta * a, 4, 25)}}}}};
 }
 
 /// Two second-order systems (a1, z1) and (a2, z2), their springs and dampers generated
@@ -59,7 +60,8 @@ inline nlohmann::json coupled_loop(const Coupled& c) {
             {{"name", "x2"}, {"state", "x2"}},
             {{"name", "v2"}, {"state", "v2"}}}},
           {"functions",
-           {{{"dac", {{"v1", -1}}}, {"table", linear_table("F1", "x1", "v1", c.a1 * c.a1, 2 * c.z1 * c.a1, 4, 40)}},
+           {{{"dac", {{"v1", -1}}},
+             {"table", linear_table("F1", "x1", "v1", c.a1 * c.a1, 2 * c.z1 * c.a1, 4, 40)}},
             {{"dac", {{"v2", -1}}},
              {"table", linear_table("F2", "x2", "v2", c.a2 * c.a2, 2 * c.z2 * c.a2, 4, 400)}}}}};
 }

@@ -110,7 +110,8 @@ LoopFrameRate required_frame_rate(const LoopSpec& spec, const LoopFrameRateQuery
         ans[j].note = "neutral mode (s = 0): no frequency or damping for the frame to get wrong";
       } else if (relative && m.kind == LoopMode::Kind::Pair && !(std::abs(m.zeta) > 1e-12)) {
         ans[j].applicable = false;
-        ans[j].note = "undamped pair: a relative damping error needs zeta != 0 (use --damping-error absolute)";
+        ans[j].note =
+            "undamped pair: a relative damping error needs zeta != 0 (use --damping-error absolute)";
       } else {
         open[j] = true;
       }
@@ -142,9 +143,8 @@ LoopFrameRate required_frame_rate(const LoopSpec& spec, const LoopFrameRateQuery
     else if (stab_cross == grid.size())
       limit_note = "stable over the whole scan, up to T = " + fmt(grid.back()) + " s";
     else
-      limit = detail::bisect_log(grid[stab_cross - 1], grid[stab_cross], [&](double T) {
-        return scan.stable(tracker.step(pts[stab_cross - 1], T));
-      });
+      limit = detail::bisect_log(grid[stab_cross - 1], grid[stab_cross],
+                                 [&](double T) { return scan.stable(tracker.step(pts[stab_cross - 1], T)); });
 
     for (std::size_t j = 0; j < asked.size(); ++j) {
       LoopModeAnswer& a = ans[j];
@@ -164,9 +164,8 @@ LoopFrameRate required_frame_rate(const LoopSpec& spec, const LoopFrameRateQuery
         at_max = pts.back();
       } else {
         const TrackedPoint& before = pts[cross[j] - 1];
-        a.max_frame_s = detail::bisect_log(before.T, grid[cross[j]], [&](double T) {
-          return scan.within(tracker.step(before, T), k);
-        });
+        a.max_frame_s = detail::bisect_log(before.T, grid[cross[j]],
+                                           [&](double T) { return scan.within(tracker.step(before, T), k); });
         const TrackedPoint past = tracker.step(before, a.max_frame_s * (1 + 1e-9));
         const ModeErrors pe = mode_errors(m, past, k, relative);
         if (!keeps_stability(past, modes))
@@ -208,7 +207,8 @@ nlohmann::json loop_frame_rate_json(const LoopFrameRateQuery& q, const LoopFrame
       {"damping_error", to_string(q.damping)},
       {"damping_error_definition", rel ? "|zeta_hat - zeta| / |zeta|" : "|zeta_hat - zeta|"},
       {"freq_error_definition",
-       "pair: |freq_ratio - 1|, freq_ratio = omega_hat / Im s (damped frequency of the mode's continuous root "
+       "pair: |freq_ratio - 1|, freq_ratio = omega_hat / Im s (damped frequency of the mode's continuous "
+       "root "
        "s); real root: |omega_hat| / |s|"},
       {"zeta_hat_definition", "-sigma_hat / |s| (paper's convention, a = |s|)"},
   };

@@ -83,7 +83,8 @@ std::vector<LoopMode> continuous_modes(const TheoryResult& t) {
     }
     modes.push_back(m);
   }
-  std::stable_sort(modes.begin(), modes.end(), [](const LoopMode& x, const LoopMode& y) { return x.a < y.a; });
+  std::stable_sort(modes.begin(), modes.end(),
+                   [](const LoopMode& x, const LoopMode& y) { return x.a < y.a; });
   for (std::size_t i = 0; i < modes.size(); ++i) modes[i].number = static_cast<int>(i) + 1;
   return modes;
 }
@@ -93,7 +94,8 @@ int dominant_mode(const std::vector<LoopMode>& modes, const TheoryResult& t) {
   // analyse()'s rule on the same roots: the pair decaying slowest, else the slowest real root.
   int best = -1;
   for (const auto& m : modes)
-    if (m.kind == LoopMode::Kind::Pair && (best < 0 || m.s.real() > modes[best - 1].s.real())) best = m.number;
+    if (m.kind == LoopMode::Kind::Pair && (best < 0 || m.s.real() > modes[best - 1].s.real()))
+      best = m.number;
   if (best > 0) return best;
   for (const auto& m : modes)
     if (best < 0 || m.s.real() > modes[best - 1].s.real()) best = m.number;
@@ -127,8 +129,8 @@ struct Candidate {
 
 // Each mode's distance to each admissible root in the s plane, relative to the mode's
 // |s|, from the predicted s (the mode's root at the previous frame, or its continuous root).
-std::vector<Candidate> candidates(const std::vector<LoopMode>& modes, const std::vector<std::complex<double>>& pred,
-                                  const TheoryResult& t) {
+std::vector<Candidate> candidates(const std::vector<LoopMode>& modes,
+                                  const std::vector<std::complex<double>>& pred, const TheoryResult& t) {
   double fastest = 0;
   for (const auto& m : modes) fastest = std::max(fastest, m.a);
   std::vector<Candidate> c;

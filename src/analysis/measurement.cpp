@@ -42,8 +42,12 @@ std::vector<double> divergence_bounds_of(const LoopSpec& spec) {
 }
 }  // namespace
 
-ResponseRecorder::ResponseRecorder(const LoopSpec& spec)
-    : range_(spec.adc.range), bounds_(divergence_bounds_of(spec)) {
+ResponseRecorder::ResponseRecorder(const LoopSpec& spec, std::size_t channel)
+    : range_(spec.adc.range), channel_(channel), bounds_(divergence_bounds_of(spec)) {
+  if (channel >= spec.channels.size())
+    throw InputError("--measure-channel: channel " + std::to_string(channel) + " is out of range: loop " +
+                     spec.name + " has " + std::to_string(spec.channels.size()) + " channels (0.." +
+                     std::to_string(spec.channels.size() - 1) + ")");
   const double qa = spec.adc.bits > 0 ? 2 * spec.adc.range / std::ldexp(1.0, spec.adc.bits) : 0.0;
   const double qd = spec.dac.bits > 0 ? 2 * spec.dac.range / std::ldexp(1.0, spec.dac.bits) : 0.0;
   const double per_sample = std::sqrt(qa * qa / 12 + spec.adc.noise_rms * spec.adc.noise_rms);
@@ -86,7 +90,7 @@ void ResponseRecorder::on_frame(const FrameRecord& r) {
   }
   compact_step();
   if (seen_++ % static_cast<std::int64_t>(stride_) != 0) return;
-  const double v = d.raw(0);
+  const double v = d.raw(channel_);
   if (compact_at_ == 0 && y_.size() == kCapacity) {
     // Full: keep the even samples (moved over the next frames), every other frame from now.
     stride_ *= 2;

@@ -51,6 +51,7 @@ Commands::Commands(CLI::App& app) {
       ->group(out)
       ->type_name(kFile);
   run_->add_flag("--quiet,-q", run_opts_.quiet, "No human-readable summary")->group(out);
+  add_measure_options(*run_, run_opts_);
   add_lcm_options(*run_, run_opts_.lcm);
   std::string run_footer =
       "Examples:\n"
@@ -59,6 +60,7 @@ Commands::Commands(CLI::App& app) {
       "  hybridsim --update --derivative filtered --tf 0.8ms --json -\n"
       "  hybridsim --no-sample-hold --conversion-time 100us --adc-bits 12 --adc-range 10\n"
       "  hybridsim --loop docs/examples/soft-spring.json --integrator exact\n"
+      "  hybridsim run --clock virtual --loop two-modes.json --mode 2 --measure-channel x2\n"
       "Exit codes: 0 ok, 1 the run failed (diverged, solver failure), 2 bad input.\n";
 
   theory_ =

@@ -15,6 +15,9 @@ struct RunOptions {
   Clock clock = Clock::Realtime;
   RealtimeCliOptions rt;
   std::string csv, json;
+  /// What to measure: a channel (name or index; empty: channel 0) and a mode of the
+  /// continuous loop (number; empty: the dominant one).
+  std::string measure_channel, mode;
   bool quiet = false;
   LcmOptions lcm;
 };
@@ -47,6 +50,8 @@ class Commands {
 
 /// `hybridsim run`.
 int run_command(const RunOptions& o);
+/// run's --measure-channel and --mode (run_command.cpp).
+void add_measure_options(CLI::App& run, RunOptions& o);
 /// `hybridsim theory`.
 int theory_command(const TheoryCommandOptions& o);
 

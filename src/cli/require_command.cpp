@@ -43,6 +43,13 @@ CLI::App* add_require_command(CLI::App& app, RequireCommandOptions& o) {
       "The frame rate each updating mechanism needs to keep the frequency and damping errors within a bound");
   add_frequency_options(*r, o.freq, o.a, "Natural frequency of the loop, with unit (default 1Hz)");
   r->add_option("--zeta", o.zeta, "Damping ratio (default 0.2)")->type_name(kNumber);
+  r->add_option(
+       "--loop", o.loop_file,
+       "Loop file (docs/loop-file.md): the answer for each mode of its continuous loop instead of one "
+       "(a, zeta)")
+      ->type_name(kFile);
+  r->add_option("--mode", o.mode, "With --loop: the mode number to answer for, or all (default all)")
+      ->type_name("N|all");
   r->add_option("--max-error", o.max_error, "Bound on both errors: 1% or 0.01 (default 1%)")
       ->type_name("FRACTION");
   add_choice<DampingErrorKind>(
@@ -66,14 +73,18 @@ CLI::App* add_require_command(CLI::App& app, RequireCommandOptions& o) {
       "Examples:\n"
       "  hybridsim require --freq 1Hz --zeta 0.2 --max-error 1%          the paper's headline question\n"
       "  hybridsim require --freq 5Hz --zeta 0.5 --max-error 0.5% --damping-error absolute --json -\n"
+      "  hybridsim require --loop two-modes.json --mode 2 --mechanisms none,analog    one mode of a loop "
+      "file\n"
       "Exit codes: 0 ok, 2 bad input.");
   return r;
 }
 
 int require_command(const RequireCommandOptions& o) {
+  if (!o.loop_file.empty()) return require_loop_command(o);
+  if (!o.mode.empty()) throw InputError("--mode: needs --loop (the built-in loop has one mode)");
   FrameRateQuery q;
   q.a = parse_loop_frequency(o.freq, o.a);
-  q.zeta = parse_number(o.zeta, "--zeta");
+  q.zeta = parse_number(o.zeta.empty() ? "0.2" : o.zeta, "--zeta");
   q.max_error = parse_fraction(o.max_error, "--max-error");
   q.damping = o.damping_error;
   q.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");

@@ -14,11 +14,14 @@
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/telemetry/lcm_publisher.hpp"
+#include "hybridsim/analysis/loop_frame_rate.hpp"
+#include "hybridsim/analysis/loop_modes.hpp"
 #include "hybridsim/analysis/measurement.hpp"
 #include "hybridsim/telemetry/report.hpp"
 #include "hybridsim/theory/theory.hpp"
 #include "analysis_report.hpp"
 #include "progress_sink.hpp"
+#include "value_types.hpp"
 
 namespace hybridsim::cli {
 
@@ -56,7 +59,59 @@ void print_summary(std::FILE* out, const LoopSpec& s, const RunStats& r) {
   if (!r.completed) std::fprintf(out, "  stopped early: %s\n", r.error.c_str());
 }
 
+// --measure-channel: a channel's name, else its index.
+std::size_t measured_channel(const std::string& text, const LoopSpec& s) {
+  if (text.empty()) return 0;
+  for (std::size_t k = 0; k < s.channels.size(); ++k)
+    if (s.channels[k].name == text) return k;
+  std::string names;
+  for (std::size_t k = 0; k < s.channels.size(); ++k)
+    names += (k ? ", " : "") + std::to_string(k) + " " + s.channels[k].name;
+  const bool digits = text.find_first_not_of("0123456789") == std::string::npos;
+  if (!digits || text.size() > 9)
+    throw InputError("--measure-channel: '" + text + "' is not a channel of loop " + s.name +
+                     " (its channels: " + names + ")");
+  const std::size_t k = std::stoul(text);
+  if (k >= s.channels.size())
+    throw InputError("--measure-channel: " + text + " is out of range: loop " + s.name + " has " +
+                     std::to_string(s.channels.size()) + " channels (" + names + ")");
+  return k;
+}
+
+// The mode --mode names, its hybrid root continued from the continuous loop up to the run's
+// frame, and the theory re-expressed for it (the figures against that mode's root).
+struct ChosenMode {
+  LoopMode mode;
+  TheoryResult theory;
+};
+std::optional<ChosenMode> chosen_mode(const std::string& text, const LoopSpec& spec, const TheoryResult& t) {
+  if (text.empty()) return std::nullopt;
+  const std::vector<LoopMode> modes = continuous_modes(t);
+  if (text == "all")
+    throw InputError("--mode: run measures one mode: give its number (1.." + std::to_string(modes.size()) +
+                     ")");
+  const std::vector<int> k = parse_mode_choice(text, modes.size(), "--mode");
+  const LoopMode& m = modes[static_cast<std::size_t>(k.at(0) - 1)];
+  if (m.kind == LoopMode::Kind::Neutral)
+    throw InputError("--mode: " + m.name() + " has no frequency or damping to measure");
+  const TrackedPoint p = track_modes(spec, modes);
+  return ChosenMode{m, focus_on_mode(t, m, p.root[static_cast<std::size_t>(k[0] - 1)])};
+}
+
 }  // namespace
+
+void add_measure_options(CLI::App& run, RunOptions& o) {
+  const char* g = "Measurement";
+  run.add_option("--measure-channel", o.measure_channel,
+                 "Channel whose samples are fitted: its name or index (default 0)")
+      ->group(g)
+      ->type_name("NAME|INDEX");
+  run.add_option("--mode", o.mode,
+                 "Mode of the continuous loop to measure and compare, by number (theory --loop lists "
+                 "them; default the dominant one)")
+      ->group(g)
+      ->type_name("N");
+}
 
 int run_command(const RunOptions& o) {
   LoopOptions loop = o.loop;
@@ -69,9 +124,13 @@ int run_command(const RunOptions& o) {
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");
   Emulator em(make_spec(loop));
-  const TheoryResult theory = analyse(em.spec());
+  const TheoryResult full_theory = analyse(em.spec());
+  const std::size_t channel = measured_channel(o.measure_channel, em.spec());
+  const std::optional<ChosenMode> chosen = chosen_mode(o.mode, em.spec(), full_theory);
+  // With --mode every figure (measured and theory) is against that mode's continuous root.
+  const TheoryResult& theory = chosen ? chosen->theory : full_theory;
   TeeSink sinks;
-  ResponseRecorder response(em.spec());
+  ResponseRecorder response(em.spec(), channel);
   std::unique_ptr<CsvFrameWriter> csv;
   if (!o.csv.empty()) sinks.add((csv = std::make_unique<CsvFrameWriter>(o.csv, em)).get());
   std::unique_ptr<LcmPublisher> lcm;  // LCM telemetry (lcm_options.hpp decides when)
@@ -97,7 +156,9 @@ int run_command(const RunOptions& o) {
   const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt, o.quiet, forever);
   if (progress) progress->finish();
   if (csv) csv->close();
-  Measurement measured = measure(response, em.spec().frame(), theory.a, theory.zeta);
+  ModeFitOptions fit;
+  if (chosen) fit.s_ideal = chosen->mode.s;  // the fit picks the fitted mode nearest it
+  Measurement measured = measure(response, em.spec().frame(), theory.a, theory.zeta, fit);
   if (measured.diverged_frame < 0 && (measured.divergent || !r.completed))
     measured.diverged_frame = response.left_adc_range_at();
   if (!r.completed) measured.divergent = true;
@@ -122,6 +183,12 @@ int run_command(const RunOptions& o) {
   auto summary = summary_json(em.spec(), r);
   if (!diverged.empty()) summary["run"]["error"] = diverged;
   summary["measured"] = measured_json(measured);
+  summary["measured"]["channel"] = {{"index", channel}, {"name", em.spec().channels[channel].name}};
+  summary["measured"]["mode"] =
+      chosen ? nlohmann::json{{"number", chosen->mode.number},
+                              {"name", chosen->mode.name()},
+                              {"s", {{"re", chosen->mode.s.real()}, {"im", chosen->mode.s.imag()}}}}
+             : nlohmann::json("dominant");
   if (measured.ok && !measured.oscillatory && measured.real_roots.size() == 1 && theory.split &&
       theory.real_roots.size() == 2)
     summary["measured"]["note"] = "second real root not resolved by the fit (the theory has two)";
@@ -137,6 +204,10 @@ int run_command(const RunOptions& o) {
     std::FILE* out = o.json == "-" || o.csv == "-" ? stderr : stdout;
     print_summary(out, em.spec(), r);
     if (r.timing) std::fputs(timing_text(*r.timing).c_str(), out);
+    if (chosen || channel != 0)
+      std::fprintf(out, "  measured from channel %zu (%s), %s\n", channel,
+                   em.spec().channels[channel].name.c_str(),
+                   chosen ? chosen->mode.name().c_str() : "the dominant mode");
     print_analysis(out, em.spec(), theory, &measured);
     print_lcm_summary(out, summary["lcm"]);
   }

@@ -191,6 +191,19 @@ CLI::App* add_sweep_command(CLI::App& app, SweepCommandOptions& o) {
   s->add_option("--aT", o.aT, "Dimensionless frame times aT, same forms, e.g. 0.001:0.3:x1.2 (default 0.1)")
       ->group(sw)
       ->type_name("VALUES");
+  s->add_option(
+       "--loop", o.loop_file,
+       "Loop file (docs/loop-file.md): each mode's errors over --frame instead of the built-in loop's "
+       "over --zeta and --aT (theory only)")
+      ->group(sw)
+      ->type_name(kFile);
+  s->add_option("--frame", o.frame,
+                "With --loop: frame times, same forms with a unit, e.g. 1ms:20ms:x1.5 or 2ms,5ms")
+      ->group(sw)
+      ->type_name("VALUES");
+  s->add_option("--mode", o.mode, "With --loop: the mode number to sweep, or all (default all)")
+      ->group(sw)
+      ->type_name("N|all");
   s->add_option("--mechanisms", o.mechanisms,
                 "Comma list of none, analog, filtered, digital, or all (default all)")
       ->group(sw)
@@ -228,14 +241,18 @@ CLI::App* add_sweep_command(CLI::App& app, SweepCommandOptions& o) {
       "  hybridsim sweep --zeta 0.2 --aT 0.001:0.3:x1.25 --plot err-vs-rate.svg  errors against frames per "
       "radian\n"
       "  hybridsim sweep --zeta 0.1,0.2,0.5 --aT 0.01,0.1 --no-measure --csv grid.csv\n"
+      "  hybridsim sweep --loop two-modes.json --frame 1ms:20ms:x2 --mechanisms none,analog   per mode\n"
       "Exit codes: 0 ok, 1 the plot could not be made, 2 bad input.");
   return s;
 }
 
 int sweep_command(const SweepCommandOptions& o) {
+  if (!o.loop_file.empty()) return sweep_loop_command(o);
+  if (!o.frame.empty()) throw InputError("--frame: needs --loop (the built-in loop sweeps --aT)");
+  if (!o.mode.empty()) throw InputError("--mode: needs --loop (the built-in loop has one mode)");
   SweepOptions so;
-  so.zetas = parse_sweep_values(o.zeta, "--zeta");
-  so.aTs = parse_sweep_values(o.aT, "--aT");
+  so.zetas = parse_sweep_values(o.zeta.empty() ? "0.05:0.95:0.05" : o.zeta, "--zeta");
+  so.aTs = parse_sweep_values(o.aT.empty() ? "0.1" : o.aT, "--aT");
   so.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
   so.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
   so.a = parse_loop_frequency(o.freq, o.a);

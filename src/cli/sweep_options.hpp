@@ -1,6 +1,8 @@
 #pragma once
 // `hybridsim sweep` and `hybridsim require`: their flags and entry points.
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -11,7 +13,8 @@ namespace hybridsim::cli {
 
 /// Flags of `hybridsim sweep` (strings where hybridsim parses them, so errors name the flag).
 struct SweepCommandOptions {
-  std::string zeta = "0.05:0.95:0.05", aT = "0.1";
+  std::string zeta, aT;                ///< defaults 0.05:0.95:0.05 and 0.1 (built-in loop only)
+  std::string loop_file, frame, mode;  ///< --loop: frame times and modes instead of zeta and aT
   std::string mechanisms = "all", tf_ratio = "0.5";
   std::string freq, a;
   SolverSpec::Integrator integrator = SolverSpec::Integrator::Exact;
@@ -23,7 +26,8 @@ struct SweepCommandOptions {
 
 /// Flags of `hybridsim require`.
 struct RequireCommandOptions {
-  std::string freq, a, zeta = "0.2";
+  std::string freq, a, zeta;    ///< zeta default 0.2 (built-in loop only)
+  std::string loop_file, mode;  ///< --loop FILE and --mode N|all
   std::string max_error = "1%";
   DampingErrorKind damping_error = DampingErrorKind::Relative;
   std::string mechanisms = "all", tf_ratio = "0.5";
@@ -34,8 +38,18 @@ struct RequireCommandOptions {
 CLI::App* add_sweep_command(CLI::App& app, SweepCommandOptions& o);
 int sweep_command(const SweepCommandOptions& o);
 
+/// `sweep --loop`: each mode's errors over the frames (sweep_loop.cpp).
+int sweep_loop_command(const SweepCommandOptions& o);
+
 CLI::App* add_require_command(CLI::App& app, RequireCommandOptions& o);
 int require_command(const RequireCommandOptions& o);
+
+/// Refuses the built-in loop's flags next to --loop: a loop file has no single a or zeta
+/// (`given`: flag name and its value, empty when not given).
+void refuse_with_loop(const std::vector<std::pair<std::string, std::string>>& given, const std::string& what);
+
+/// `require --loop`: the per-mode answer, printed and/or written as JSON.
+int require_loop_command(const RequireCommandOptions& o);
 
 /// "1%" -> 0.01, "0.01" -> 0.01; throws InputError "FLAG: ..." unless 0 < value < 1.
 double parse_fraction(const std::string& text, const std::string& flag);

@@ -106,6 +106,7 @@ TheoryResult focus_on_mode(const TheoryResult& t, const LoopMode& mode, int root
 
 /// Continues the modes of `spec` (its own frame, updating and timing) from a tiny frame
 /// up to spec.frame(): the returned point is at spec.frame().
-TrackedPoint track_modes(const LoopSpec& spec, const std::vector<LoopMode>& modes, const TheoryOptions& opt = {});
+TrackedPoint track_modes(const LoopSpec& spec, const std::vector<LoopMode>& modes,
+                         const TheoryOptions& opt = {});
 
 }  // namespace hybridsim

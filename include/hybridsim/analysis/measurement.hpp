@@ -39,9 +39,9 @@ struct Measurement {
   std::string message;
 };
 
-/// Records the measured signal of every frame: channel 0's variable at its sample
-/// instant (x for the built-in loop), and the first frame any channel's ADC feed left
-/// the ADC range.
+/// Records the measured signal of every frame: one channel's variable at its sample
+/// instant (channel 0 by default: x for the built-in loop), and the first frame any
+/// channel's ADC feed left the ADC range.
 ///
 /// Memory is bounded: at most kCapacity samples, reserved up front. When the buffer is
 /// full it keeps every other sample and records every other frame from then on, so the
@@ -61,12 +61,15 @@ class ResponseRecorder final : public FrameSink {
   static constexpr double kDivergenceFactor = 1e3;
   static constexpr std::size_t kCompactPerFrame = 64;
 
-  explicit ResponseRecorder(const LoopSpec& spec);
+  /// `channel`: the index in spec.channels of the measured one; throws InputError
+  /// ("--measure-channel: ...") when out of range.
+  explicit ResponseRecorder(const LoopSpec& spec, std::size_t channel = 0);
   void on_frame(const FrameRecord& r) override;
-  /// Channel 0's samples, one every stride() frames from frame 0 (call after the run:
+  /// The measured channel's samples, one every stride() frames from frame 0 (call after the run:
   /// it completes a thinning still under way).
   const std::vector<double>& samples() const;
   std::size_t stride() const { return stride_; }
+  std::size_t channel() const { return channel_; }
   std::int64_t left_adc_range_at() const { return left_range_; }
   /// The frame that crossed divergence_bound() (the run stopped there), or -1.
   std::int64_t diverged_at() const { return diverged_; }
@@ -79,6 +82,7 @@ class ResponseRecorder final : public FrameSink {
 
  private:
   double range_;
+  std::size_t channel_ = 0;
   std::vector<double> bounds_;
   double nonlinear_rel_ = 0;
   std::string nonlinear_note_;
