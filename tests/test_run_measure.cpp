@@ -32,7 +32,8 @@ std::vector<std::complex<double>> roots_of(const test_loops::Coupled& c) {
 }
 
 nlohmann::json run_json(const std::string& args) {
-  const CliResult r = run_cli("run --clock virtual --no-lcm --integrator exact --duration 3s -q --json - " + args);
+  const CliResult r =
+      run_cli("run --clock virtual --no-lcm --integrator exact --duration 3s -q --json - " + args);
   EXPECT_EQ(r.code, 0) << args << "\n" << r.err;
   return r.code == 0 ? nlohmann::json::parse(r.out) : nlohmann::json();
 }
@@ -49,8 +50,9 @@ TEST(RunMeasure, EachModeFromAChannelThatCarriesIt) {
     int mode;
     std::size_t channel;
   };
-  for (const Case& k : {Case{"--mode 1 --measure-channel x1", 1, 0}, Case{"--mode 2 --measure-channel 2", 2, 2},
-                        Case{"--mode 2 --measure-channel v2", 2, 3}}) {
+  for (const Case& k :
+       {Case{"--mode 1 --measure-channel x1", 1, 0}, Case{"--mode 2 --measure-channel 2", 2, 2},
+        Case{"--mode 2 --measure-channel v2", 2, 3}}) {
     SCOPED_TRACE(k.args);
     const auto j = run_json("--loop " + f + " --frame 1ms " + k.args);
     if (j.is_null()) continue;
@@ -79,10 +81,11 @@ TEST(RunMeasure, BadChannelOrMode) {
   struct Bad {
     std::string args, says;
   };
-  for (const Bad& b : {Bad{"--measure-channel nope", "--measure-channel: 'nope' is not a channel"},
-                       Bad{"--measure-channel 4", "--measure-channel: 4 is out of range"},
-                       Bad{"--mode 3", "--mode: 3 is out of range"}, Bad{"--mode all", "--mode: run measures one"},
-                       Bad{"--mode x", "--mode: 'x' is not a mode number"}}) {
+  for (const Bad& b :
+       {Bad{"--measure-channel nope", "--measure-channel: 'nope' is not a channel"},
+        Bad{"--measure-channel 4", "--measure-channel: 4 is out of range"},
+        Bad{"--mode 3", "--mode: 3 is out of range"}, Bad{"--mode all", "--mode: run measures one"},
+        Bad{"--mode x", "--mode: 'x' is not a mode number"}}) {
     const CliResult r = run_cli(base + " " + b.args);
     EXPECT_EQ(r.code, 2) << b.args;
     EXPECT_NE(r.err.find(b.says), std::string::npos) << r.err;

@@ -60,7 +60,8 @@ std::vector<LoopSweepPoint> run_loop_sweep(const LoopSpec& spec, const std::vect
                                            const LoopSweepOptions& o) {
   if (o.frames_s.empty()) throw InputError("--frame: no frame time to sweep");
   for (double T : o.frames_s)
-    if (!(T > 0) || !std::isfinite(T)) throw InputError("--frame: frame times must be positive, got " + fmt(T));
+    if (!(T > 0) || !std::isfinite(T))
+      throw InputError("--frame: frame times must be positive, got " + fmt(T));
   std::vector<double> frames = o.frames_s;
   std::sort(frames.begin(), frames.end());
   if (std::adjacent_find(frames.begin(), frames.end()) != frames.end())
@@ -127,8 +128,9 @@ nlohmann::json loop_sweep_json(const std::string& loop, const std::vector<LoopMo
   std::sort(frames.begin(), frames.end());
   j["sweep"] = {{"frames_s", frames}, {"mechanisms", mechs}, {"tf_ratio", o.tf_ratio}, {"measured", false}};
   j["conventions"] = {
-      {"freq_err_pct", "100 (omega_hat / Im s - 1): damped frequency of the mode's hybrid root against its "
-                       "continuous root s"},
+      {"freq_err_pct",
+       "100 (omega_hat / Im s - 1): damped frequency of the mode's hybrid root against its "
+       "continuous root s"},
       {"zeta_err", "zeta_hat - zeta, zeta_hat = -sigma_hat / |s|, zeta = -Re s / |s|"},
       {"aT", "|s| T of the mode"},
       {"tracking", "each mode's hybrid root followed by continuation in T from a tiny frame"},
@@ -151,7 +153,9 @@ nlohmann::json loop_sweep_json(const std::string& loop, const std::vector<LoopMo
                   {"mode", p.mode},
                   {"aT", num(p.aT)},
                   {"stable", p.stable},
-                  {"stability", p.marginal ? "marginal" : p.stable ? "stable" : "unstable"},
+                  {"stability", p.marginal ? "marginal"
+                                : p.stable ? "stable"
+                                           : "unstable"},
                   {"max_abs_root", num(p.max_abs_root)},
                   {"root", root},
                   {"freq_ratio", num(p.freq_ratio)},

@@ -24,7 +24,8 @@ std::string num(double v, const char* f) {
 
 }  // namespace
 
-void refuse_with_loop(const std::vector<std::pair<std::string, std::string>>& given, const std::string& what) {
+void refuse_with_loop(const std::vector<std::pair<std::string, std::string>>& given,
+                      const std::string& what) {
   for (const auto& [flag, value] : given)
     if (!value.empty())
       throw InputError(flag + ": not with --loop: a loop file has no single a or zeta; " + what +

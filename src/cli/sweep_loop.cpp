@@ -51,7 +51,8 @@ std::string cell(double v, const char* f) {
 int sweep_loop_command(const SweepCommandOptions& o) {
   refuse_with_loop({{"--freq", o.freq}, {"--a", o.a}, {"--zeta", o.zeta}, {"--aT", o.aT}},
                    "sweep --loop gives the errors over --frame");
-  if (o.frame.empty()) throw InputError("--frame: sweep --loop needs the frame times, e.g. --frame 1ms:20ms:x2");
+  if (o.frame.empty())
+    throw InputError("--frame: sweep --loop needs the frame times, e.g. --frame 1ms:20ms:x2");
   if (!o.plot.empty())
     throw InputError("--plot: not with --loop (tools/plot-sweep draws the built-in sweep); write --csv");
   if (o.csv == "-" && o.json == "-")
@@ -91,8 +92,8 @@ int sweep_loop_command(const SweepCommandOptions& o) {
   std::fprintf(out,
                "  freq err %% = 100 (omega^/Im s - 1); zeta err = -sigma^/|s| - zeta (each mode against its "
                "continuous root s)\n");
-  std::fprintf(out, "  %10s %-9s %4s %9s %8s %-8s %11s %11s\n", "frame", "mechanism", "mode", "|s|T", "max|z|",
-               "", "freq err %", "zeta err");
+  std::fprintf(out, "  %10s %-9s %4s %9s %8s %-8s %11s %11s\n", "frame", "mechanism", "mode", "|s|T",
+               "max|z|", "", "freq err %", "zeta err");
   for (const auto& p : pts)
     std::fprintf(out, "  %10s %-9s %4d %9.4g %8.5f %-8s %11s %11s\n",
                  (cell(p.frame_s * 1e3, "%.4g") + " ms").c_str(), to_string(p.mechanism), p.mode, p.aT,

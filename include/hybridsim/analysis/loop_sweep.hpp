@@ -35,8 +35,8 @@ struct LoopSweepPoint {
   bool stable = false;
   bool marginal = false;
   double max_abs_root = nan;
-  bool has_root = false;     ///< continuation found a root for the mode
-  bool oscillatory = false;  ///< the mode's hybrid root is complex
+  bool has_root = false;            ///< continuation found a root for the mode
+  bool oscillatory = false;         ///< the mode's hybrid root is complex
   double sigma = nan, omega = nan;  ///< of the mode's hybrid root, 1/s, rad/s
   double freq_ratio = nan, zeta_hat = nan;
   double freq_err_pct = nan, zeta_err = nan;
