@@ -36,7 +36,8 @@ TEST(LoopSweep, UncoupledModesMatchTheBuiltinSweepAtTheirOwnAT) {
   so.measure = false;
   double last_T = 0;
   for (const auto& p : pts) {
-    SCOPED_TRACE(std::to_string(p.frame_s) + " " + to_string(p.mechanism) + " mode " + std::to_string(p.mode));
+    SCOPED_TRACE(std::to_string(p.frame_s) + " " + to_string(p.mechanism) + " mode " +
+                 std::to_string(p.mode));
     EXPECT_GE(p.frame_s, last_T);  // increasing frames
     last_T = p.frame_s;
     const double a = p.mode == 1 ? c.a1 : c.a2, zeta = p.mode == 1 ? c.z1 : c.z2;
@@ -53,7 +54,8 @@ TEST(LoopSweep, BadInput) {
   LoopSpec spec = make_builtin_loop({});
   load_loop_file(test_loops::write(test_loops::paper_loop(2 * M_PI, 0.2), "sweep-paper.json"), spec);
   const auto modes = continuous_modes(analyse(spec));
-  for (const auto& frames : {std::vector<double>{}, std::vector<double>{-1e-3}, std::vector<double>{1e-3, 1e-3}}) {
+  for (const auto& frames :
+       {std::vector<double>{}, std::vector<double>{-1e-3}, std::vector<double>{1e-3, 1e-3}}) {
     LoopSweepOptions o;
     o.frames_s = frames;
     EXPECT_THROW(run_loop_sweep(spec, modes, o), InputError);
@@ -67,7 +69,8 @@ TEST(LoopSweep, BadInput) {
 TEST(LoopSweepCli, CsvAndJsonOfATwoModeLoop) {
   test_loops::Coupled c;
   const std::string f = test_loops::write(test_loops::coupled_loop(c), "sweep-cli.json");
-  const CliResult r = run_cli("sweep --loop " + f + " --frame 0.5ms:2ms:x2 --mechanisms none,analog --json - -q");
+  const CliResult r =
+      run_cli("sweep --loop " + f + " --frame 0.5ms:2ms:x2 --mechanisms none,analog --json - -q");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["modes"].size(), 2u);
