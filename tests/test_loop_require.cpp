@@ -238,3 +238,43 @@ TEST(LoopRequireCli, JsonOfThePaperLoopMatchesTheBuiltinCommand) {
     EXPECT_NEAR(x, y, 1e-9 * y);
   }
 }
+
+// A real mode: x' = -K(x[n-1]) held, K = k x, no updating. By hand, x_{n+1} = x_n - kT x_{n-1}:
+// z^2 - z + kT = 0, the mode's root z = (1 + sqrt(1 - 4kT)) / 2, zeta_hat = -ln z / (kT);
+// the bound is |zeta_hat - 1| <= 1%, found here by bisection, and the loop is unstable at kT = 1.
+TEST(LoopRequire, RealModeAgainstItsHandDerivedRoot) {
+  const double k = 5;
+  const nlohmann::json j = {{"name", "first-order"},
+                            {"states", {{{"name", "x"}, {"initial", 1.0}}}},
+                            {"A", {{0.0}}},
+                            {"channels", {{{"name", "x"}, {"state", "x"}}}},
+                            {"functions",
+                             {{{"dac", {{"x", -1}}},
+                               {"table",
+                                {{"name", "K"},
+                                 {"inputs", {"x"}},
+                                 {"breakpoints", {{-4.0, 0.0, 4.0}}},
+                                 {"values", {-4 * k, 0.0, 4 * k}},
+                                 {"extrapolation", "linear"}}}}}}};
+  LoopFrameRateQuery q;
+  q.mechanisms = {Mechanism::None};
+  const LoopFrameRate r = required_frame_rate(load(j, "first-order.json"), q);
+  ASSERT_EQ(r.modes.size(), 1u);
+  EXPECT_EQ(r.modes[0].kind, LoopMode::Kind::Real);
+  EXPECT_NEAR(r.modes[0].s.real(), -k, 1e-12 * k);
+  auto err = [k](double T) {
+    const double z = (1 + std::sqrt(1 - 4 * k * T)) / 2;
+    return std::abs(-std::log(z) / (k * T) - 1);
+  };
+  double lo = 1e-7, hi = 0.1;  // err(lo) < 1% < err(hi); err increases with T here
+  for (int i = 0; i < 200; ++i) {
+    const double mid = std::sqrt(lo * hi);
+    (err(mid) <= 0.01 ? lo : hi) = mid;
+  }
+  const auto& a = answer(r, 1, Mechanism::None);
+  ASSERT_TRUE(a.found);
+  EXPECT_EQ(a.limited_by, "damping");
+  EXPECT_NEAR(a.max_frame_s, lo, 1e-9 * lo);
+  EXPECT_NEAR(a.freq_error, 0.0, 1e-12);  // a real root stays real
+  EXPECT_NEAR(a.stability_limit_frame_s, 1 / k, 1e-9 / k);
+}

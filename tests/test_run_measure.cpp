@@ -57,11 +57,12 @@ TEST(RunMeasure, EachModeFromAChannelThatCarriesIt) {
     const auto j = run_json("--loop " + f + " --frame 1ms " + k.args);
     if (j.is_null()) continue;
     const auto& m = j["measured"];
-    EXPECT_EQ(m["channel"]["index"], k.channel);
-    EXPECT_EQ(m["mode"]["number"], k.mode);
+    const auto& from = j["measured_from"];
+    EXPECT_EQ(from["channel"]["index"], k.channel);
+    EXPECT_EQ(from["mode"]["number"], k.mode);
     const std::complex<double> s = roots[static_cast<std::size_t>(k.mode - 1)];
-    EXPECT_NEAR(m["mode"]["s"]["re"].get<double>(), s.real(), 1e-9 * std::abs(s));
-    EXPECT_NEAR(m["mode"]["s"]["im"].get<double>(), s.imag(), 1e-9 * std::abs(s));
+    EXPECT_NEAR(from["mode"]["s"]["re"].get<double>(), s.real(), 1e-9 * std::abs(s));
+    EXPECT_NEAR(from["mode"]["s"]["im"].get<double>(), s.imag(), 1e-9 * std::abs(s));
     ASSERT_TRUE(m["ok"].get<bool>()) << m.dump();
     // The figures are against this mode's root (1 ms is aT 0.075 for the 12 Hz mode: its
     // damping is well off, as the theory says), and they are the hybrid theory's.
@@ -97,7 +98,8 @@ TEST(RunMeasure, DefaultIsChannelZeroAndTheDominantMode) {
   const auto a = run_json("--frame 1.6ms --update");
   const auto b = run_json("--frame 1.6ms --update --measure-channel x");
   ASSERT_FALSE(a.is_null() || b.is_null());
-  EXPECT_EQ(a["measured"]["mode"], "dominant");
+  EXPECT_EQ(a["measured_from"]["mode"], "dominant");
+  EXPECT_EQ(a["measured_from"]["channel"]["name"], "x");
   EXPECT_EQ(a["measured"]["freq_ratio"], b["measured"]["freq_ratio"]);
   EXPECT_EQ(a["theory"], b["theory"]);
 }

@@ -183,12 +183,13 @@ int run_command(const RunOptions& o) {
   auto summary = summary_json(em.spec(), r);
   if (!diverged.empty()) summary["run"]["error"] = diverged;
   summary["measured"] = measured_json(measured);
-  summary["measured"]["channel"] = {{"index", channel}, {"name", em.spec().channels[channel].name}};
-  summary["measured"]["mode"] =
-      chosen ? nlohmann::json{{"number", chosen->mode.number},
-                              {"name", chosen->mode.name()},
-                              {"s", {{"re", chosen->mode.s.real()}, {"im", chosen->mode.s.imag()}}}}
-             : nlohmann::json("dominant");
+  // Beside "measured" (not in it): `analyze LOG` reproduces "measured" from the log alone.
+  summary["measured_from"] = {
+      {"channel", {{"index", channel}, {"name", em.spec().channels[channel].name}}},
+      {"mode", chosen ? nlohmann::json{{"number", chosen->mode.number},
+                                       {"name", chosen->mode.name()},
+                                       {"s", {{"re", chosen->mode.s.real()}, {"im", chosen->mode.s.imag()}}}}
+                      : nlohmann::json("dominant")}};
   if (measured.ok && !measured.oscillatory && measured.real_roots.size() == 1 && theory.split &&
       theory.real_roots.size() == 2)
     summary["measured"]["note"] = "second real root not resolved by the fit (the theory has two)";
