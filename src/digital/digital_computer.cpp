@@ -93,6 +93,17 @@ void DigitalComputer::sample_uncomputed(std::size_t k, double raw, double feed) 
   sample(k, raw, feed);
 }
 
+void DigitalComputer::show_remote_result(std::int64_t n, const double* updated, const double* function,
+                                         const double* dac) {
+  remote_in_.assign(updated ? updated : word_.data(), (updated ? updated : word_.data()) + nch_);
+  shown_in_ = remote_in_.data();
+  const std::size_t m = fn_.size();
+  for (std::size_t j = 0; j < m; ++j) {
+    fn_[j] = function ? function[j] : dac[j];
+    out_[n & 1][j] = dac[j];
+  }
+}
+
 void DigitalComputer::diverged(std::int64_t n, std::size_t j, const double* in, double value) const {
   const auto& f = spec_.functions[j];
   for (std::size_t i = 0; i < f.inputs.size(); ++i)

@@ -47,12 +47,13 @@ class AnalogThread {
       off += count;
       return true;
     }
-    bool dac(std::size_t) { return a.dac_event(m); }
+    bool dac(std::size_t) { return a.sh_.arrival_mode ? a.report_dac(m) : a.dac_event(m); }
     bool compute(std::size_t) {
       a.publish_latch(m, true, sample_ns);
       return true;
     }
     bool advance(std::size_t i) {
+      if (a.sh_.arrival_mode) return a.advance_arrival(m, i);
       a.integ_.advance(a.sh_.sched.time(m, i + 1), i);
       return true;
     }
@@ -133,6 +134,51 @@ class AnalogThread {
     L.wall_ns.store(mono_ns(), release);
     L.frame.store(m, release);
     sh_.latch_futex.bump();
+  }
+
+  /// --dac-apply arrival: the DAC changes when a result arrives, not at the frame clock;
+  /// the frame's DAC event only reports the value held.
+  bool report_dac(std::int64_t m) {
+    AppliedSlot& A = sh_.applied[static_cast<std::size_t>(m) % kRing];
+    A.event.store(kWriting, relaxed);  // seqlock writer, as publish_latch
+    for (std::size_t j = 0; j < sh_.M; ++j) A.u[j].store(dac_[j], release);
+    A.result.store(last_applied_, release);
+    A.event.store(m, release);
+    sh_.applied_futex.bump();
+    return true;
+  }
+
+  /// --dac-apply arrival: integrates instant i's segment of frame m in step with the
+  /// wall clock, applying every result at its arrival time (or as soon as the analog
+  /// sees it, when it lags). A segment without an arrival is integrated as in frame mode.
+  /// false: the run ends.
+  bool advance_arrival(std::int64_t m, std::size_t i) {
+    const double t_end = sh_.sched.time(m, i + 1);
+    const std::int64_t end_ns = sh_.wall_of(t_end);
+    double t = sh_.sched.time(m, i);
+    bool split = false;
+    for (;;) {
+      const auto seen = sh_.result_futex.read();
+      const std::int64_t r = sh_.newest_result.load(acquire);
+      if (r > last_applied_) {
+        const ResultSlot& R = sh_.result[static_cast<std::size_t>(r) % kRing];
+        const double s = std::clamp(static_cast<double>(R.ready_ns.load(relaxed) - sh_.t0) * 1e-9, t, t_end);
+        if (s > t) {
+          integ_.advance(s, kAnySegment);
+          t = s;
+          split = true;
+        }
+        for (std::size_t j = 0; j < sh_.M; ++j) dac_[j] = R.u[j].load(relaxed);
+        integ_.set_dac(dac_.data());
+        last_applied_ = r;
+        continue;
+      }
+      if (sh_.analog_should_end(m)) return false;
+      if (mono_ns() >= end_ns) break;
+      sh_.result_futex.wait(seen, end_ns);
+    }
+    integ_.advance(t_end, split ? kAnySegment : i);
+    return true;
   }
 
   /// The DAC event of frame m: waits until its value is decided, applies it, reports it.

@@ -61,6 +61,10 @@ struct Shared {
   int lag;
   std::size_t dac_instant = 0, compute_instant = 0;
   bool wake_mode;
+  // A plant run with --dac-apply arrival (plant_runner.hpp): the analog thread applies
+  // each result the moment it arrived (newest_result: the newest result in the register).
+  bool arrival_mode = false;
+  std::atomic<std::int64_t> newest_result{-1};
 
   std::vector<LatchSlot> latch{kRing};
   std::vector<ResultSlot> result{kRing};

@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <memory>
 #include <set>
 #include <thread>
@@ -17,6 +18,7 @@
 #include "handoff.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "rt_clock.hpp"
+#include "thread_runner.hpp"
 #include "thread_setup.hpp"
 
 #if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
@@ -37,13 +39,14 @@ namespace {
 
 }  // namespace
 
-RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt) {
+void rt::prepare_shared(Shared& sh) {
+  Emulator& em = sh.em;
+  const RealtimeOptions& opt = sh.opt;
   const auto& spec = em.spec();
   const auto& sched = em.schedule();
   if (opt.compute_load_s < 0) throw InputError("--compute-load: must be >= 0");
   if (opt.startup_grace < 0) throw InputError("--startup-grace: must be >= 0");
 
-  Shared sh(opt, em);
   sh.frames_total = opt.frames < 0 ? spec.frames() : opt.frames;
   sh.lag = sched.dac_lag();
   sh.wake_mode = opt.sample_at == RealtimeOptions::SampleAt::Wake;
@@ -65,7 +68,12 @@ RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt)
   }
   for (auto& R : sh.result) R.u = atomic_array(sh.M);
   for (auto& A : sh.applied) A.u = atomic_array(sh.M);
+}
 
+RunStats rt::run_threads(Shared& sh, const std::function<void()>& digital_run) {
+  Emulator& em = sh.em;
+  const RealtimeOptions& opt = sh.opt;
+  const auto& spec = em.spec();
   auto report = std::make_shared<TimingReport>();
   report->sample_at = sh.wake_mode ? "wake" : "frame";
   report->overrun_policy = opt.overrun == RealtimeOptions::Overrun::Stop ? "stop" : "hold";
@@ -94,7 +102,6 @@ RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt)
   bool fifo_d = false, fifo_a = false, slack_d = false, slack_a = false, cpu_ok = false, acpu_ok = false;
   AnalogThread analog(sh);
   analog.init_dac();
-  DigitalThread digital(sh, sink);
   const auto wall0 = mono_ns();
   std::thread ta([&] {
     setup_thread(opt, false, sh.analog_warnings, &fifo_a, &slack_a, &acpu_ok);
@@ -104,7 +111,7 @@ RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt)
   std::thread td([&] {
     setup_thread(opt, true, sh.digital_warnings, &fifo_d, &slack_d, &cpu_ok);
     wait_for_go(sh);
-    digital.run();
+    digital_run();
   });
   while (sh.ready.load(acquire) < 2) {
     const auto seen = sh.start_futex.read();
@@ -188,6 +195,13 @@ RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt)
   (void)fifo_a;
   s.timing = report;
   return s;
+}
+
+RunStats run_realtime(Emulator& em, FrameSink* sink, const RealtimeOptions& opt) {
+  Shared sh(opt, em);
+  prepare_shared(sh);
+  DigitalThread digital(sh, sink);
+  return run_threads(sh, [&digital] { digital.run(); });
 }
 
 }  // namespace hybridsim

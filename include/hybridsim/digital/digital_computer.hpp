@@ -32,6 +32,17 @@ class DigitalComputer {
   void sample(const std::size_t* channels, std::size_t count, const double* raw, const double* feed) {
     for (std::size_t i = 0; i < count; ++i) sample(channels[i], raw[i], feed[i]);
   }
+  /// A word converted elsewhere (the plant's ADC, across a hardware-in-the-loop link):
+  /// channel k's variable and its word, as sample() would have left them.
+  void latch_word(std::size_t k, double raw, double word) {
+    raw_[k] = raw;
+    word_[k] = word;
+  }
+  /// Frame n computed elsewhere (a digital computer in another process): what the frame
+  /// records show and outputs(n) returns, as compute(n) would have left them. `updated`
+  /// (channels()) may be null: the words are shown as the table inputs; `function`
+  /// (functions()) may be null: the DAC words are shown as the function values.
+  void show_remote_result(std::int64_t n, const double* updated, const double* function, const double* dac);
   /// Forms frame n's function outputs from its samples. Throws RunError naming the frame,
   /// function and input when a table input is NaN (a divergent loop), so that a NaN
   /// never reaches a DAC.
@@ -79,6 +90,7 @@ class DigitalComputer {
   std::vector<double> raw_, word_, upd_, prev_word_, fn_;
   std::vector<double> out_[2];
   std::vector<double> zeros_;
+  std::vector<double> remote_in_;  // show_remote_result's table inputs
   // What the tables read: upd_ with digital updating, else the words themselves (no copy
   // on the frame's feedback path). shown_in_ is what updated() shows: table_in_, or a copy
   // kept by sample_uncomputed().

@@ -1,0 +1,1 @@
+hybridsim_layer(hil SOURCES digital_side.cpp lcm_link.cpp)

@@ -1,0 +1,173 @@
+// `hybridsim digital`: the DigitalComputer of a split loop as its own process, answering
+// each adc_t with a dac_t (docs/hil.md).
+#include <time.h>
+
+#include <deque>
+
+#include <lcm/lcm-cpp.hpp>
+
+#include "hybridsim/adc_t.hpp"
+#include "hybridsim/dac_t.hpp"
+#include "hybridsim/digital/digital_computer.hpp"
+#include "hybridsim/hil/lcm_link.hpp"
+#include "hybridsim/hil_run_t.hpp"
+#include "hybridsim/spec/errors.hpp"
+#include "hybridsim/realtime/timing_stats.hpp"
+#include "hybridsim/spec/loop_digest.hpp"
+
+namespace hybridsim {
+
+namespace {
+
+std::int64_t mono_now() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
+std::string seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g s", s);
+  return buf;
+}
+
+/// Receives the plant's messages; the computation happens in the loop, not here, so that
+/// a handler never throws through LCM's C code.
+struct Inbox {
+  std::deque<adc_t> adcs;
+  std::deque<HilPeer> peers;
+  void on_adc(const lcm::ReceiveBuffer*, const std::string&, const adc_t* m) { adcs.push_back(*m); }
+  void on_hil(const lcm::ReceiveBuffer*, const std::string&, const hil_run_t* m) {
+    if (m->role == "plant") {
+      HilPeer p;
+      p.role = m->role;
+      p.status = m->status;
+      p.digest = m->digest;
+      p.loop = m->loop;
+      p.message = m->message;
+      p.frames_total = m->frames_total;
+      p.frames_done = m->frames_done;
+      p.completed = m->completed;
+      p.frame_s = m->frame_s;
+      peers.push_back(p);
+    }
+  }
+};
+
+}  // namespace
+
+DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOptions& o) {
+  validate(spec);
+  if (!(o.silence_timeout_s > 0)) throw InputError("--link-timeout: must be > 0");
+  auto lcm = open_hil_lcm(o.url);
+  const HilChannels ch = HilChannels::of(o.prefix);
+  const std::string digest = loop_digest_hex(spec);
+  Inbox in;
+  lcm->subscribe(ch.adc, &Inbox::on_adc, &in);
+  lcm->subscribe(ch.hil, &Inbox::on_hil, &in);
+  DigitalComputer dig(spec);
+  const std::size_t nch = spec.channels.size(), m = spec.functions.size();
+
+  auto say = [&](const std::string& status, const std::string& message) {
+    hil_run_t h;
+    h.wall_time_ns = 0;
+    h.role = "digital";
+    h.status = status;
+    h.digest = digest;
+    h.loop = spec.name;
+    h.frame_s = spec.frame();
+    h.frames_total = spec.frames();
+    h.message = message;
+    lcm->publish(ch.hil, &h);
+  };
+
+  DigitalSideReport r;
+  LatencyHistogram compute;
+  const auto silence = static_cast<std::int64_t>(o.silence_timeout_s * 1e9);
+  std::int64_t last_heard = mono_now();
+  std::int64_t next_hello = 0;
+  bool started = false;  // an adc_t or "start" arrived: hello no longer needed
+  std::int64_t expected_seq = 0, sequence = 0;
+  dac_t out;
+  out.nvalues = static_cast<std::int16_t>(m);
+  out.nupdated = static_cast<std::int16_t>(nch);
+  out.nfunctions = static_cast<std::int16_t>(m);
+  out.values.resize(m);
+  out.updated.resize(nch);
+  out.function_value.resize(m);
+
+  for (;;) {
+    if (o.stop && o.stop->load(std::memory_order_relaxed)) {
+      r.stopped_by_signal = true;
+      break;
+    }
+    const std::int64_t now = mono_now();
+    if (now - last_heard >= silence) {
+      r.error = started ? "plant lost after frame " + std::to_string(r.last_frame) + ": no message for " +
+                              seconds(o.silence_timeout_s) + " (--link-timeout)"
+                        : "no plant said hello on " + ch.hil + " within " + seconds(o.silence_timeout_s) +
+                              " (--link-timeout)";
+      break;
+    }
+    if (!started && now >= next_hello) {
+      say("hello", "");
+      next_hello = now + 100000000;
+    }
+    // At most 100 ms blocked: the stop flag is looked at between waits.
+    std::int64_t until = std::min(last_heard + silence, now + 100000000);
+    if (!started) until = std::min(until, next_hello);
+    handle_until(*lcm, until);
+
+    bool ended = false;
+    while (!in.peers.empty()) {
+      const HilPeer p = in.peers.front();
+      in.peers.pop_front();
+      last_heard = mono_now();
+      if (p.digest != digest) {
+        say("refuse", digest_mismatch(digest, spec.name, p));
+        throw InputError(digest_mismatch(digest, spec.name, p));
+      }
+      if (p.status == "start") started = true;
+      if (p.status == "end" && started) {
+        r.plant_ended = true;
+        r.plant_completed = p.completed;
+        ended = true;
+      }
+    }
+    while (!in.adcs.empty()) {
+      const adc_t a = std::move(in.adcs.front());
+      in.adcs.pop_front();
+      const std::int64_t got = mono_now();
+      last_heard = got;
+      started = true;
+      if (a.nchannels != static_cast<std::int16_t>(nch))
+        throw RunError("adc_t frame " + std::to_string(a.frame) + ": " + std::to_string(a.nchannels) +
+                       " channels, the loop has " + std::to_string(nch));
+      if (a.sequence < expected_seq) continue;  // a duplicate or an older run's message
+      r.slips += a.sequence - expected_seq;
+      expected_seq = a.sequence + 1;
+      for (std::size_t k = 0; k < nch; ++k) dig.latch_word(k, a.raw[k], a.words[k]);
+      dig.compute(a.frame);
+      const double* u = dig.outputs(a.frame);
+      for (std::size_t j = 0; j < m; ++j) {
+        out.values[j] = u[j];
+        out.function_value[j] = dig.function_value(j);
+      }
+      for (std::size_t k = 0; k < nch; ++k) out.updated[k] = dig.updated(k);
+      out.sequence = sequence++;
+      out.frame = a.frame;
+      out.sample_ns = a.sample_ns;
+      out.slips = r.slips;
+      out.compute_ns = mono_now() - got;
+      lcm->publish(ch.dac, &out);
+      compute.add(static_cast<double>(out.compute_ns) * 1e-3);
+      ++r.frames_computed;
+      r.last_frame = a.frame;
+    }
+    if (ended) break;
+  }
+  r.compute_us = compute.summary();
+  return r;
+}
+
+}  // namespace hybridsim
