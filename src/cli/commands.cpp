@@ -82,6 +82,8 @@ Commands::Commands(CLI::App& app) {
   analyze_ = add_analyze_command(app, analyze_opts_);
   sweep_ = add_sweep_command(app, sweep_opts_);
   require_ = add_require_command(app, require_opts_);
+  plant_ = add_plant_command(app, plant_opts_);
+  digital_ = add_digital_command(app, digital_opts_);
 
   // run's help is also the top-level help (`hybridsim --help`): it lists every subcommand.
   run_footer += "Subcommands (hybridsim SUBCOMMAND --help for each):\n";
@@ -103,6 +105,8 @@ int Commands::execute() {
   if (analyze_->parsed()) return analyze_command(analyze_opts_);
   if (sweep_->parsed()) return sweep_command(sweep_opts_);
   if (require_->parsed()) return require_command(require_opts_);
+  if (plant_->parsed()) return plant_command(plant_opts_);
+  if (digital_->parsed()) return digital_command(digital_opts_);
   return 2;
 }
 

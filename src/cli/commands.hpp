@@ -2,6 +2,7 @@
 // Registration and execution of hybridsim's subcommands.
 #include <CLI/CLI.hpp>
 
+#include "hil_options.hpp"
 #include "lcm_options.hpp"
 #include "loop_options.hpp"
 #include "realtime_options.hpp"
@@ -43,6 +44,10 @@ class Commands {
   SweepCommandOptions sweep_opts_;
   CLI::App* require_ = nullptr;
   RequireCommandOptions require_opts_;
+  CLI::App* plant_ = nullptr;
+  PlantCommandOptions plant_opts_;
+  CLI::App* digital_ = nullptr;
+  DigitalCommandOptions digital_opts_;
 };
 
 /// `hybridsim run`.

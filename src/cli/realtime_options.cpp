@@ -44,6 +44,10 @@ class StopSignals {
 
 }  // namespace
 
+class StopOnSignal::Impl {
+  StopSignals signals_;
+};
+
 void add_realtime_options(CLI::App& app, RealtimeCliOptions& o) {
   const char* rt = "Real time";
   using SampleAt = RealtimeOptions::SampleAt;
@@ -85,20 +89,8 @@ bool take_duration_inf(LoopOptions& loop, Clock clock) {
   return true;
 }
 
-RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt, bool quiet,
-                        bool forever) {
-  const bool defaults = rt.sample_at == RealtimeOptions::SampleAt::Frame &&
-                        rt.overrun == RealtimeOptions::Overrun::Hold && rt.compute_load == "0" &&
-                        rt.startup_grace == 0 && rt.rt_priority == 0 && rt.cpu == -1 && rt.analog_cpu == -1 &&
-                        !rt.no_mlock;
-  if (clock == Clock::Virtual) {
-    if (!defaults)
-      throw InputError(
-          "--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --analog-cpu, --no-mlock "
-          "and "
-          "--compute-load need --clock realtime");
-    return em.run(sink);
-  }
+RealtimeOptions make_realtime_options(const Emulator& em, const RealtimeCliOptions& rt, bool quiet,
+                                      bool forever) {
   RealtimeOptions o;
   o.sample_at = rt.sample_at;
   o.overrun = rt.overrun;
@@ -114,6 +106,30 @@ RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const Realti
   o.compute_load_s = rt.compute_load == "0" ? 0.0 : parse_duration(rt.compute_load, "--compute-load");
   if (forever) o.frames = RealtimeOptions::kForever;
   o.status_line = !quiet && (forever || em.spec().timing.duration_s >= 5.0);
+  return o;
+}
+
+bool realtime_defaults(const RealtimeCliOptions& rt) {
+  return rt.sample_at == RealtimeOptions::SampleAt::Frame && rt.overrun == RealtimeOptions::Overrun::Hold &&
+         rt.compute_load == "0" && rt.startup_grace == 0 && rt.rt_priority == 0 && rt.cpu == -1 &&
+         rt.analog_cpu == -1 && !rt.no_mlock;
+}
+
+StopOnSignal::StopOnSignal() : impl_(std::make_unique<Impl>()) {}
+StopOnSignal::~StopOnSignal() = default;
+const std::atomic<bool>* StopOnSignal::flag() const { return &g_stop; }
+
+RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt, bool quiet,
+                        bool forever) {
+  if (clock == Clock::Virtual) {
+    if (!realtime_defaults(rt))
+      throw InputError(
+          "--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --analog-cpu, --no-mlock "
+          "and "
+          "--compute-load need --clock realtime");
+    return em.run(sink);
+  }
+  RealtimeOptions o = make_realtime_options(em, rt, quiet, forever);
   StopSignals signals;
   o.stop = &g_stop;
   return run_realtime(em, sink, o);

@@ -1,5 +1,7 @@
 #pragma once
 // The real-time flags of `hybridsim run` and the runner that honours --clock.
+#include <atomic>
+#include <memory>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -29,6 +31,26 @@ void add_realtime_options(CLI::App& app, RealtimeCliOptions& o);
 /// `--duration inf`: true, and loop.duration replaced by a finite placeholder for the
 /// LoopSpec (the real-time run then lasts until SIGINT/SIGTERM). Call before make_spec.
 bool take_duration_inf(LoopOptions& loop, Clock clock);
+
+/// The RealtimeOptions of the flags (InputError naming a bad one); no stop flag set.
+RealtimeOptions make_realtime_options(const Emulator& em, const RealtimeCliOptions& rt, bool quiet,
+                                      bool forever);
+/// true: no real-time flag was given (the virtual clock accepts only that).
+bool realtime_defaults(const RealtimeCliOptions& rt);
+
+/// While it lives, SIGINT and SIGTERM set flag() (the previous handlers come back after).
+class StopOnSignal {
+ public:
+  StopOnSignal();
+  ~StopOnSignal();
+  StopOnSignal(const StopOnSignal&) = delete;
+  StopOnSignal& operator=(const StopOnSignal&) = delete;
+  const std::atomic<bool>* flag() const;
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 /// Runs `em` with the given clock: checks the flags (InputError
 /// naming the flag), stops at a frame boundary on SIGINT/SIGTERM, shows the live status

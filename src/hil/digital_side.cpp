@@ -59,6 +59,7 @@ struct Inbox {
 DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOptions& o) {
   validate(spec);
   if (!(o.silence_timeout_s > 0)) throw InputError("--link-timeout: must be > 0");
+  if (!(o.connect_timeout_s > 0)) throw InputError("--connect-timeout: must be > 0");
   auto lcm = open_hil_lcm(o.url);
   const HilChannels ch = HilChannels::of(o.prefix);
   const std::string digest = loop_digest_hex(spec);
@@ -84,7 +85,9 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
   DigitalSideReport r;
   LatencyHistogram compute;
   const auto silence = static_cast<std::int64_t>(o.silence_timeout_s * 1e9);
+  const auto connect = static_cast<std::int64_t>(o.connect_timeout_s * 1e9);
   std::int64_t last_heard = mono_now();
+  bool heard = false;  // any message of the plant: from then on the silence timeout applies
   std::int64_t next_hello = 0;
   bool started = false;  // an adc_t or "start" arrived: hello no longer needed
   std::int64_t expected_seq = 0, sequence = 0;
@@ -102,11 +105,12 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
       break;
     }
     const std::int64_t now = mono_now();
-    if (now - last_heard >= silence) {
-      r.error = started ? "plant lost after frame " + std::to_string(r.last_frame) + ": no message for " +
-                              seconds(o.silence_timeout_s) + " (--link-timeout)"
-                        : "no plant said hello on " + ch.hil + " within " + seconds(o.silence_timeout_s) +
-                              " (--link-timeout)";
+    const std::int64_t limit = heard ? silence : connect;
+    if (now - last_heard >= limit) {
+      r.error = heard ? "plant lost after frame " + std::to_string(r.last_frame) + ": no message for " +
+                            seconds(o.silence_timeout_s) + " (--link-timeout)"
+                      : "no plant said hello on " + ch.hil + " within " + seconds(o.connect_timeout_s) +
+                            " (--connect-timeout)";
       break;
     }
     if (!started && now >= next_hello) {
@@ -114,7 +118,7 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
       next_hello = now + 100000000;
     }
     // At most 100 ms blocked: the stop flag is looked at between waits.
-    std::int64_t until = std::min(last_heard + silence, now + 100000000);
+    std::int64_t until = std::min(last_heard + limit, now + 100000000);
     if (!started) until = std::min(until, next_hello);
     handle_until(*lcm, until);
 
@@ -123,6 +127,7 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
       const HilPeer p = in.peers.front();
       in.peers.pop_front();
       last_heard = mono_now();
+      heard = true;
       if (p.digest != digest) {
         say("refuse", digest_mismatch(digest, spec.name, p));
         throw InputError(digest_mismatch(digest, spec.name, p));
@@ -139,7 +144,7 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
       in.adcs.pop_front();
       const std::int64_t got = mono_now();
       last_heard = got;
-      started = true;
+      heard = started = true;
       if (a.nchannels != static_cast<std::int16_t>(nch))
         throw RunError("adc_t frame " + std::to_string(a.frame) + ": " + std::to_string(a.nchannels) +
                        " channels, the loop has " + std::to_string(nch));

@@ -200,6 +200,11 @@ class AnalogThread {
         }
         if (sh_.analog_should_end(m)) return false;
         now = mono_ns();
+        if (sh_.lockstep) {
+          // Bounded so that the end of the run (analog_should_end) is seen.
+          sh_.result_futex.wait(seen, now + 10000000);
+          continue;
+        }
         if (now >= deadline) {
           if (s == 4 * n + kLate || s == 4 * n + kClosed) {  // finished past the deadline
             missed = true;
@@ -238,7 +243,8 @@ class AnalogThread {
     last_applied_ = std::max(last_applied_, which);
     integ_.set_dac(dac_.data());
     now = mono_ns();
-    if (n >= sh_.opt.startup_grace) sh_.lag_hist.add(static_cast<double>(now - deadline) * 1e-3);
+    if (n >= sh_.opt.startup_grace && !sh_.lockstep)
+      sh_.lag_hist.add(static_cast<double>(now - deadline) * 1e-3);
     AppliedSlot& A = sh_.applied[static_cast<std::size_t>(m) % kRing];
     A.event.store(kWriting, relaxed);  // seqlock writer, as publish_latch
     for (std::size_t j = 0; j < sh_.M; ++j) A.u[j].store(dac_[j], release);

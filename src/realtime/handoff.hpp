@@ -64,6 +64,9 @@ struct Shared {
   // A plant run with --dac-apply arrival (plant_runner.hpp): the analog thread applies
   // each result the moment it arrived (newest_result: the newest result in the register).
   bool arrival_mode = false;
+  // A plant run on the virtual clock (PlantOptions::lockstep): no wall-clock deadline, the
+  // analog thread waits at each DAC event until its result is in (or the run ends).
+  bool lockstep = false;
   std::atomic<std::int64_t> newest_result{-1};
 
   std::vector<LatchSlot> latch{kRing};

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <exception>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -35,7 +36,8 @@ class LinkThread {
         u_(sh.M),
         raws_(nch_),
         words_(nch_),
-        pending_(kRing) {}
+        pending_(kRing),
+        sent_ns_(kRing, 0) {}
 
   void run() {
     try {
@@ -83,14 +85,22 @@ class LinkThread {
   }
 
   std::int64_t sample_wall(std::int64_t n) const { return sh_.wall_of(sh_.sched.time(n, sh_.compute_instant)); }
-  std::int64_t deadline(std::int64_t n) const { return sh_.wall_of(sh_.sched.time(n + sh_.lag, sh_.dac_instant)); }
+  std::int64_t deadline(std::int64_t n) const {
+    return sh_.lockstep ? kNever : sh_.wall_of(sh_.sched.time(n + sh_.lag, sh_.dac_instant));
+  }
+  /// Where a frame's sample-to-DAC delay starts: the sample instant on the wall clock; in
+  /// lock-step (no wall clock) the moment its words were sent.
+  std::int64_t delay_origin(std::int64_t n) const {
+    return sh_.lockstep ? sent_ns_[static_cast<std::size_t>(n) % kRing] : sample_wall(n);
+  }
+  static constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
 
   void loop() {
     last_heard_ = sh_.t0;
     const std::int64_t total = sh_.frames_total;
     for (std::int64_t n = 0; n < total; ++n) {
       if (stop_requested()) return;
-      if (!pump(sample_wall(n))) return;
+      if (!pump(sh_.lockstep ? 0 : sample_wall(n))) return;
       if (n > 0 && !finalize(n - 1)) return;
       if (!read_latch(n)) return;
       // The plant's ADC: the conversions of the virtual step, in the plan's order.
@@ -100,18 +110,20 @@ class LinkThread {
       m.sequence = n;
       m.frame = n;
       m.t = sh_.sched.frame_start(n);
-      m.sample_ns = sample_wall(n);
+      m.sample_ns = sh_.lockstep ? mono_ns() : sample_wall(n);
       m.raw = raws_.data();
       m.words = words_.data();
       m.channels = nch_;
       link_.send(m);
       const std::int64_t sent = mono_ns();
+      sent_ns_[static_cast<std::size_t>(n) % kRing] = sent;
+      if (n == 0) last_heard_ = std::max(last_heard_, sent);  // the loss timeout runs from here
       ++counts_.adc_sent;
       published_ = n;
-      if (n >= sh_.opt.startup_grace) sh_.wake.add(static_cast<double>(sent - m.sample_ns) * 1e-3);
+      if (n >= sh_.opt.startup_grace && !sh_.lockstep) sh_.wake.add(static_cast<double>(sent - m.sample_ns) * 1e-3);
     }
     if (total > 0 && total != RealtimeOptions::kForever && !stop_requested()) {
-      if (!pump(deadline(total - 1))) return;
+      if (!sh_.lockstep && !pump(deadline(total - 1))) return;
       finalize(total - 1);
     }
   }
@@ -123,7 +135,7 @@ class LinkThread {
       if (sh_.analog_failed.load(acquire)) return false;
       const std::int64_t now = mono_ns();
       const std::int64_t lost_at = last_heard_ + static_cast<std::int64_t>(po_.link_timeout_s * 1e9);
-      if (published_ >= 0 && now >= lost_at && now >= deadline(0)) {
+      if (published_ >= 0 && now >= lost_at && (sh_.lockstep || now >= deadline(0))) {
         counts_.digital_lost = true;
         counts_.lost_at_frame = last_result_ + 1;
         char buf[64];
@@ -168,10 +180,10 @@ class LinkThread {
     ++sh_.computed;
     if (!P.in_time) ++counts_.dac_late;
     if (f >= sh_.opt.startup_grace) {
-      s2d_.add(static_cast<double>(arrival - sample_wall(f)) * 1e-3);
+      s2d_.add(static_cast<double>(arrival - delay_origin(f)) * 1e-3);
       remote_compute_.add(static_cast<double>(m.compute_ns) * 1e-3);
       sh_.compute.add(static_cast<double>(m.compute_ns) * 1e-3);
-      sh_.s2d.add(static_cast<double>(arrival - sample_wall(f)) * 1e-3);
+      sh_.s2d.add(static_cast<double>(arrival - delay_origin(f)) * 1e-3);
     }
   }
 
@@ -204,7 +216,10 @@ class LinkThread {
       const std::int64_t e1 = A.event.load(acquire);
       if (e1 == k) {
         for (std::size_t j = 0; j < sh_.M; ++j) u_[j] = A.u[j].load(acquire);  // seqlock reader
-        if (A.event.load(relaxed) == k) break;
+        // In lock-step the record also waits for frame k's own result (its function values).
+        if (A.event.load(relaxed) == k &&
+            (!sh_.lockstep || pending_[static_cast<std::size_t>(k) % kRing].frame == k))
+          break;
       }
       if (e1 > k)
         throw RunError("real time: the DAC report of frame " + std::to_string(k) + " was overwritten");
@@ -232,7 +247,7 @@ class LinkThread {
       dig_.show_remote_result(k, m.updated.empty() ? nullptr : m.updated.data(),
                               m.function.empty() ? nullptr : m.function.data(), m.values.data());
       timing.compute_us = static_cast<double>(m.compute_ns) * 1e-3;
-      timing.sample_to_dac_us = static_cast<double>(P.arrival_ns - sample_wall(k)) * 1e-3;
+      timing.sample_to_dac_us = static_cast<double>(P.arrival_ns - delay_origin(k)) * 1e-3;
     }
     timing.wall_time_ns = realtime_ns();
     if (sh_.opt.keep_log)
@@ -280,6 +295,7 @@ class LinkThread {
   std::size_t nch_;
   std::vector<double> raw_, feed_, x_, u_, raws_, words_;
   std::vector<Pending> pending_;
+  std::vector<std::int64_t> sent_ns_;  // when each frame's words were sent (ring)
   DacMessage msg_;
   LinkReport counts_;
   LatencyHistogram s2d_, remote_compute_;

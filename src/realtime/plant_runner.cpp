@@ -16,6 +16,9 @@ PlantResult run_plant(Emulator& em, FrameSink* sink, DigitalLink& link, const Re
   if (!(po.link_timeout_s > 0)) throw InputError("--link-timeout: must be > 0");
   Shared sh(rt, em);
   sh.arrival_mode = po.dac_apply == PlantOptions::DacApply::Arrival;
+  sh.lockstep = po.lockstep;
+  if (sh.lockstep && sh.arrival_mode)
+    throw InputError("--dac-apply: arrival needs the real-time clock (a lock-step plant has no arrival times)");
   prepare_shared(sh);
   LinkThread thread(sh, sink, link, po);
   PlantResult r;

@@ -72,9 +72,11 @@ class LcmPlantLink final : public DigitalLink {
 /// Settings of `hybridsim digital`.
 struct DigitalSideOptions {
   std::string url, prefix = "HYBRIDSIM";
-  /// No message from the plant for this long (before its start, or between messages of a
-  /// run): the plant is lost, the digital side ends (exit 1).
-  double silence_timeout_s = 10;
+  /// No message from the plant for this long once it has been heard: the plant is lost,
+  /// the digital side ends (exit 1).
+  double silence_timeout_s = 2;
+  /// No plant heard at all within this long from the start: the digital side ends (exit 1).
+  double connect_timeout_s = 60;
   /// Stop request polled between messages (set from a signal handler); may be null.
   const std::atomic<bool>* stop = nullptr;
 };

@@ -59,6 +59,10 @@ struct PlantOptions {
   /// No DAC message for this long (after the first frame's deadline): the digital
   /// computer is lost, the run ends (completed = false, "digital computer lost at frame N").
   double link_timeout_s = 0.5;
+  /// The virtual clock: no wall-clock deadlines; the plant waits for every frame's DAC
+  /// message (a lock-step run, deterministic whatever the load: the identity test's mode).
+  /// A message that never comes ends the run after link_timeout_s as a lost computer.
+  bool lockstep = false;
 };
 
 /// What the link did over a plant run.
