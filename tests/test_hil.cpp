@@ -231,3 +231,44 @@ TEST(HilFaults, LostMessagesAreCountedAsSlipsAndOverruns) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(HilLinkTheory, ArrivalModeMeasuresTheTheoryAtTheMeasuredDelayNotTheNominal) {
+  // --dac-apply arrival: each DAC value is applied when it arrives, microseconds to a few
+  // milliseconds after the sample, instead of one 20 ms frame later: the loop's delay is
+  // the link's, and so is its damping.
+  const std::string loop = "--frame 20ms --duration 4s --update";
+  const auto s = in_netns("$B digital " + loop + " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+                          "$B plant " + loop + " --lcm $U --dac-apply arrival --json $D/plant.json -q 2>$D/plant.err\n"
+                          "echo $? > $D/plant.rc; wait $DIG\n");
+  SKIP_WITHOUT_NETNS(s);
+  ASSERT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
+  const auto j = nlohmann::json::parse(s.file("plant.json"));
+  const auto& t = j["link"]["theory_at_measured_delay"];
+  const double d = t["dac_delay_measured_s"];
+  EXPECT_DOUBLE_EQ(d, j["link"]["sample_to_dac_us"]["mean"].get<double>() * 1e-6);
+  EXPECT_DOUBLE_EQ(t["dac_delay_nominal_s"].get<double>(), 0.02);
+  EXPECT_LT(d, 0.02);
+  // The horizon that compensates the measured delay: T/2 + d (analog derivative).
+  EXPECT_NEAR(t["compensating_horizon_s"].get<double>(), 0.01 + d, 1e-12);
+  const double measured = j["measured"]["zeta_hat"], at_delay = t["zeta_hat"];
+  const double nominal = j["theory"]["exact"]["zeta_hat"];
+  EXPECT_LT(std::abs(measured - at_delay), 0.5 * std::abs(measured - nominal))
+      << "measured " << measured << ", theory at the measured delay " << at_delay << ", nominal " << nominal;
+}
+
+TEST(HilLinkTheory, FrameModeReportsTheSampleToDacDelay) {
+  const std::string loop = "--frame 10ms --duration 1s";
+  const auto s = in_netns("$B digital " + loop + " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+                          "$B plant " + loop + " --lcm $U > $D/plant.out 2>$D/plant.err\n"
+                          "echo $? > $D/plant.rc; wait $DIG\n");
+  SKIP_WITHOUT_NETNS(s);
+  ASSERT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
+  const std::string out = s.file("plant.out");
+  EXPECT_NE(out.find("link: dac-apply frame: 100 ADC messages sent"), std::string::npos) << out;
+  EXPECT_NE(out.find("sample to DAC in    p50"), std::string::npos) << out;
+  EXPECT_EQ(out.find("link theory"), std::string::npos) << "frame mode keeps the nominal delay";
+}
+
+}  // namespace
