@@ -7,11 +7,13 @@
 #include <sys/wait.h>
 
 #include <fstream>
+#include <memory>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.hpp"
+#include "hil_relay.hpp"
 #include "test_lcm_helpers.hpp"
 
 namespace {
@@ -27,13 +29,38 @@ struct Scripted {
   std::string dir;
   std::string file(const std::string& name) const { return slurp(dir + "/" + name); }
 };
-Scripted in_netns(const std::string& script) {
+/// With a relay (hil_relay.hpp) the plant uses ${UA}, the digital side ${UB}; the script
+/// calls `relay_up` when the relay may open its URLs (after any network set-up) and goes on
+/// once it has. The relay's counts go to the files relay.forwarded and relay.dropped.
+Scripted in_netns(const std::string& script, const hiltest::Relay::Settings* relay = nullptr) {
   Scripted s;
   s.dir = lcmtest::temp_dir();
   const std::string sh = s.dir + "/script.sh";
-  std::ofstream(sh) << "B='" << kBin << "'\nU='" << kUrl << "'\nD='" << s.dir << "'\n" << script;
+  std::ofstream(sh)
+      << "B='" << kBin << "'\nU='" << kUrl << "'\nD='" << s.dir << "'\nUA='" << (relay ? relay->url_a : "")
+      << "'\nUB='" << (relay ? relay->url_b : "") << "'\n"
+      << "relay_up() { touch $D/relay.wanted; while [ ! -f $D/relay.up ]; do sleep 0.02; done; }\n"
+      << script;
   s.ns = lcmtest::run_in_netns([&] {
-    const int st = std::system(("sh " + sh).c_str());
+    const pid_t pid = lcmtest::spawn({"/bin/sh", sh});
+    if (pid < 0) return 96;
+    std::unique_ptr<hiltest::Relay> r;
+    int st = 0;
+    for (;;) {
+      const pid_t w = waitpid(pid, &st, relay && !r ? WNOHANG : 0);
+      if (w == pid) break;
+      if (relay && !r && std::ifstream(s.dir + "/relay.wanted").good()) {
+        r = std::make_unique<hiltest::Relay>(*relay);
+        if (!r->good()) return 98;
+        std::ofstream(s.dir + "/relay.up") << "up";
+      } else if (relay && !r) {
+        usleep(20000);
+      }
+    }
+    if (r) {
+      std::ofstream(s.dir + "/relay.forwarded") << r->forwarded();
+      std::ofstream(s.dir + "/relay.dropped") << r->dropped();
+    }
     return WIFEXITED(st) ? WEXITSTATUS(st) : 99;
   });
   return s;
@@ -47,12 +74,16 @@ long long data_rows(const std::string& csv) { return static_cast<long long>(line
 /// Two processes, the plant lock-step (--clock virtual), against the in-process virtual run.
 void expect_lockstep_identity(const std::string& loop, long long frames) {
   SCOPED_TRACE(loop);
-  const auto s = in_netns(
-      "$B digital " + loop + " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
-      "$B plant " + loop + " --lcm $U --clock virtual --csv $D/plant.csv --json $D/plant.json -q 2>$D/plant.err\n"
-      "echo $? > $D/plant.rc\n"
-      "wait $DIG; echo $? > $D/dig.rc\n"
-      "$B run " + loop + " --clock virtual --no-lcm --csv $D/virtual.csv -q\n");
+  const auto s =
+      in_netns("$B digital " + loop +
+               " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+               "$B plant " +
+               loop +
+               " --lcm $U --clock virtual --csv $D/plant.csv --json $D/plant.json -q 2>$D/plant.err\n"
+               "echo $? > $D/plant.rc\n"
+               "wait $DIG; echo $? > $D/dig.rc\n"
+               "$B run " +
+               loop + " --clock virtual --no-lcm --csv $D/virtual.csv -q\n");
   SKIP_WITHOUT_NETNS(s);
   ASSERT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
   ASSERT_EQ(s.file("dig.rc"), "0\n") << s.file("dig.err");
@@ -71,10 +102,11 @@ TEST(HilIdentity, LockStepTwoProcessRunEqualsTheVirtualRunBitForBit) {
   expect_lockstep_identity("--frame 10ms --duration 2s", 200);
   // Rate updating of each kind, quantization and ADC noise (the plant's converter, the
   // digital side's previous word), a DAC delay shorter than the frame.
-  expect_lockstep_identity("--frame 5ms --duration 1s --update --derivative digital --adc-bits 12 --noise 1e-3",
-                           200);
+  expect_lockstep_identity(
+      "--frame 5ms --duration 1s --update --derivative digital --adc-bits 12 --noise 1e-3", 200);
   expect_lockstep_identity("--freq 2Hz --zeta 0.5 --frame 4ms --duration 1s --update --dac-delay 2ms", 250);
-  expect_lockstep_identity("--frame 16ms --duration 3s --update --derivative filtered --tf 2ms --dac-bits 10", 187);
+  expect_lockstep_identity("--frame 16ms --duration 3s --update --derivative filtered --tf 2ms --dac-bits 10",
+                           187);
   expect_lockstep_identity("--loop " + std::string(HYBRIDSIM_TEST_DATA) +
                                "/../../docs/examples/soft-spring.json --frame 20ms --duration 2s",
                            100);
@@ -84,12 +116,15 @@ TEST(HilIdentity, RealTimeRunWithoutOverrunsEqualsTheVirtualRun) {
   // A long frame, so that the link's delay (tens of microseconds) stays far from the
   // deadline even on a loaded machine; the identity holds only for a run without overruns.
   const std::string loop = "--frame 20ms --duration 1s --update";
-  const auto s = in_netns(
-      "$B digital " + loop + " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
-      "$B plant " + loop + " --lcm $U --csv $D/plant.csv --json $D/plant.json -q 2>$D/plant.err\n"
-      "echo $? > $D/plant.rc\n"
-      "wait $DIG\n"
-      "$B run " + loop + " --clock virtual --no-lcm --csv $D/virtual.csv -q\n");
+  const auto s = in_netns("$B digital " + loop +
+                          " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+                          "$B plant " +
+                          loop +
+                          " --lcm $U --csv $D/plant.csv --json $D/plant.json -q 2>$D/plant.err\n"
+                          "echo $? > $D/plant.rc\n"
+                          "wait $DIG\n"
+                          "$B run " +
+                          loop + " --clock virtual --no-lcm --csv $D/virtual.csv -q\n");
   SKIP_WITHOUT_NETNS(s);
   ASSERT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
   const auto j = nlohmann::json::parse(s.file("plant.json"));
@@ -110,16 +145,25 @@ TEST(HilHandshake, DifferentLoopsAreRefusedByBothSides) {
   SKIP_WITHOUT_NETNS(s);
   EXPECT_EQ(s.file("plant.rc"), "2\n");
   EXPECT_EQ(s.file("dig.rc"), "2\n");
-  EXPECT_NE(s.file("plant.err").find("loop digest mismatch: this plant runs loop 'builtin'"), std::string::npos)
+  EXPECT_NE(s.file("plant.err").find("loop digest mismatch: this plant runs loop 'builtin'"),
+            std::string::npos)
       << s.file("plant.err");
   EXPECT_NE(s.file("dig.err").find("loop digest mismatch: this digital computer runs loop 'builtin'"),
             std::string::npos)
       << s.file("dig.err");
 }
 
+double children_cpu_s() {
+  rusage ru{};
+  getrusage(RUSAGE_CHILDREN, &ru);
+  return ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
+}
+
 TEST(HilHandshake, NoPeerIsAClearErrorAndTheWaitDoesNotSpin) {
+  const double cpu0 = children_cpu_s();
   const auto s = in_netns(
-      "$B digital --frame 5ms --duration 1s --lcm $U --connect-timeout 1s -q 2>$D/dig.err; echo $? > $D/dig.rc\n"
+      "$B digital --frame 5ms --duration 1s --lcm $U --connect-timeout 1s -q 2>$D/dig.err; echo $? > "
+      "$D/dig.rc\n"
       "$B plant --frame 5ms --duration 1s --lcm $U --connect-timeout 1s -q 2>$D/plant.err; echo $? > "
       "$D/plant.rc\n");
   SKIP_WITHOUT_NETNS(s);
@@ -128,13 +172,12 @@ TEST(HilHandshake, NoPeerIsAClearErrorAndTheWaitDoesNotSpin) {
             std::string::npos)
       << s.file("dig.err");
   EXPECT_EQ(s.file("plant.rc"), "1\n");
-  EXPECT_NE(s.file("plant.err").find("no digital computer answered on HYBRIDSIM_HIL within 1 s"), std::string::npos)
+  EXPECT_NE(s.file("plant.err").find("no digital computer answered on HYBRIDSIM_HIL within 1 s"),
+            std::string::npos)
       << s.file("plant.err");
   // The two waits (about 2 s of wall time) blocked in poll: well under 10% of a CPU.
-  rusage ru{};
-  getrusage(RUSAGE_CHILDREN, &ru);
-  const double cpu = ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
-  EXPECT_LT(cpu, 0.2) << "CPU seconds of the test's children so far";
+  // (Start-up included: loading the program and its libraries, building the loop.)
+  EXPECT_LT(children_cpu_s() - cpu0, 0.5) << "CPU seconds of the two runs";
 }
 
 TEST(HilFaults, DigitalComputerKilledMidRunIsReportedWithEveryFrameWritten) {
@@ -144,12 +187,14 @@ TEST(HilFaults, DigitalComputerKilledMidRunIsReportedWithEveryFrameWritten) {
     // the kill at 1 s falls inside it.
     const bool rt = std::string(clock) == "realtime";
     const std::string loop = rt ? "--frame 10ms --duration 4s" : "--frame 10ms --duration 2000s";
-    const auto s = in_netns(
-        "$B digital " + loop + " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
-        "$B plant " + loop + " --lcm $U --clock " + clock +
-        " --link-timeout 0.5s --csv $D/plant.csv --json $D/plant.json -q 2>$D/plant.err & PLANT=$!\n"
-        "sleep 1; kill -9 $DIG\n"
-        "wait $PLANT; echo $? > $D/plant.rc\n");
+    const auto s =
+        in_netns("$B digital " + loop +
+                 " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+                 "$B plant " +
+                 loop + " --lcm $U --clock " + clock +
+                 " --link-timeout 0.5s --csv $D/plant.csv --json $D/plant.json -q 2>$D/plant.err & PLANT=$!\n"
+                 "sleep 1; kill -9 $DIG\n"
+                 "wait $PLANT; echo $? > $D/plant.rc\n");
     SKIP_WITHOUT_NETNS(s);
     EXPECT_EQ(s.file("plant.rc"), "1\n") << s.file("plant.err");
     const std::string err = s.file("plant.err");
@@ -197,37 +242,52 @@ TEST(HilFaults, SigtermEndsTheDigitalSideCleanly) {
 }
 
 TEST(HilFaults, LostMessagesAreCountedAsSlipsAndOverruns) {
-  // netem on the namespace's loopback: 10% of the datagrams of both directions lost.
+  // 10% of the ADC and of the DAC messages lost on the way (the relay: this kernel has no
+  // netem), each direction 300 +- 50 us late.
+  hiltest::Relay::Settings link{"udpm://239.255.76.74:7674?ttl=0", "udpm://239.255.76.75:7675?ttl=0"};
+  link.loss = 0.1, link.delay_s = 300e-6, link.jitter_s = 50e-6;
   const auto s = in_netns(
-      "tc qdisc add dev lo root netem loss 10% 2>$D/tc.err || { echo skip > $D/skip; exit 0; }\n"
-      "$B digital --frame 10ms --duration 3s --lcm $U > $D/dig.out 2>$D/dig.err & DIG=$!\n"
-      "$B plant --frame 10ms --duration 3s --lcm $U --connect-timeout 10s --csv $D/plant.csv --json $D/plant.json "
-      "-q 2>$D/plant.err\n"
-      "echo $? > $D/plant.rc; wait $DIG; echo $? > $D/dig.rc\n");
+      "relay_up\n"
+      "$B digital --frame 10ms --duration 3s --lcm $UB > $D/dig.out 2>$D/dig.err & DIG=$!\n"
+      "$B plant --frame 10ms --duration 3s --lcm $UA --connect-timeout 10s --csv $D/plant.csv --json "
+      "$D/plant.json -q 2>$D/plant.err\n"
+      "echo $? > $D/plant.rc; wait $DIG; echo $? > $D/dig.rc\n",
+      &link);
   SKIP_WITHOUT_NETNS(s);
-  if (!s.file("skip").empty()) GTEST_SKIP() << "tc netem not permitted here: " << s.file("tc.err");
+  ASSERT_EQ(s.ns.code, 0) << "relay or script failed";
   ASSERT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
+  EXPECT_EQ(s.file("dig.rc"), "0\n") << s.file("dig.err");
   const auto j = nlohmann::json::parse(s.file("plant.json"));
   const auto& l = j["link"];
   const long long frames = 300, received = l["dac_received"], missing = l["dac_missing"];
+  const long long dropped = std::stoll(s.file("relay.dropped"));
   EXPECT_EQ(data_rows(s.file("plant.csv")), frames);
   EXPECT_EQ(l["adc_sent"], frames);
   EXPECT_EQ(received + missing, frames);  // a frame has its DAC message or is counted without one
-  // About 19% of the round trips lose one of their two datagrams.
-  EXPECT_GT(missing, 15);
-  EXPECT_LT(missing, 120);
-  EXPECT_GT(l["adc_lost"].get<long long>(), 5);
-  EXPECT_LE(l["adc_lost"].get<long long>(), missing);
-  // Every frame without its result is an overrun, the DAC held.
-  EXPECT_GE(j["timing"]["overruns"].get<long long>(), missing);
-  // The digital side's own count of lost ADC messages: what it never computed.
+  // The digital side's own count: the ADC messages it never received, by sequence gaps
+  // (a loss after its last received message is not seen).
   const std::string out = s.file("dig.out");
   const auto at = out.find(" frames computed");
   ASSERT_NE(at, std::string::npos) << out;
   const auto start = out.rfind(": ", at) + 2;
   const long long computed = std::stoll(out.substr(start, at - start));
-  EXPECT_LE(l["adc_lost"].get<long long>(), frames - computed);
-  EXPECT_LE(received, computed);  // no DAC message without its computation
+  const long long adc_lost = frames - computed, dac_lost = computed - received;
+  EXPECT_GT(adc_lost, 5);
+  EXPECT_GT(dac_lost, 5);
+  // Every message the relay dropped is a frame without its result; so is a DAC message
+  // that came after its frame was recorded (ignored; on a loaded machine), and at most the
+  // last frame's, still on its way when the plant ended.
+  const long long ignored = l["dac_ignored"];
+  EXPECT_GE(adc_lost + dac_lost - dropped - ignored, 0);
+  EXPECT_LE(adc_lost + dac_lost - dropped - ignored, 1);
+  EXPECT_GE(missing - dropped - ignored, 0);
+  EXPECT_LE(missing - dropped - ignored, 1);
+  // The plant's slip count is the digital side's, as its newest DAC message reported it.
+  EXPECT_LE(l["adc_lost"].get<long long>(), adc_lost);
+  EXPECT_GE(l["adc_lost"].get<long long>(), adc_lost - 3);
+  // Every frame without its result is an overrun, the DAC held.
+  EXPECT_GE(j["timing"]["overruns"].get<long long>(), missing);
+  EXPECT_GE(j["timing"]["dac_holds"].get<long long>(), missing - 1);  // the last frame's has no DAC event
 }
 
 }  // namespace
@@ -239,8 +299,11 @@ TEST(HilLinkTheory, ArrivalModeMeasuresTheTheoryAtTheMeasuredDelayNotTheNominal)
   // milliseconds after the sample, instead of one 20 ms frame later: the loop's delay is
   // the link's, and so is its damping.
   const std::string loop = "--frame 20ms --duration 4s --update";
-  const auto s = in_netns("$B digital " + loop + " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
-                          "$B plant " + loop + " --lcm $U --dac-apply arrival --json $D/plant.json -q 2>$D/plant.err\n"
+  const auto s = in_netns("$B digital " + loop +
+                          " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+                          "$B plant " +
+                          loop +
+                          " --lcm $U --dac-apply arrival --json $D/plant.json -q 2>$D/plant.err\n"
                           "echo $? > $D/plant.rc; wait $DIG\n");
   SKIP_WITHOUT_NETNS(s);
   ASSERT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
@@ -260,8 +323,11 @@ TEST(HilLinkTheory, ArrivalModeMeasuresTheTheoryAtTheMeasuredDelayNotTheNominal)
 
 TEST(HilLinkTheory, FrameModeReportsTheSampleToDacDelay) {
   const std::string loop = "--frame 10ms --duration 1s";
-  const auto s = in_netns("$B digital " + loop + " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
-                          "$B plant " + loop + " --lcm $U > $D/plant.out 2>$D/plant.err\n"
+  const auto s = in_netns("$B digital " + loop +
+                          " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+                          "$B plant " +
+                          loop +
+                          " --lcm $U > $D/plant.out 2>$D/plant.err\n"
                           "echo $? > $D/plant.rc; wait $DIG\n");
   SKIP_WITHOUT_NETNS(s);
   ASSERT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
@@ -269,6 +335,99 @@ TEST(HilLinkTheory, FrameModeReportsTheSampleToDacDelay) {
   EXPECT_NE(out.find("link: dac-apply frame: 100 ADC messages sent"), std::string::npos) << out;
   EXPECT_NE(out.find("sample to DAC in    p50"), std::string::npos) << out;
   EXPECT_EQ(out.find("link theory"), std::string::npos) << "frame mode keeps the nominal delay";
+}
+
+}  // namespace
+
+namespace {
+
+// Two "machines": this namespace (the plant) and a second one (the digital computer),
+// joined by a veth pair, 10.77.0.1/24 and 10.77.0.2/24, the multicast route on the veth
+// on both sides, LCM udpm with ttl=1 across it. The relay (in the plant's namespace)
+// stands for the link's delay, jitter and loss: tc netem is tried first and, where the
+// kernel lacks it, the test says so and the relay alone shapes the link.
+const char* kTwoMachines = R"(
+unshare --net sh -c "while [ ! -f $D/veth.up ]; do sleep 0.02; done
+  ip link set lo up && ip addr add 10.77.0.2/24 dev vb && ip link set vb up && ip link set vb multicast on &&
+  ip route add 224.0.0.0/4 dev vb || exit 3
+  tc qdisc add dev vb root netem delay 300us 50us 2>/dev/null && echo netem > $D/netem.b
+  exec $B digital $LOOP --lcm '$UB' --link-timeout 5s" > $D/dig.out 2>$D/dig.err &
+DIG=$!
+ip route del 224.0.0.0/4 dev lo &&
+ip link add va type veth peer name vb && ip link set vb netns $DIG && ip addr add 10.77.0.1/24 dev va &&
+ip link set va up && ip link set va multicast on && ip route add 224.0.0.0/4 dev va || exit 4
+tc qdisc add dev va root netem delay 300us 50us 2>$D/netem.err && echo netem > $D/netem.a
+touch $D/veth.up
+relay_up
+)";
+
+struct TwoMachineRun {
+  Scripted s;
+  nlohmann::json plant;
+  std::string dig_out;
+};
+
+TwoMachineRun two_machines(const std::string& loop, const std::string& plant_flags, double loss) {
+  hiltest::Relay::Settings link{"udpm://239.255.76.76:7676?ttl=0", "udpm://239.255.76.77:7677?ttl=1"};
+  link.loss = loss, link.delay_s = 300e-6, link.jitter_s = 50e-6, link.seed = 7;
+  TwoMachineRun r;
+  r.s = in_netns("LOOP='" + loop + "'\n" + kTwoMachines + "$B plant " + loop + " --lcm $UA " + plant_flags +
+                     " --connect-timeout 10s --json $D/plant.json -q 2>$D/plant.err\n"
+                     "echo $? > $D/plant.rc; wait $DIG; echo done > $D/waited\n",
+                 &link);
+  if (r.s.ns.permitted && r.s.ns.code == 0 && !r.s.file("plant.json").empty())
+    r.plant = nlohmann::json::parse(r.s.file("plant.json"));
+  r.dig_out = r.s.file("dig.out");
+  return r;
+}
+
+void say_how_the_link_was_shaped(const Scripted& s) {
+  if (s.file("netem.a").empty())
+    std::printf(
+        "note: tc netem is not available here (%s): the link's delay, jitter and loss are the "
+        "relay's (hil_relay.hpp) alone\n",
+        lines_of(s.file("netem.err")).empty() ? "?" : lines_of(s.file("netem.err"))[0].c_str());
+}
+
+TEST(HilTwoMachines, DelayedLinkMatchesTheTheoryAtTheEffectiveDelay) {
+  // --dac-apply arrival: the effective DAC delay is the link's (veth + relay + both
+  // processes), measured; the damping follows it, not the nominal one frame.
+  const auto r = two_machines("--frame 20ms --duration 4s", "--dac-apply arrival", 0.0);
+  SKIP_WITHOUT_NETNS(r.s);
+  ASSERT_EQ(r.s.ns.code, 0) << "namespace set-up failed: " << r.s.file("dig.err");
+  say_how_the_link_was_shaped(r.s);
+  ASSERT_EQ(r.s.file("plant.rc"), "0\n") << r.s.file("plant.err");
+  EXPECT_EQ(r.s.file("waited"), "done\n");
+  EXPECT_NE(r.dig_out.find(": 200 frames computed"), std::string::npos) << r.dig_out;
+  const auto& l = r.plant["link"];
+  EXPECT_EQ(l["dac_received"], 200);
+  const double d = l["theory_at_measured_delay"]["dac_delay_measured_s"];
+  EXPECT_GT(d, 2 * 250e-6) << "at least the relay's delay, both ways";
+  const double measured = r.plant["measured"]["zeta_hat"],
+               at_delay = l["theory_at_measured_delay"]["zeta_hat"];
+  const double nominal = r.plant["theory"]["exact"]["zeta_hat"];
+  EXPECT_LT(std::abs(measured - at_delay), 0.5 * std::abs(measured - nominal))
+      << "measured " << measured << ", theory at the measured delay " << at_delay << ", nominal " << nominal;
+  const double fm = r.plant["measured"]["freq_ratio"], fa = l["theory_at_measured_delay"]["freq_ratio"];
+  const double fn = r.plant["theory"]["exact"]["freq_ratio"];
+  EXPECT_LT(std::abs(fm - fa), 0.5 * std::abs(fm - fn));
+}
+
+TEST(HilTwoMachines, LossyLinkRunsCountsItsLossesAndNothingHangs) {
+  const auto r = two_machines("--frame 10ms --duration 3s", "", 0.01);
+  SKIP_WITHOUT_NETNS(r.s);
+  ASSERT_EQ(r.s.ns.code, 0) << "namespace set-up failed: " << r.s.file("dig.err");
+  say_how_the_link_was_shaped(r.s);
+  ASSERT_EQ(r.s.file("plant.rc"), "0\n") << r.s.file("plant.err");
+  EXPECT_EQ(r.s.file("waited"), "done\n");  // the digital side ended with the plant
+  EXPECT_NE(r.dig_out.find("ended: the plant's run ended"), std::string::npos) << r.dig_out;
+  const auto& l = r.plant["link"];
+  const long long dropped = std::stoll(r.s.file("relay.dropped"));
+  const long long missing = l["dac_missing"], ignored = l["dac_ignored"];
+  EXPECT_EQ(l["dac_received"].get<long long>() + missing, 300);
+  EXPECT_GE(missing - dropped - ignored, 0);
+  EXPECT_LE(missing - dropped - ignored, 1);
+  EXPECT_GE(r.plant["timing"]["overruns"].get<long long>(), missing);
 }
 
 }  // namespace

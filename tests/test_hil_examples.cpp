@@ -28,8 +28,8 @@ void close_the_loop(const std::string& digital, const std::string& dir) {
   const std::string sh = dir + "/script.sh";
   std::ofstream(sh) << digital << " --lcm '" << kUrl << "' > " << dir << "/dig.out 2>" << dir
                     << "/dig.err & DIG=$!\n"
-                    << HYBRIDSIM_CLI << " plant " << kLoop << " --lcm '" << kUrl << "' --clock virtual --csv " << dir
-                    << "/plant.csv --json " << dir << "/plant.json -q 2>" << dir << "/plant.err\n"
+                    << HYBRIDSIM_CLI << " plant " << kLoop << " --lcm '" << kUrl << "' --clock virtual --csv "
+                    << dir << "/plant.csv --json " << dir << "/plant.json -q 2>" << dir << "/plant.err\n"
                     << "echo $? > " << dir << "/plant.rc; wait $DIG; echo $? > " << dir << "/dig.rc\n"
                     << HYBRIDSIM_CLI << " run " << kLoop << " --clock virtual --no-lcm --csv " << dir
                     << "/virtual.csv -q\n";
@@ -58,7 +58,8 @@ void close_the_loop(const std::string& digital, const std::string& dir) {
     return std::stod(line.substr(at));
   };
   double worst = 0;
-  for (std::size_t i = 1; i < plant.size(); ++i) worst = std::max(worst, std::abs(col(plant[i], 2) - col(virt[i], 2)));
+  for (std::size_t i = 1; i < plant.size(); ++i)
+    worst = std::max(worst, std::abs(col(plant[i], 2) - col(virt[i], 2)));
   EXPECT_LT(worst, 1e-9) << "largest difference of x from the in-process run";
 }
 
@@ -68,8 +69,8 @@ TEST(HilExamples, CppDigitalComputerClosesTheLoop) {
   // Built exactly as its README says: lcm-gen and liblcm, nothing of hybridsim.
   const std::string build = "cd " + dir + " && lcm-gen --cpp --cpp-hpath gen " + HYBRIDSIM_SOURCE_DIR +
                             "/lcm/*.lcm >/dev/null && g++ -std=c++17 -O2 -I gen " + ex +
-                            "/digital_computer.cpp $(pkg-config --cflags --libs lcm) -o digital_computer 2>" + dir +
-                            "/build.err";
+                            "/digital_computer.cpp $(pkg-config --cflags --libs lcm) -o digital_computer 2>" +
+                            dir + "/build.err";
   ASSERT_EQ(std::system(build.c_str()), 0) << slurp(dir + "/build.err");
   close_the_loop(dir + "/digital_computer --a 6.283185307179586 --zeta 0.2", dir);
 }
@@ -80,8 +81,8 @@ TEST(HilExamples, JavaDigitalComputerClosesTheLoop) {
   const std::string dir = lcmtest::temp_dir();
   const std::string cp = std::string(HYBRIDSIM_LCM_JAVA_CLASSPATH) + ":" + HYBRIDSIM_LCM_JAR;
   const std::string javac = std::string(HYBRIDSIM_JAVAC) + " -nowarn -cp " + cp + " -d " + dir + " " +
-                            HYBRIDSIM_SOURCE_DIR + "/examples/digital-computer/DigitalComputer.java 2>" + dir +
-                            "/javac.err";
+                            HYBRIDSIM_SOURCE_DIR + "/examples/digital-computer/DigitalComputer.java 2>" +
+                            dir + "/javac.err";
   ASSERT_EQ(std::system(javac.c_str()), 0) << slurp(dir + "/javac.err");
   close_the_loop(std::string(HYBRIDSIM_JAVA) + " -cp " + cp + ":" + dir +
                      " DigitalComputer --a 6.283185307179586 --zeta 0.2",

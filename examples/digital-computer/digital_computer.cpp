@@ -40,9 +40,9 @@ struct Computer {
   lcm::LCM* lcm;
   std::string dac_channel;
   double a = 2 * M_PI, zeta = 0.2;
-  std::string digest;      // the plant's, from its hello
-  bool started = false;    // an adc_t arrived: no more hellos
-  bool ended = false;      // the plant's end of run
+  std::string digest;    // the plant's, from its hello
+  bool started = false;  // an adc_t arrived: no more hellos
+  bool ended = false;    // the plant's end of run
   std::int64_t expected = 0, slips = 0, sequence = 0, frames = 0, last_heard = 0;
 
   void on_hil(const lcm::ReceiveBuffer*, const std::string&, const hybridsim::hil_run_t* m) {
@@ -57,7 +57,7 @@ struct Computer {
     last_heard = got;
     started = true;
     if (m->sequence < expected || m->nchannels != 2) return;  // a duplicate, or not this loop
-    slips += m->sequence - expected;  // datagrams that never came
+    slips += m->sequence - expected;                          // datagrams that never came
     expected = m->sequence + 1;
     const double x = m->words[0], xdot = m->words[1];
     hybridsim::dac_t d{};
@@ -82,10 +82,14 @@ int main(int argc, char** argv) {
   Computer c;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--a") c.a = std::atof(v.c_str());
-    else if (k == "--zeta") c.zeta = std::atof(v.c_str());
-    else if (k == "--lcm") url = v;
-    else if (k == "--channel") prefix = v;
+    if (k == "--a")
+      c.a = std::atof(v.c_str());
+    else if (k == "--zeta")
+      c.zeta = std::atof(v.c_str());
+    else if (k == "--lcm")
+      url = v;
+    else if (k == "--channel")
+      prefix = v;
     else {
       std::fprintf(stderr, "digital_computer: unknown option %s\n", k.c_str());
       return 2;
@@ -131,7 +135,7 @@ int main(int argc, char** argv) {
     pollfd p{lcm.getFileno(), POLLIN, 0};
     if (poll(&p, 1, 100) > 0) lcm.handle();  // blocked, never spinning
   }
-  std::printf("digital_computer: %lld frames computed, %lld ADC messages lost\n", static_cast<long long>(c.frames),
-              static_cast<long long>(c.slips));
+  std::printf("digital_computer: %lld frames computed, %lld ADC messages lost\n",
+              static_cast<long long>(c.frames), static_cast<long long>(c.slips));
   return 0;
 }

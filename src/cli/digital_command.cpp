@@ -19,7 +19,8 @@ CLI::App* add_digital_command(CLI::App& app, DigitalCommandOptions& o) {
   c->add_option("--lcm", o.link.url, "LCM URL of the link (default LCM's); the plant gives the same")
       ->group(g)
       ->type_name("URL");
-  c->add_option("--channel", o.link.channel, "Channel prefix: PREFIX_ADC, PREFIX_DAC, PREFIX_HIL (default HYBRIDSIM)")
+  c->add_option("--channel", o.link.channel,
+                "Channel prefix: PREFIX_ADC, PREFIX_DAC, PREFIX_HIL (default HYBRIDSIM)")
       ->group(g)
       ->type_name("PREFIX");
   c->add_option("--connect-timeout", o.link.connect_timeout,
@@ -49,12 +50,14 @@ int digital_command(const DigitalCommandOptions& o) {
   d.stop = signals.flag();
   const DigitalSideReport r = run_digital_side(spec, d);
   if (!o.quiet) {
-    std::printf("hybridsim digital: loop %s, digest %s: %lld frames computed (last %lld), %lld ADC messages lost\n",
-                spec.name.c_str(), loop_digest_hex(spec).c_str(), static_cast<long long>(r.frames_computed),
-                static_cast<long long>(r.last_frame), static_cast<long long>(r.slips));
-    std::printf("  compute (ADC message in to DAC message out) p50 %.1f  p99 %.1f  max %.1f us\n", r.compute_us.p50,
-                r.compute_us.p99, r.compute_us.max);
-    const char* why = r.plant_ended ? (r.plant_completed ? "the plant's run ended" : "the plant's run ended early")
+    std::printf(
+        "hybridsim digital: loop %s, digest %s: %lld frames computed (last %lld), %lld ADC messages lost\n",
+        spec.name.c_str(), loop_digest_hex(spec).c_str(), static_cast<long long>(r.frames_computed),
+        static_cast<long long>(r.last_frame), static_cast<long long>(r.slips));
+    std::printf("  compute (ADC message in to DAC message out) p50 %.1f  p99 %.1f  max %.1f us\n",
+                r.compute_us.p50, r.compute_us.p99, r.compute_us.max);
+    const char* why = r.plant_ended
+                          ? (r.plant_completed ? "the plant's run ended" : "the plant's run ended early")
                       : r.stopped_by_signal ? "stopped by a signal"
                                             : "the plant was lost";
     std::printf("  ended: %s\n", why);

@@ -13,7 +13,7 @@ namespace hybridsim::cli {
 
 /// The link flags both sides share.
 struct HilLinkOptions {
-  std::string url;                  ///< --lcm: the LCM URL ("" = LCM's default)
+  std::string url;                    ///< --lcm: the LCM URL ("" = LCM's default)
   std::string channel = "HYBRIDSIM";  ///< --channel: the prefix of _ADC, _DAC, _HIL
   std::string connect_timeout = "60s";
 };

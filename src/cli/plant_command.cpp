@@ -27,11 +27,13 @@ namespace {
 
 void add_link_options(CLI::App& app, HilLinkOptions& o) {
   const char* g = "Link";
-  app.add_option("--lcm", o.url,
-                 "LCM URL of the link (default LCM's, udpm://239.255.76.67:7667?ttl=0); both sides give the same")
+  app.add_option(
+         "--lcm", o.url,
+         "LCM URL of the link (default LCM's, udpm://239.255.76.67:7667?ttl=0); both sides give the same")
       ->group(g)
       ->type_name("URL");
-  app.add_option("--channel", o.channel, "Channel prefix: PREFIX_ADC, PREFIX_DAC, PREFIX_HIL (default HYBRIDSIM)")
+  app.add_option("--channel", o.channel,
+                 "Channel prefix: PREFIX_ADC, PREFIX_DAC, PREFIX_HIL (default HYBRIDSIM)")
       ->group(g)
       ->type_name("PREFIX");
   app.add_option("--connect-timeout", o.connect_timeout,
@@ -88,11 +90,13 @@ nlohmann::json print_arrival_theory(std::FILE* out, const LoopSpec& spec, const 
     std::fprintf(out, "  link theory (--dac-apply arrival): DAC delay nominal %.6g s, measured mean %.6g s\n",
                  spec.dac_delay(), d);
     std::fprintf(out, "                       freq_ratio       zeta_hat\n");
-    std::fprintf(out, "  theory (nominal)   %.10f   %.10f\n", nominal.figures.freq_ratio, nominal.figures.zeta_hat);
+    std::fprintf(out, "  theory (nominal)   %.10f   %.10f\n", nominal.figures.freq_ratio,
+                 nominal.figures.zeta_hat);
     std::fprintf(out, "  theory (measured)  %.10f   %.10f   (max|z| = %.9g, %s)\n", t.figures.freq_ratio,
                  t.figures.zeta_hat, t.max_abs_root, stability_verdict(t));
     if (spec.update.enabled)
-      std::fprintf(out, "  updating horizon that compensates the measured delay: h = %.6g s (this run: %.6g s)\n",
+      std::fprintf(out,
+                   "  updating horizon that compensates the measured delay: h = %.6g s (this run: %.6g s)\n",
                    h_comp, spec.horizon());
   }
   nlohmann::json j = {{"dac_delay_nominal_s", spec.dac_delay()},
@@ -115,7 +119,8 @@ CLI::App* add_plant_command(CLI::App& app, PlantCommandOptions& o) {
        "--clock",
        [&o](const std::string& v) {
          const auto k = parse_clock(v);
-         if (!k) throw CLI::ValidationError("--clock", "unknown value '" + v + "' (choose realtime, virtual)");
+         if (!k)
+           throw CLI::ValidationError("--clock", "unknown value '" + v + "' (choose realtime, virtual)");
          o.clock = *k;
        },
        "realtime: frames at the wall-clock rate, a late DAC message is an overrun | virtual: lock-step, the "
@@ -128,8 +133,9 @@ CLI::App* add_plant_command(CLI::App& app, PlantCommandOptions& o) {
       "frame: a DAC value is applied at its frame clock, as in-process (late = overrun, the DAC holds) | "
       "arrival: the moment it arrives, as an asynchronous DAC (default frame)")
       ->group(g);
-  c->add_option("--link-timeout", o.link_timeout,
-                "No DAC message for this long: the digital computer is lost, the run ends, exit 1 (default 0.5s)")
+  c->add_option(
+       "--link-timeout", o.link_timeout,
+       "No DAC message for this long: the digital computer is lost, the run ends, exit 1 (default 0.5s)")
       ->group(g)
       ->type_name(kDuration);
   add_link_options(*c, o.link);
@@ -152,7 +158,8 @@ CLI::App* add_plant_command(CLI::App& app, PlantCommandOptions& o) {
 int plant_command(const PlantCommandOptions& o) {
   if (o.clock == Clock::Virtual && !realtime_defaults(o.rt))
     throw InputError(
-        "--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --analog-cpu, --no-mlock and "
+        "--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --analog-cpu, --no-mlock "
+        "and "
         "--compute-load need --clock realtime");
   if (o.loop.duration == "inf") throw InputError("--duration: a plant runs a finite duration");
   check_distinct_files({{"--csv", o.csv}, {"--json", o.json}},
@@ -202,13 +209,15 @@ int plant_command(const PlantCommandOptions& o) {
   if (!o.quiet) {
     std::fprintf(out, "hybridsim plant: loop %s, digest %s, frame T = %.6g s, DAC delay %.6g s\n",
                  spec.name.c_str(), loop_digest_hex(spec).c_str(), spec.frame(), spec.dac_delay());
-    std::fprintf(out, "  %lld frames in %.3f s wall (%.4g frames/s)\n", static_cast<long long>(r.frames), r.wall_s,
-                 r.frames_per_s);
+    std::fprintf(out, "  %lld frames in %.3f s wall (%.4g frames/s)\n", static_cast<long long>(r.frames),
+                 r.wall_s, r.frames_per_s);
     if (r.timing && !po.lockstep) std::fputs(timing_text(*r.timing).c_str(), out);
     print_link(out, pr.link, po.lockstep);
     print_analysis(out, spec, theory, &measured);
   }
-  if (arrival) summary["link"]["theory_at_measured_delay"] = print_arrival_theory(o.quiet ? nullptr : out, spec, theory, pr.link);
+  if (arrival)
+    summary["link"]["theory_at_measured_delay"] =
+        print_arrival_theory(o.quiet ? nullptr : out, spec, theory, pr.link);
   if (json_out) {
     json_out->stream() << summary.dump(2) << '\n';
     json_out->finish();

@@ -79,8 +79,9 @@ bool handle_until(lcm::LCM& lcm, std::int64_t until_ns) {
 std::string digest_mismatch(const std::string& mine, const std::string& my_loop, const HilPeer& other) {
   const std::string me = other.role == "plant" ? "digital computer" : "plant";
   const std::string them = other.role == "plant" ? "plant" : "digital computer";
-  return "loop digest mismatch: this " + me + " runs loop '" + my_loop + "' (digest " + mine + "), the " + them +
-         " runs loop '" + other.loop + "' (digest " + other.digest + "); give both the same loop flags or loop file";
+  return "loop digest mismatch: this " + me + " runs loop '" + my_loop + "' (digest " + mine + "), the " +
+         them + " runs loop '" + other.loop + "' (digest " + other.digest +
+         "); give both the same loop flags or loop file";
 }
 
 struct LcmPlantLink::Handlers {

@@ -84,7 +84,9 @@ class LinkThread {
     return false;
   }
 
-  std::int64_t sample_wall(std::int64_t n) const { return sh_.wall_of(sh_.sched.time(n, sh_.compute_instant)); }
+  std::int64_t sample_wall(std::int64_t n) const {
+    return sh_.wall_of(sh_.sched.time(n, sh_.compute_instant));
+  }
   std::int64_t deadline(std::int64_t n) const {
     return sh_.lockstep ? kNever : sh_.wall_of(sh_.sched.time(n + sh_.lag, sh_.dac_instant));
   }
@@ -120,7 +122,8 @@ class LinkThread {
       if (n == 0) last_heard_ = std::max(last_heard_, sent);  // the loss timeout runs from here
       ++counts_.adc_sent;
       published_ = n;
-      if (n >= sh_.opt.startup_grace && !sh_.lockstep) sh_.wake.add(static_cast<double>(sent - m.sample_ns) * 1e-3);
+      if (n >= sh_.opt.startup_grace && !sh_.lockstep)
+        sh_.wake.add(static_cast<double>(sent - m.sample_ns) * 1e-3);
     }
     if (total > 0 && total != RealtimeOptions::kForever && !stop_requested()) {
       if (!sh_.lockstep && !pump(deadline(total - 1))) return;
@@ -251,7 +254,8 @@ class LinkThread {
     }
     timing.wall_time_ns = realtime_ns();
     if (sh_.opt.keep_log)
-      sh_.log.push_back({k, sample_wall(k), sample_wall(k), got ? P.arrival_ns : 0, deadline(k), got, timing.overrun});
+      sh_.log.push_back(
+          {k, sample_wall(k), sample_wall(k), got ? P.arrival_ns : 0, deadline(k), got, timing.overrun});
     sh_.frames_done.store(k + 1, release);
     next_emit_ = k + 1;
     if (!sink_) return true;

@@ -18,7 +18,8 @@ PlantResult run_plant(Emulator& em, FrameSink* sink, DigitalLink& link, const Re
   sh.arrival_mode = po.dac_apply == PlantOptions::DacApply::Arrival;
   sh.lockstep = po.lockstep;
   if (sh.lockstep && sh.arrival_mode)
-    throw InputError("--dac-apply: arrival needs the real-time clock (a lock-step plant has no arrival times)");
+    throw InputError(
+        "--dac-apply: arrival needs the real-time clock (a lock-step plant has no arrival times)");
   prepare_shared(sh);
   LinkThread thread(sh, sink, link, po);
   PlantResult r;

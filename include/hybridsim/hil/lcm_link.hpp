@@ -21,7 +21,9 @@ namespace hybridsim {
 /// The three channels of one split loop.
 struct HilChannels {
   std::string adc, dac, hil;
-  static HilChannels of(const std::string& prefix) { return {prefix + "_ADC", prefix + "_DAC", prefix + "_HIL"}; }
+  static HilChannels of(const std::string& prefix) {
+    return {prefix + "_ADC", prefix + "_DAC", prefix + "_HIL"};
+  }
 };
 
 /// What one side heard of the other in the hand-shake or at the end.
@@ -84,13 +86,13 @@ struct DigitalSideOptions {
 /// What the digital side did.
 struct DigitalSideReport {
   std::int64_t frames_computed = 0;
-  std::int64_t slips = 0;         ///< ADC messages never received (sequence gaps)
-  std::int64_t last_frame = -1;   ///< the last frame computed
-  bool plant_ended = false;       ///< the plant's "end" message arrived
-  bool plant_completed = false;   ///< ... and it said it did all its frames
+  std::int64_t slips = 0;        ///< ADC messages never received (sequence gaps)
+  std::int64_t last_frame = -1;  ///< the last frame computed
+  bool plant_ended = false;      ///< the plant's "end" message arrived
+  bool plant_completed = false;  ///< ... and it said it did all its frames
   bool stopped_by_signal = false;
-  std::string error;              ///< the plant went silent, a computation failed
-  LatencySummary compute_us;      ///< words in to DAC message out
+  std::string error;          ///< the plant went silent, a computation failed
+  LatencySummary compute_us;  ///< words in to DAC message out
 };
 
 /// The digital computer as its own process: hand-shake (InputError on a digest

@@ -19,10 +19,10 @@ namespace hybridsim {
 
 /// One frame's ADC words, from the plant to the digital computer.
 struct AdcMessage {
-  std::int64_t sequence = 0;   ///< +1 per message
-  std::int64_t frame = 0;      ///< frame index n
-  double t = 0;                ///< n T
-  std::int64_t sample_ns = 0;  ///< the plant's CLOCK_MONOTONIC at the sample instant
+  std::int64_t sequence = 0;      ///< +1 per message
+  std::int64_t frame = 0;         ///< frame index n
+  double t = 0;                   ///< n T
+  std::int64_t sample_ns = 0;     ///< the plant's CLOCK_MONOTONIC at the sample instant
   const double* raw = nullptr;    ///< [channels]
   const double* words = nullptr;  ///< [channels]: the converted words
   std::size_t channels = 0;
@@ -30,13 +30,13 @@ struct AdcMessage {
 
 /// One frame's result, from the digital computer to the plant.
 struct DacMessage {
-  std::int64_t frame = -1;      ///< the frame whose words it was computed from
-  std::int64_t sample_ns = 0;   ///< AdcMessage::sample_ns, echoed
-  std::int64_t compute_ns = 0;  ///< the digital side's time from the words to this message
-  std::int64_t slips = 0;       ///< ADC messages the digital side never received, so far
-  std::vector<double> values;   ///< the DAC words, one per DAC
-  std::vector<double> updated;  ///< optional: the table inputs (empty: not sent)
-  std::vector<double> function; ///< optional: the function values before DAC quantization
+  std::int64_t frame = -1;       ///< the frame whose words it was computed from
+  std::int64_t sample_ns = 0;    ///< AdcMessage::sample_ns, echoed
+  std::int64_t compute_ns = 0;   ///< the digital side's time from the words to this message
+  std::int64_t slips = 0;        ///< ADC messages the digital side never received, so far
+  std::vector<double> values;    ///< the DAC words, one per DAC
+  std::vector<double> updated;   ///< optional: the table inputs (empty: not sent)
+  std::vector<double> function;  ///< optional: the function values before DAC quantization
 };
 
 /// The plant's end of the link to its digital computer.
@@ -68,12 +68,12 @@ struct PlantOptions {
 /// What the link did over a plant run.
 struct LinkReport {
   std::string dac_apply = "frame";
-  std::int64_t adc_sent = 0;      ///< ADC messages published
-  std::int64_t dac_received = 0;  ///< DAC messages accepted (one per frame at most)
-  std::int64_t dac_late = 0;      ///< of those, arrived after their DAC deadline (overruns)
-  std::int64_t dac_missing = 0;   ///< frames whose result never came by the frame's record (overruns)
-  std::int64_t adc_lost = 0;      ///< ADC messages the digital computer reported never receiving (slips)
-  std::int64_t dac_ignored = 0;   ///< duplicate, stale or unknown-frame DAC messages
+  std::int64_t adc_sent = 0;          ///< ADC messages published
+  std::int64_t dac_received = 0;      ///< DAC messages accepted (one per frame at most)
+  std::int64_t dac_late = 0;          ///< of those, arrived after their DAC deadline (overruns)
+  std::int64_t dac_missing = 0;       ///< frames whose result never came by the frame's record (overruns)
+  std::int64_t adc_lost = 0;          ///< ADC messages the digital computer reported never receiving (slips)
+  std::int64_t dac_ignored = 0;       ///< duplicate, stale or unknown-frame DAC messages
   LatencySummary sample_to_dac_us;    ///< plant clock: sample instant to the result's arrival
   LatencySummary digital_compute_us;  ///< the digital side's own compute times
   bool digital_lost = false;

@@ -1,0 +1,167 @@
+// The split loop's round trip against bare LCM (docs/hil.md, README): in one run, alternated,
+//  - a bare LCM ping-pong between two processes, the messages the sizes of this loop's
+//    adc_t and dac_t, on the same transport;
+//  - `hybridsim plant --clock virtual` (lock-step: each frame's adc_t out, its dac_t back,
+//    as a ping-pong does) against `hybridsim digital`: the plant's ADC-sent-to-DAC-in times;
+// then the shortest frame at which the real-time split loop keeps overruns under 0.1%.
+// udpm only inside a private network namespace: run it under /work/shared/tools/netns-run.
+//   netns-run build/release/bench_hil [ROUNDS]
+#include <poll.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+#include <nlohmann/json.hpp>
+
+#include "hybridsim/adc_t.hpp"
+#include "hybridsim/dac_t.hpp"
+
+namespace {
+
+const std::string kUrl = "udpm://239.255.76.78:7678?ttl=0";
+const std::string kLoop = "--frame 1ms --duration 3s";
+constexpr int kFrames = 3000;
+
+std::int64_t now_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
+}
+
+struct Stats {
+  double p50, p99, max;
+};
+Stats stats_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  auto q = [&](double p) { return v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))]; };
+  return {q(0.5), q(0.99), v.back()};
+}
+
+/// The built-in loop's message sizes: 2 channels; 1 DAC, 2 table inputs, 1 function value.
+int adc_size() {
+  hybridsim::adc_t m{};
+  m.nchannels = 2;
+  m.raw.resize(2);
+  m.words.resize(2);
+  return m.getEncodedSize();
+}
+int dac_size() {
+  hybridsim::dac_t m{};
+  m.nvalues = 1, m.nupdated = 2, m.nfunctions = 1;
+  m.values.resize(1), m.updated.resize(2), m.function_value.resize(1);
+  return m.getEncodedSize();
+}
+
+bool wait_readable(lcm::LCM& l, int ms) {
+  pollfd p{l.getFileno(), POLLIN, 0};
+  return poll(&p, 1, ms) > 0;
+}
+
+/// Bare LCM: this process publishes PING (adc_t-sized), a forked one answers PONG
+/// (dac_t-sized) from its handler; n round trips timed here.
+Stats ping_pong(int n) {
+  const pid_t child = fork();
+  if (child == 0) {
+    lcm::LCM l(kUrl);
+    std::vector<char> pong(static_cast<std::size_t>(dac_size()));
+    struct Echo {
+      lcm::LCM* l;
+      std::vector<char>* pong;
+      bool done = false;
+      void on(const lcm::ReceiveBuffer* rb, const std::string&) {
+        if (rb->data_size == 1) done = true;
+        l->publish("PONG", pong->data(), static_cast<unsigned>(pong->size()));
+      }
+    } e{&l, &pong};
+    l.subscribe("PING", &Echo::on, &e);
+    while (!e.done)
+      if (wait_readable(l, 1000)) l.handle();
+    _exit(0);
+  }
+  lcm::LCM l(kUrl);
+  bool got = false;
+  struct Catch {
+    bool* got;
+    void on(const lcm::ReceiveBuffer*, const std::string&) { *got = true; }
+  } c{&got};
+  l.subscribe("PONG", &Catch::on, &c);
+  std::vector<char> ping(static_cast<std::size_t>(adc_size()));
+  std::vector<double> rtt;
+  for (int i = -200; i < n; ++i) {  // the first 200: the peer subscribing, warm-up
+    got = false;
+    const std::int64_t t0 = now_ns();
+    l.publish("PING", ping.data(), static_cast<unsigned>(ping.size()));
+    while (!got && wait_readable(l, i < 0 ? 20 : 1000)) l.handle();
+    if (got && i >= 0) rtt.push_back(static_cast<double>(now_ns() - t0) * 1e-3);
+  }
+  char end = 0;
+  for (int i = 0; i < 5; ++i) l.publish("PING", &end, 1);
+  waitpid(child, nullptr, 0);
+  return stats_of(rtt);
+}
+
+std::string slurp(const std::string& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+/// hybridsim digital + hybridsim plant with `plant_flags`; the plant's summary JSON.
+nlohmann::json split_run(const std::string& loop, const std::string& plant_flags) {
+  const std::string j = "/tmp/bench_hil_plant.json";
+  const std::string cmd = std::string(HYBRIDSIM_CLI) + " digital " + loop + " --lcm '" + kUrl + "' -q & " +
+                          HYBRIDSIM_CLI + " plant " + loop + " --lcm '" + kUrl + "' " + plant_flags + " --json " +
+                          j + " -q; wait";
+  if (std::system(cmd.c_str()) != 0) return nullptr;
+  return nlohmann::json::parse(slurp(j));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int rounds = argc > 1 ? std::atoi(argv[1]) : 3;
+  std::printf("bench_hil: adc_t %d bytes, dac_t %d bytes, %s, %d round trips per run\n", adc_size(), dac_size(),
+              kUrl.c_str(), kFrames);
+  std::printf("%-34s %10s %10s %10s   (us)\n", "", "p50", "p99", "max");
+  std::vector<double> bare50, plant50, bare99, plant99;
+  for (int r = 0; r < rounds; ++r) {
+    const Stats b = ping_pong(kFrames);
+    std::printf("%-34s %10.1f %10.1f %10.1f\n", "bare LCM ping-pong", b.p50, b.p99, b.max);
+    const auto j = split_run(kLoop, "--clock virtual");
+    if (j.is_null()) {
+      std::fprintf(stderr, "bench_hil: the split run failed (run me under netns-run)\n");
+      return 1;
+    }
+    const auto& d = j["link"]["sample_to_dac_us"];
+    std::printf("%-34s %10.1f %10.1f %10.1f\n", "plant ADC out -> DAC in (lock-step)", d["p50"].get<double>(),
+                d["p99"].get<double>(), d["max"].get<double>());
+    bare50.push_back(b.p50), bare99.push_back(b.p99);
+    plant50.push_back(d["p50"]), plant99.push_back(d["p99"]);
+  }
+  auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  std::printf("ratio plant / bare, medians over %d rounds: p50 %.2f, p99 %.2f\n", rounds,
+              median(plant50) / median(bare50), median(plant99) / median(bare99));
+
+  // The shortest frame of the real-time split loop with < 0.1% overruns (3 s each).
+  for (const char* frame : {"4ms", "2ms", "1ms", "500us", "250us"}) {
+    const auto j = split_run(std::string("--frame ") + frame + " --duration 3s", "");
+    if (j.is_null()) break;
+    const double frames = j["run"]["frames"], over = j["timing"]["overruns"];
+    std::printf("real time, frame %-6s %7.0f frames, %5.0f overruns (%.3f%%)%s\n", frame, frames, over,
+                100 * over / frames, over / frames < 1e-3 ? "  < 0.1%" : "");
+  }
+  return 0;
+}
