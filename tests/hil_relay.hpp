@@ -75,8 +75,12 @@ class Relay {
     due_.push({now() + static_cast<std::int64_t>(std::max(0.0, d) * 1e9), order_++, to_b, ch,
                std::vector<char>(p, p + rb->data_size)});
   }
-  static void on_a_adc(const lcm::ReceiveBuffer* rb, const std::string& ch, Relay* r) { r->forward(rb, ch, true, true); }
-  static void on_b_dac(const lcm::ReceiveBuffer* rb, const std::string& ch, Relay* r) { r->forward(rb, ch, false, true); }
+  static void on_a_adc(const lcm::ReceiveBuffer* rb, const std::string& ch, Relay* r) {
+    r->forward(rb, ch, true, true);
+  }
+  static void on_b_dac(const lcm::ReceiveBuffer* rb, const std::string& ch, Relay* r) {
+    r->forward(rb, ch, false, true);
+  }
   // Each side hears its own HIL messages back (multicast loop): only the other's go on.
   static void on_a_hil(const lcm::ReceiveBuffer* rb, const std::string& ch, Relay* r) {
     if (role_of(rb) == "plant") r->forward(rb, ch, true, false);
@@ -94,7 +98,8 @@ class Relay {
         due_.pop();
       }
       int timeout_ms = 20;
-      if (!due_.empty()) timeout_ms = static_cast<int>(std::min<std::int64_t>(20, (due_.top().t - t) / 1000000));
+      if (!due_.empty())
+        timeout_ms = static_cast<int>(std::min<std::int64_t>(20, (due_.top().t - t) / 1000000));
       pollfd p[2] = {{a_.getFileno(), POLLIN, 0}, {b_.getFileno(), POLLIN, 0}};
       // Sub-millisecond delays: poll's resolution is 1 ms, so the last stretch is slept.
       if (!due_.empty() && timeout_ms == 0) {

@@ -120,8 +120,8 @@ std::string slurp(const std::string& p) {
 nlohmann::json split_run(const std::string& loop, const std::string& plant_flags) {
   const std::string j = "/tmp/bench_hil_plant.json";
   const std::string cmd = std::string(HYBRIDSIM_CLI) + " digital " + loop + " --lcm '" + kUrl + "' -q & " +
-                          HYBRIDSIM_CLI + " plant " + loop + " --lcm '" + kUrl + "' " + plant_flags + " --json " +
-                          j + " -q; wait";
+                          HYBRIDSIM_CLI + " plant " + loop + " --lcm '" + kUrl + "' " + plant_flags +
+                          " --json " + j + " -q; wait";
   if (std::system(cmd.c_str()) != 0) return nullptr;
   return nlohmann::json::parse(slurp(j));
 }
@@ -130,8 +130,8 @@ nlohmann::json split_run(const std::string& loop, const std::string& plant_flags
 
 int main(int argc, char** argv) {
   const int rounds = argc > 1 ? std::atoi(argv[1]) : 3;
-  std::printf("bench_hil: adc_t %d bytes, dac_t %d bytes, %s, %d round trips per run\n", adc_size(), dac_size(),
-              kUrl.c_str(), kFrames);
+  std::printf("bench_hil: adc_t %d bytes, dac_t %d bytes, %s, %d round trips per run\n", adc_size(),
+              dac_size(), kUrl.c_str(), kFrames);
   std::printf("%-34s %10s %10s %10s   (us)\n", "", "p50", "p99", "max");
   std::vector<double> bare50, plant50, bare99, plant99;
   for (int r = 0; r < rounds; ++r) {
