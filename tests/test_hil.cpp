@@ -6,6 +6,7 @@
 #include <sys/resource.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -288,6 +289,24 @@ TEST(HilFaults, LostMessagesAreCountedAsSlipsAndOverruns) {
   // Every frame without its result is an overrun, the DAC held.
   EXPECT_GE(j["timing"]["overruns"].get<long long>(), missing);
   EXPECT_GE(j["timing"]["dac_holds"].get<long long>(), missing - 1);  // the last frame's has no DAC event
+  // Listed, and held in the frame records: result k is due at frame k+1's DAC event, so
+  // without it frame k+1's DAC value is frame k's (unless a late result k-1 came in between).
+  const auto listed = l["frames_missing"].get<std::vector<long long>>();
+  const auto late = l["frames_late"].get<std::vector<long long>>();
+  ASSERT_EQ(static_cast<long long>(listed.size()), missing);
+  const auto rows = lines_of(s.file("plant.csv"));
+  int checked = 0;
+  for (long long k : listed) {
+    ASSERT_GE(k, 0);
+    ASSERT_LT(k, frames);
+    if (k + 1 >= frames || std::find(late.begin(), late.end(), k - 1) != late.end()) continue;
+    const std::string& next = rows[static_cast<std::size_t>(k + 2)];
+    const std::string& here = rows[static_cast<std::size_t>(k + 1)];
+    EXPECT_EQ(next.substr(next.rfind(',')), here.substr(here.rfind(',')))
+        << "frame " << k + 1 << " did not hold";
+    ++checked;
+  }
+  EXPECT_GT(checked, 5);
 }
 
 }  // namespace

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <memory>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "analysis_report.hpp"
 #include "choice.hpp"
@@ -52,6 +54,8 @@ nlohmann::json link_json(const LinkReport& l) {
           {"dac_ignored", l.dac_ignored},
           {"sample_to_dac_us", latency_json(l.sample_to_dac_us)},
           {"digital_compute_us", latency_json(l.digital_compute_us)},
+          {"frames_missing", l.frames_missing},
+          {"frames_late", l.frames_late},
           {"digital_lost", l.digital_lost},
           {"lost_at_frame", l.lost_at_frame}};
 }
@@ -68,6 +72,16 @@ void print_link(std::FILE* out, const LinkReport& l, bool lockstep) {
   std::fprintf(out, "    %s  p50 %9.1f  p99 %9.1f  max %9.1f  mean %9.1f us  (%llu)\n",
                lockstep ? "ADC sent to DAC in" : "sample to DAC in  ", d.p50, d.p99, d.max, d.mean,
                static_cast<unsigned long long>(d.count));
+  // The frames themselves, the first few of each (all of them, to 1000, in the JSON).
+  auto list = [out](const char* what, const std::vector<std::int64_t>& v, std::int64_t total) {
+    if (v.empty()) return;
+    std::string s;
+    for (std::size_t i = 0; i < v.size() && i < 12; ++i) s += (i ? ", " : "") + std::to_string(v[i]);
+    if (total > 12) s += ", ...";
+    std::fprintf(out, "    frames %s: %s\n", what, s.c_str());
+  };
+  list("without a DAC message", l.frames_missing, l.dac_missing);
+  list("with a late DAC message", l.frames_late, l.dac_late);
   const auto& c = l.digital_compute_us;
   std::fprintf(out, "    digital compute     p50 %9.1f  p99 %9.1f  max %9.1f  mean %9.1f us  (%llu)\n", c.p50,
                c.p99, c.max, c.mean, static_cast<unsigned long long>(c.count));

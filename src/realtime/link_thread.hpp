@@ -231,7 +231,12 @@ class LinkThread {
     const Pending& P = pending_[static_cast<std::size_t>(k) % kRing];
     const bool got = P.frame == k;
     const bool counted = k >= sh_.opt.startup_grace;
-    if (!got) ++counts_.dac_missing;
+    if (!got) {
+      ++counts_.dac_missing;
+      if (counts_.frames_missing.size() < LinkReport::kListed) counts_.frames_missing.push_back(k);
+    } else if (!P.in_time && counts_.frames_late.size() < LinkReport::kListed) {
+      counts_.frames_late.push_back(k);
+    }
     if (!got || !P.in_time) {
       if (counted) {
         sh_.overruns.store(sh_.overruns.load(relaxed) + 1, relaxed);

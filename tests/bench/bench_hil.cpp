@@ -156,7 +156,7 @@ int main(int argc, char** argv) {
               median(plant50) / median(bare50), median(plant99) / median(bare99));
 
   // The shortest frame of the real-time split loop with < 0.1% overruns (3 s each).
-  for (const char* frame : {"4ms", "2ms", "1ms", "500us", "250us"}) {
+  for (const char* frame : {"20ms", "10ms", "4ms", "2ms", "1ms", "500us"}) {
     const auto j = split_run(std::string("--frame ") + frame + " --duration 3s", "");
     if (j.is_null()) break;
     const double frames = j["run"]["frames"], over = j["timing"]["overruns"];

@@ -78,6 +78,10 @@ struct LinkReport {
   LatencySummary digital_compute_us;  ///< the digital side's own compute times
   bool digital_lost = false;
   std::int64_t lost_at_frame = -1;
+  /// The frames without a DAC message by their record, and those whose message came after
+  /// its deadline: the first kListed of each.
+  std::vector<std::int64_t> frames_missing, frames_late;
+  static constexpr std::size_t kListed = 1000;
 };
 
 /// A plant run's totals (the timing report as run_realtime's: overruns, slips, latencies)
