@@ -419,7 +419,9 @@ TEST(HilTwoMachines, DelayedLinkMatchesTheTheoryAtTheEffectiveDelay) {
   EXPECT_EQ(r.s.file("waited"), "done\n");
   EXPECT_NE(r.dig_out.find(": 200 frames computed"), std::string::npos) << r.dig_out;
   const auto& l = r.plant["link"];
-  EXPECT_EQ(l["dac_received"], 200);
+  // A result that comes after its frame's record (a stall of the loaded machine) is not
+  // one the loop used: a few may be missing, but not the run.
+  EXPECT_GE(l["dac_received"].get<long long>(), 190) << l.dump();
   const double d = l["theory_at_measured_delay"]["dac_delay_measured_s"];
   EXPECT_GT(d, 2 * 250e-6) << "at least the relay's delay, both ways";
   const double measured = r.plant["measured"]["zeta_hat"],

@@ -185,6 +185,12 @@ int plant_command(const PlantCommandOptions& o) {
   if (!(po.link_timeout_s > 0)) throw InputError("--link-timeout: must be > 0");
   const double connect_s = parse_duration(o.link.connect_timeout, "--connect-timeout");
   if (!(connect_s > 0)) throw InputError("--connect-timeout: must be > 0");
+  // What run_plant would refuse, refused before the hand-shake waits for a peer.
+  if (po.lockstep && po.dac_apply == PlantOptions::DacApply::Arrival)
+    throw InputError(
+        "--dac-apply: arrival needs the real-time clock (a lock-step plant has no arrival times)");
+  if (o.rt.sample_at != RealtimeOptions::SampleAt::Frame)
+    throw InputError("--sample-at: the plant samples at the frame clock (wake is not offered)");
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");
   Emulator em(make_spec(o.loop));

@@ -71,7 +71,9 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
 
   auto say = [&](const std::string& status, const std::string& message) {
     hil_run_t h;
-    h.wall_time_ns = 0;
+    timespec wall;
+    clock_gettime(CLOCK_REALTIME, &wall);
+    h.wall_time_ns = static_cast<std::int64_t>(wall.tv_sec) * 1000000000 + wall.tv_nsec;
     h.role = "digital";
     h.status = status;
     h.digest = digest;

@@ -54,6 +54,9 @@ std::shared_ptr<lcm::LCM> open_hil_lcm(const std::string& url) {
   } catch (const InputError& e) {
     std::string what = e.what();
     if (what.rfind("--lcm-url", 0) == 0) what.replace(0, 9, "--lcm");
+    // A split loop cannot run without its link: the run's hint does not apply.
+    const std::string hint = "; --no-lcm runs without LCM";
+    if (const auto at = what.find(hint); at != std::string::npos) what.erase(at, hint.size());
     throw InputError(what);
   }
   auto l = std::make_shared<lcm::LCM>(effective_lcm_url(url));
