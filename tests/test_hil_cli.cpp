@@ -25,7 +25,8 @@ TEST(HilCli, BadFlagsAreRefusedBeforeTheHandshake) {
   expect_refused("plant --link-timeout 1parsec", "--link-timeout: unknown unit 'parsec'");
   expect_refused("plant --connect-timeout -1s", "--connect-timeout");
   expect_refused("plant --clock virtual --rt-priority 10", "--clock: --sample-at, --overrun");
-  expect_refused("plant --clock virtual --dac-apply arrival", "--dac-apply: arrival needs the real-time clock");
+  expect_refused("plant --clock virtual --dac-apply arrival",
+                 "--dac-apply: arrival needs the real-time clock");
   expect_refused("plant --dac-apply sometimes", "");
   expect_refused("plant --sample-at wake", "--sample-at: the plant samples at the frame clock");
   expect_refused("plant --duration inf", "--duration: a plant runs a finite duration");
