@@ -108,6 +108,11 @@ TEST(HilIdentity, LockStepTwoProcessRunEqualsTheVirtualRunBitForBit) {
   expect_lockstep_identity("--freq 2Hz --zeta 0.5 --frame 4ms --duration 1s --update --dac-delay 2ms", 250);
   expect_lockstep_identity("--frame 16ms --duration 3s --update --derivative filtered --tf 2ms --dac-bits 10",
                            187);
+  // Skewed sampling (channels converted one after another) and a step input with ADC
+  // and DAC quantization.
+  expect_lockstep_identity("--frame 8ms --duration 1s --no-sample-hold --conversion-time 1ms --update", 125);
+  expect_lockstep_identity(
+      "--frame 5ms --duration 1s --input step --adc-bits 10 --dac-bits 8 --update --derivative digital", 200);
   expect_lockstep_identity("--loop " + std::string(HYBRIDSIM_TEST_DATA) +
                                "/../../docs/examples/soft-spring.json --frame 20ms --duration 2s",
                            100);
