@@ -8,7 +8,8 @@
 
 namespace {
 
-// About 4e6 frames (~2 s in a release build): longer than the first progress line's 1 s delay.
+// About 4e6 frames (~0.5-2 s in a release build); the progress test sets the first line's
+// delay to 0 (HYBRIDSIM_PROGRESS_FIRST_MS) so that it does not depend on the machine's speed.
 const std::string kLongRun = "run --clock virtual --no-lcm --integrator exact --frame 1ms --duration 4000s";
 
 TEST(Progress, ALongVirtualRunOnATerminalShowsFramesPercentAndTimeLeft) {
@@ -16,7 +17,7 @@ TEST(Progress, ALongVirtualRunOnATerminalShowsFramesPercentAndTimeLeft) {
   char tmpl[] = "/tmp/hybridsim-progress-XXXXXX";
   const std::string dir = mkdtemp(tmpl);
   const std::string typescript = dir + "/typescript";
-  const std::string cmd = "LCM_DEFAULT_URL=memq:// script -q -e -c '" + std::string(HYBRIDSIM_CLI) + " " +
+  const std::string cmd = "LCM_DEFAULT_URL=memq:// HYBRIDSIM_PROGRESS_FIRST_MS=0 script -q -e -c '" + std::string(HYBRIDSIM_CLI) + " " +
                           kLongRun + " >/dev/null' " + typescript + " >/dev/null 2>&1";
   const int st = std::system(cmd.c_str());
   const std::string out = slurp(typescript);

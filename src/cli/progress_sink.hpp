@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 
 #include "hybridsim/emulator/emulator.hpp"
 
@@ -19,7 +20,7 @@ class ProgressSink final : public FrameSink {
   static bool wanted(std::FILE* out) { return isatty(fileno(out)) == 1; }
 
   ProgressSink(std::int64_t frames, std::FILE* out)
-      : frames_(frames), out_(out), start_(Clock::now()), next_(start_ + kFirst) {}
+      : frames_(frames), out_(out), start_(Clock::now()), next_(start_ + first_delay()) {}
 
   void on_frame(const FrameRecord& r) override {
     // The clock is read once every kCheckEvery frames: the exact path runs a frame in ~15 ns.
@@ -45,6 +46,15 @@ class ProgressSink final : public FrameSink {
 
  private:
   using Clock = std::chrono::steady_clock;
+  // HYBRIDSIM_PROGRESS_FIRST_MS overrides the 1 s before the first line: a test cannot
+  // rely on a run lasting longer than that on a machine it does not know.
+  static std::chrono::milliseconds first_delay() {
+    const char* v = std::getenv("HYBRIDSIM_PROGRESS_FIRST_MS");
+    if (v == nullptr || *v == '\0') return kFirst;
+    char* end = nullptr;
+    const long ms = std::strtol(v, &end, 10);
+    return (*end == '\0' && ms >= 0) ? std::chrono::milliseconds(ms) : kFirst;
+  }
   static constexpr std::int64_t kCheckEvery = 1 << 16;
   static constexpr std::chrono::milliseconds kFirst{1000}, kEvery{500};
   std::int64_t frames_;
