@@ -1,6 +1,8 @@
 #include "hybridsim/analog/analog_model.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace hybridsim {
 
@@ -52,6 +54,15 @@ AnalogModel::AnalogModel(const LoopSpec& spec)
     for (std::size_t k = 0; k < nch; ++k)
       x0_(n + static_cast<long>(k)) = spec.channels[k].row.dot(x0_.head(n));
 
+  if (spec.patch.equations) {
+    eq_ = std::make_unique<EquationEvaluator>(spec.patch.equations, spec.frame());
+    expr_channel_.resize(nch);
+    for (std::size_t k = 0; k < nch; ++k) expr_channel_[k] = spec.patch.equations->channel_is_expression(k);
+    scratch_.assign(n_aug_, 0.0);
+    if (filtered)
+      for (std::size_t k = 0; k < nch; ++k) x0_(n + static_cast<long>(k)) = channel_value(k, x0_.data());
+  }
+
   a_rm_ = row_major(A_);
   b_rm_ = row_major(B_);
   c0_rm_ = row_major(C0_);
@@ -74,6 +85,12 @@ double AnalogModel::input(double t) const {
 void AnalogModel::derivative(double t, const double* x, const double* u, double* xdot) const {
   const double f = input(t);
   std::size_t first_linear_row = 0;
+  if (eq_) {
+    eq_->rhs(t, x, u, f, xdot);
+    // The differentiator rows from the channels' own (possibly nonlinear) values.
+    for (std::size_t k = n_; k < n_aug_; ++k) xdot[k] = (channel_value(k - n_, x) - x[k]) / tf_;
+    return;
+  }
   if (rhs_) {
     rhs_(t, x, u, f, xdot);
     first_linear_row = n_;  // the filter rows stay linear
@@ -89,6 +106,11 @@ void AnalogModel::derivative(double t, const double* x, const double* u, double*
 }
 
 double AnalogModel::channel_value(std::size_t k, const double* x) const {
+  if (eq_ && expr_channel_[k]) {
+    double v = 0;
+    eq_->channel(k, 0.0, x, v);
+    return v;
+  }
   const double* c = &c0_rm_[k * n_aug_];
   double s = 0;
   for (std::size_t j = 0; j < n_aug_; ++j) s += c[j] * x[j];
@@ -98,12 +120,35 @@ double AnalogModel::channel_value(std::size_t k, const double* x) const {
 double AnalogModel::adc_feed(std::size_t k, const double* x, const double* xdot) const {
   double s = channel_value(k, x);
   if (h_ != 0.0) {
+    if (eq_ && expr_channel_[k] && tf_ == 0.0) return s + h_ * directional(k, x, xdot);
     const double* c = &c1_rm_[k * n_aug_];
     double d = 0;
     for (std::size_t j = 0; j < n_aug_; ++j) d += c[j] * xdot[j];
     s += h_ * d;
   }
   return s;
+}
+
+}  // namespace hybridsim
+
+namespace hybridsim {
+
+// v' = grad(v) . x' of an expression channel as the central difference of v along x':
+// [v(x + delta x') - v(x - delta x')] / (2 delta), with delta such that no state moves by
+// more than cbrt(eps) max(|x_i|, 1) (the step that balances the O(delta^2) truncation
+// against rounding, relative error about 1e-11). Two evaluations, no allocation.
+double AnalogModel::directional(std::size_t k, const double* x, const double* xdot) const {
+  constexpr double kCbrtEps = 6.055454452393343e-06;
+  double delta = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n_; ++i)
+    if (xdot[i] != 0.0) delta = std::min(delta, kCbrtEps * std::max(std::abs(x[i]), 1.0) / std::abs(xdot[i]));
+  if (!std::isfinite(delta)) return 0.0;
+  for (std::size_t i = 0; i < n_; ++i) scratch_[i] = x[i] + delta * xdot[i];
+  double hi = 0, lo = 0;
+  eq_->channel(k, 0.0, scratch_.data(), hi);
+  for (std::size_t i = 0; i < n_; ++i) scratch_[i] = x[i] - delta * xdot[i];
+  eq_->channel(k, 0.0, scratch_.data(), lo);
+  return (hi - lo) / (2 * delta);
 }
 
 }  // namespace hybridsim

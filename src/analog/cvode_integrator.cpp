@@ -222,6 +222,7 @@ class CvodeIntegrator final : public AnalogIntegrator {
     check(CVodeSetStopTime(mem_.get(), t), "CVodeSetStopTime");
     double tret = t_;
     const int flag = CVode(mem_.get(), t, y_.get(), &tret, CV_NORMAL);
+    if (flag < 0 && model_.failed()) throw RunError(model_.failure());
     if (flag < 0)
       throw RunError("cvode: integration failed at t = " + std::to_string(tret) + " s (" + flag_name(flag) +
                      "); try --solver bdf or looser --rtol/--atol");
@@ -243,6 +244,7 @@ class CvodeIntegrator final : public AnalogIntegrator {
       raw[i] = model_.channel_value(channels[i], x);
       feed[i] = updating ? model_.adc_feed(channels[i], x, xdot_.data()) : raw[i];
     }
+    if (model_.failed()) throw RunError(model_.failure());
   }
 
   const double* state() const override { return NV_DATA_S(y_.get()); }
@@ -286,7 +288,8 @@ class CvodeIntegrator final : public AnalogIntegrator {
   static int rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* data) {
     auto* self = static_cast<CvodeIntegrator*>(data);
     self->model_.derivative(t, NV_DATA_S(y), self->u_.data(), NV_DATA_S(ydot));
-    return 0;
+    // Unrecoverable: CVODE stops and advance() reports the equations' own message.
+    return self->model_.failed() ? -1 : 0;
   }
 
   static int ewt(N_Vector y, N_Vector w, void* data) {

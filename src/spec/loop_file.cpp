@@ -11,7 +11,9 @@
 
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/input_file.hpp"
+#include "hybridsim/spec/json_keys.hpp"
 #include "hybridsim/spec/table_io.hpp"
+#include "hybridsim/spec/units.hpp"
 
 namespace hybridsim {
 
@@ -51,11 +53,137 @@ Eigen::VectorXd gains(const Ctx& c, const json& v, const std::map<std::string, l
   return g;
 }
 
+double duration(const Ctx& c, const json& v, const std::string& where) {
+  if (v.is_number()) {
+    const double d = number(c, v, where);
+    if (!(d > 0)) c.fail(where, "must be a positive duration");
+    return d;
+  }
+  if (!v.is_string()) c.fail(where, "expected a duration (\"1.6ms\", or a number of seconds)");
+  return parse_duration(v.get<std::string>(), c.origin + ": " + where);
+}
+
+bool boolean(const Ctx& c, const json& v, const std::string& where) {
+  if (!v.is_boolean()) c.fail(where, "expected true or false");
+  return v.get<bool>();
+}
+
+int integer(const Ctx& c, const json& v, const std::string& where) {
+  const double d = number(c, v, where);
+  if (d != std::floor(d) || std::abs(d) > 1e9) c.fail(where, "expected an integer");
+  return static_cast<int>(d);
+}
+
+// {"name": number, ...} with every name one of `names`.
+std::vector<std::pair<std::string, double>> named_numbers(const Ctx& c, const json& v,
+                                                          const std::vector<std::string>& names,
+                                                          const std::string& where, const char* kind) {
+  if (!v.is_object()) c.fail(where, std::string("expected an object {\"") + kind + "\": number, ...}");
+  std::vector<std::pair<std::string, double>> out;
+  for (auto it = v.begin(); it != v.end(); ++it) {
+    if (std::find(names.begin(), names.end(), it.key()) == names.end())
+      c.fail(where + "." + it.key(), std::string("no such ") + kind);
+    out.emplace_back(it.key(), number(c, it.value(), where + "." + it.key()));
+  }
+  return out;
+}
+
+std::vector<std::string> name_list(const Ctx& c, const json& v, const std::vector<std::string>& names,
+                                   const std::string& where, const char* kind) {
+  if (!v.is_array()) c.fail(where, std::string("expected an array of ") + kind + " names");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const std::string w = where + "[" + std::to_string(i) + "]";
+    if (!v[i].is_string()) c.fail(w, "expected a name");
+    const std::string n = v[i].get<std::string>();
+    if (std::find(names.begin(), names.end(), n) == names.end()) c.fail(w, "'" + n + "': no such " + kind);
+    if (std::find(out.begin(), out.end(), n) != out.end()) c.fail(w, "'" + n + "' listed twice");
+    out.push_back(n);
+  }
+  return out;
+}
+
+// "timing", "update", "adc", "dac": the same settings as the flags (the command line
+// overrides them).
+void settings_from_json(const Ctx& c, const json& j, LoopSpec& out) {
+  if (const auto it = j.find("timing"); it != j.end()) {
+    if (!it->is_object()) c.fail("timing", "expected an object");
+    check_keys(*it, c.origin, "timing", {"frame", "duration", "dac_delay"});
+    if (it->contains("frame")) out.timing.frame_s = duration(c, (*it)["frame"], "timing.frame");
+    if (it->contains("duration")) out.timing.duration_s = duration(c, (*it)["duration"], "timing.duration");
+    if (it->contains("dac_delay")) out.timing.dac_delay_s = duration(c, (*it)["dac_delay"], "timing.dac_delay");
+  }
+  if (const auto it = j.find("update"); it != j.end()) {
+    if (!it->is_object()) c.fail("update", "expected an object");
+    check_keys(*it, c.origin, "update", {"enabled", "derivative", "tf", "horizon"});
+    out.update.enabled = it->contains("enabled") ? boolean(c, (*it)["enabled"], "update.enabled") : true;
+    if (it->contains("derivative")) {
+      const json& d = (*it)["derivative"];
+      const std::string v = d.is_string() ? d.get<std::string>() : "";
+      if (v == "analog") out.update.derivative = Derivative::Analog;
+      else if (v == "filtered") out.update.derivative = Derivative::Filtered;
+      else if (v == "digital") out.update.derivative = Derivative::Digital;
+      else c.fail("update.derivative", "expected \"analog\", \"filtered\" or \"digital\"");
+    }
+    if (it->contains("tf")) out.update.tf_s = duration(c, (*it)["tf"], "update.tf");
+    if (it->contains("horizon")) out.update.horizon_s = duration(c, (*it)["horizon"], "update.horizon");
+  }
+  if (const auto it = j.find("adc"); it != j.end()) {
+    if (!it->is_object()) c.fail("adc", "expected an object");
+    check_keys(*it, c.origin, "adc", {"sample_hold", "conversion_time", "bits", "range", "noise", "seed"});
+    if (it->contains("sample_hold")) out.adc.sample_hold = boolean(c, (*it)["sample_hold"], "adc.sample_hold");
+    if (it->contains("conversion_time"))
+      out.adc.conversion_time_s = duration(c, (*it)["conversion_time"], "adc.conversion_time");
+    if (it->contains("bits")) out.adc.bits = integer(c, (*it)["bits"], "adc.bits");
+    if (it->contains("range")) out.adc.range = number(c, (*it)["range"], "adc.range");
+    if (it->contains("noise")) out.adc.noise_rms = number(c, (*it)["noise"], "adc.noise");
+    if (it->contains("seed")) {
+      const int seed = integer(c, (*it)["seed"], "adc.seed");
+      if (seed < 0) c.fail("adc.seed", "must be >= 0");
+      out.adc.seed = static_cast<std::uint64_t>(seed);
+    }
+  }
+  if (const auto it = j.find("dac"); it != j.end()) {
+    if (!it->is_object()) c.fail("dac", "expected an object");
+    check_keys(*it, c.origin, "dac", {"bits", "range"});
+    if (it->contains("bits")) out.dac.bits = integer(c, (*it)["bits"], "dac.bits");
+    if (it->contains("range")) out.dac.range = number(c, (*it)["range"], "dac.range");
+  }
+}
+
+void trim_from_json(const Ctx& c, const json& t, const EquationModel& eq, TrimSpec& trim) {
+  if (!t.is_object()) c.fail("trim", "expected an object");
+  check_keys(t, c.origin, "trim", {"at", "zero", "free", "typical", "perturb"});
+  std::vector<std::string> unknowns = eq.states;
+  for (const auto& p : eq.parameters) unknowns.push_back(p.first);
+  trim.given = true;
+  if (t.contains("at")) {
+    for (const char* k : {"zero", "free"})
+      if (t.contains(k)) c.fail(std::string("trim.") + k, "a given operating point (\"at\") is not solved for");
+    trim.at = named_numbers(c, t["at"], eq.states, "trim.at", "state");
+  } else {
+    trim.zero = t.contains("zero") ? name_list(c, t["zero"], eq.states, "trim.zero", "state") : eq.states;
+    trim.free = t.contains("free") ? name_list(c, t["free"], unknowns, "trim.free", "state or parameter")
+                                   : trim.zero;
+    if (trim.free.size() != trim.zero.size())
+      c.fail("trim", std::to_string(trim.zero.size()) + " states held still (\"zero\") but " +
+                         std::to_string(trim.free.size()) +
+                         " unknowns (\"free\"): the trim needs as many unknowns as equations");
+    if (t.contains("typical")) trim.typical = named_numbers(c, t["typical"], unknowns, "trim.typical", "unknown");
+    for (const auto& [name, v] : trim.typical)
+      if (!(v > 0)) c.fail("trim.typical." + name, "must be positive");
+  }
+  if (t.contains("perturb")) trim.perturb = named_numbers(c, t["perturb"], eq.states, "trim.perturb", "state");
+}
+
 }  // namespace
 
 void loop_from_json(const json& j, const std::string& origin, const std::string& base_dir, LoopSpec& spec) {
   const Ctx c{origin};
   if (!j.is_object()) c.fail("top level", "expected an object");
+  check_keys(j, origin, "",
+             {"name", "description", "states", "A", "input", "parameters", "equations", "channels", "functions",
+              "trim", "timing", "update", "adc", "dac"});
   LoopSpec out = spec;
   out.name = std::filesystem::path(origin).stem().string();
   if (const auto it = j.find("name"); it != j.end()) {
@@ -63,7 +191,11 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
       c.fail("name", "expected a non-empty string");
     out.name = it->get<std::string>();
   }
+  if (const auto it = j.find("description"); it != j.end() && !it->is_string())
+    c.fail("description", "expected a string");
   out.a = out.zeta = std::numeric_limits<double>::quiet_NaN();
+  out.trim = TrimSpec{};
+  out.operating_point.clear();
 
   const json& states = member(c, j, "states", "top level");
   if (!states.is_array() || states.empty()) c.fail("states", "expected a non-empty array");
@@ -73,6 +205,7 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
     const std::string w = "states[" + std::to_string(i) + "]";
     const json& s = states[i];
     if (!s.is_object()) c.fail(w, "expected {\"name\": ..., \"initial\": ...}");
+    check_keys(s, origin, w, {"name", "initial"});
     const json& name = member(c, s, "name", w);
     if (!name.is_string() || name.get<std::string>().empty())
       c.fail(w + ".name", "expected a non-empty string");
@@ -83,45 +216,74 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
         {name.get<std::string>(), s.contains("initial") ? number(c, s["initial"], w + ".initial") : 0.0});
   }
   const long n = static_cast<long>(states.size());
+  const bool with_equations = j.contains("equations");
 
-  const json& A = member(c, j, "A", "top level");
-  if (!A.is_array() || static_cast<long>(A.size()) != n)
-    c.fail("A", "expected " + std::to_string(n) + " rows (one per state)");
-  out.patch.A.resize(n, n);
-  for (long r = 0; r < n; ++r) {
-    const json& row = A[static_cast<std::size_t>(r)];
-    if (!row.is_array() || static_cast<long>(row.size()) != n)
-      c.fail("A[" + std::to_string(r) + "]", "expected " + std::to_string(n) + " numbers");
-    for (long k = 0; k < n; ++k)
-      out.patch.A(r, k) = number(c, row[static_cast<std::size_t>(k)],
-                                 "A[" + std::to_string(r) + "][" + std::to_string(k) + "]");
+  auto eq = std::make_shared<EquationModel>();
+  eq->origin = origin;
+  if (with_equations) {
+    // The equations give the whole right-hand side; a matrix beside them would be a second
+    // description that could disagree.
+    if (j.contains("A")) c.fail("A", "give \"equations\" or \"A\", not both (A is the equations' Jacobian)");
+    if (j.contains("input"))
+      c.fail("input", "with \"equations\" the input enters through them (the name f), not \"input\"");
+    for (const auto& st : out.patch.states) eq->states.push_back(st.name);
+    if (const auto it = j.find("parameters"); it != j.end()) {
+      if (!it->is_object()) c.fail("parameters", "expected an object {\"name\": number, ...}");
+      for (auto p = it->begin(); p != it->end(); ++p)
+        eq->parameters.emplace_back(p.key(), number(c, p.value(), "parameters." + p.key()));
+    }
+  } else {
+    if (j.contains("parameters")) c.fail("parameters", "parameters are for \"equations\"; this loop has none");
+    if (j.contains("trim")) c.fail("trim", "a trim is for \"equations\"; a linear patch (\"A\") has none");
+    const json& A = member(c, j, "A", "top level");
+    if (!A.is_array() || static_cast<long>(A.size()) != n)
+      c.fail("A", "expected " + std::to_string(n) + " rows (one per state)");
+    out.patch.A.resize(n, n);
+    for (long r = 0; r < n; ++r) {
+      const json& row = A[static_cast<std::size_t>(r)];
+      if (!row.is_array() || static_cast<long>(row.size()) != n)
+        c.fail("A[" + std::to_string(r) + "]", "expected " + std::to_string(n) + " numbers");
+      for (long k = 0; k < n; ++k)
+        out.patch.A(r, k) = number(c, row[static_cast<std::size_t>(k)],
+                                   "A[" + std::to_string(r) + "][" + std::to_string(k) + "]");
+    }
   }
   out.patch.E = j.contains("input") ? gains(c, j["input"], index, n, "input") : Eigen::VectorXd::Zero(n);
   out.patch.rhs = nullptr;
+  out.patch.equations = nullptr;
 
   const json& chans = member(c, j, "channels", "top level");
   if (!chans.is_array() || chans.empty()) c.fail("channels", "expected a non-empty array");
   std::map<std::string, std::size_t> chan_index;
   out.channels.clear();
+  std::vector<std::pair<std::string, std::string>> channel_exprs;  // expression, key path
   for (std::size_t i = 0; i < chans.size(); ++i) {
     const std::string w = "channels[" + std::to_string(i) + "]";
     const json& ch = chans[i];
     if (!ch.is_object()) c.fail(w, "expected an object");
+    check_keys(ch, origin, w, {"name", "state", "reads"});
     const json& name = member(c, ch, "name", w);
     if (!name.is_string() || name.get<std::string>().empty())
       c.fail(w + ".name", "expected a non-empty string");
     if (chan_index.count(name.get<std::string>()))
       c.fail(w + ".name", "duplicate channel '" + name.get<std::string>() + "'");
     ChannelSpec spec_ch{name.get<std::string>(), Eigen::RowVectorXd::Zero(n)};
+    std::string expr;
+    if (ch.contains("state") && ch.contains("reads")) c.fail(w, "give \"state\" or \"reads\", not both");
     if (ch.contains("state")) {
       if (!ch["state"].is_string() || !index.count(ch["state"].get<std::string>()))
         c.fail(w + ".state", "no such state");
       spec_ch.row(index[ch["state"].get<std::string>()]) = 1.0;
+    } else if (ch.contains("reads") && ch["reads"].is_string()) {
+      if (!with_equations)
+        c.fail(w + ".reads", "an expression needs \"equations\"; a linear patch reads {\"state\": gain, ...}");
+      expr = ch["reads"].get<std::string>();
     } else if (ch.contains("reads")) {
       spec_ch.row = gains(c, ch["reads"], index, n, w + ".reads").transpose();
     } else {
       c.fail(w, "needs \"state\": NAME or \"reads\": {\"state\": gain, ...}");
     }
+    channel_exprs.emplace_back(expr, w + ".reads");
     chan_index[spec_ch.name] = i;
     out.channels.push_back(std::move(spec_ch));
   }
@@ -130,10 +292,19 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
   if (!funcs.is_array() || funcs.empty()) c.fail("functions", "expected a non-empty array");
   out.functions.clear();
   out.patch.B = Eigen::MatrixXd::Zero(n, static_cast<long>(funcs.size()));
+  std::vector<std::pair<std::string, std::string>> names;  // for the equations' name check
   for (std::size_t i = 0; i < funcs.size(); ++i) {
     const std::string w = "functions[" + std::to_string(i) + "]";
     const json& f = funcs[i];
     if (!f.is_object()) c.fail(w, "expected an object");
+    check_keys(f, origin, w, {"name", "dac", "table"});
+    if (const auto it = f.find("name"); it != f.end()) {
+      if (!it->is_string() || it->get_ref<const std::string&>().empty())
+        c.fail(w + ".name", "expected a non-empty string");
+      names.emplace_back(it->get<std::string>(), w + ".name");
+    } else if (with_equations) {
+      c.fail(w, "missing \"name\" (the equations read the function's DAC output by its name)");
+    }
     const json& tab = member(c, f, "table", w);
     FunctionTable table;
     if (tab.is_string()) {
@@ -143,7 +314,13 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
     } else {
       table = table_from_json(tab, origin + ": " + w + ".table");
     }
-    out.patch.B.col(static_cast<long>(i)) = gains(c, member(c, f, "dac", w), index, n, w + ".dac");
+    if (with_equations) {
+      if (f.contains("dac"))
+        c.fail(w + ".dac", "with \"equations\" a function's output enters only through them, by its name");
+      eq->dacs.push_back(f["name"].get<std::string>());
+    } else {
+      out.patch.B.col(static_cast<long>(i)) = gains(c, member(c, f, "dac", w), index, n, w + ".dac");
+    }
     FunctionSpec fs{std::move(table), {}};
     for (const auto& ax : fs.table.axes()) {
       auto it = chan_index.find(ax.name);
@@ -152,6 +329,46 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
     }
     out.functions.push_back(std::move(fs));
   }
+
+  if (with_equations) {
+    std::vector<std::pair<std::string, std::string>> all;
+    for (std::size_t i = 0; i < out.patch.states.size(); ++i)
+      all.emplace_back(out.patch.states[i].name, "states[" + std::to_string(i) + "].name");
+    all.insert(all.end(), names.begin(), names.end());
+    for (const auto& p : eq->parameters) all.emplace_back(p.first, "parameters." + p.first);
+    check_names(origin, all);
+
+    const json& eqs = j["equations"];
+    if (!eqs.is_object()) c.fail("equations", "expected an object {\"state\": \"expression\", ...}");
+    for (auto it = eqs.begin(); it != eqs.end(); ++it)
+      if (!index.count(it.key())) {
+        std::string msg = "no such state";
+        std::vector<std::string> cands;
+        for (const auto& st : out.patch.states) cands.push_back(st.name);
+        if (const std::string near = nearest_key(it.key(), cands); !near.empty())
+          msg += " (did you mean '" + near + "'?)";
+        c.fail("equations." + it.key(), msg);
+      }
+    for (const auto& st : out.patch.states) {
+      const std::string w = "equations." + st.name;
+      if (!eqs.contains(st.name)) c.fail("equations", "missing the equation of state '" + st.name + "'");
+      const json& e = eqs[st.name];
+      if (!e.is_string() || e.get<std::string>().find_first_not_of(" \t") == std::string::npos)
+        c.fail(w, "expected an expression (a non-empty string)");
+      eq->rhs.push_back(e.get<std::string>());
+      eq->rhs_where.push_back(w);
+    }
+    for (std::size_t i = 0; i < eq->rhs.size(); ++i) check_expression(*eq, eq->rhs[i], eq->rhs_where[i]);
+    for (const auto& [expr, w] : channel_exprs) {
+      eq->channels.push_back(expr);
+      if (!expr.empty()) check_expression(*eq, expr, w, /*channel=*/true);
+    }
+    if (const auto it = j.find("trim"); it != j.end()) trim_from_json(c, *it, *eq, out.trim);
+    // Until linearise_loop sets them: a zero linearisation of the right size.
+    out.patch.A = Eigen::MatrixXd::Zero(n, n);
+    out.patch.equations = std::move(eq);
+  }
+  settings_from_json(c, j, out);
   spec = std::move(out);
 }
 

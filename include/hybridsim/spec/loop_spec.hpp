@@ -6,11 +6,14 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
 
+#include "hybridsim/spec/equations.hpp"
 #include "hybridsim/spec/table.hpp"
 
 namespace hybridsim {
@@ -28,22 +31,41 @@ using NonlinearRhs = std::function<void(double t, const double* x, const double*
 /// The analog computer's patch: integrators and summers, as a linear state space
 /// x' = A x + B u + E f(t), where u are the DAC outputs (zero-order hold). When `rhs` is
 /// set it replaces the linear form in the emulator; A, B, E then describe its
-/// linearisation (used by the theory).
+/// linearisation (used by the theory). `equations` is the same from a loop file's text
+/// (x' = g(x, u, t, f)); it too replaces the linear form in the emulator.
 struct AnalogPatch {
   std::vector<StateSpec> states;
   Eigen::MatrixXd A;  ///< n x n
   Eigen::MatrixXd B;  ///< n x m: DAC j enters through column j
   Eigen::VectorXd E;  ///< n: where the input f(t) enters
   NonlinearRhs rhs;   ///< optional nonlinear replacement of A x + B u + E f
+  std::shared_ptr<const EquationModel> equations;  ///< optional: the loop file's equations
+
+  bool nonlinear() const { return rhs || equations; }
 
   std::size_t n() const { return states.size(); }
   std::size_t m() const { return static_cast<std::size_t>(B.cols()); }
 };
 
-/// One ADC channel: it reads the analog signal row . x (usually one state).
+/// One ADC channel: it reads the analog signal row . x (usually one state), or an
+/// expression of the states (EquationModel::channels) whose gradient at the operating
+/// point `row` then holds for the theory.
 struct ChannelSpec {
   std::string name;
   Eigen::RowVectorXd row;  ///< 1 x n
+};
+
+/// How a loop with equations is brought to the point the theory linearises it at (a loop
+/// file's "trim"; docs/loop-file.md). Names are states or parameters.
+struct TrimSpec {
+  bool given = false;  ///< the file has a "trim" object
+  /// A given operating point (no solve): these states at these values, the others at
+  /// their initial values. Empty: solve.
+  std::vector<std::pair<std::string, double>> at;
+  std::vector<std::string> zero;  ///< states with x' = 0 at the trim (solve; default all)
+  std::vector<std::string> free;  ///< unknowns of the solve: states and parameters (default: zero)
+  std::vector<std::pair<std::string, double>> typical;  ///< magnitudes for the step rule (default 1)
+  std::vector<std::pair<std::string, double>> perturb;  ///< added to the trim state for a run
 };
 
 /// One function generator: a table of some channels, driving one DAC (in order: the
@@ -136,6 +158,10 @@ struct LoopSpec {
   DacSpec dac;
   InputSpec input;
   SolverSpec solver;
+  TrimSpec trim;
+  /// Channel values at which the theory linearises the tables (TheoryOptions::
+  /// operating_point); set by linearise_loop for loops with equations, empty otherwise.
+  std::vector<double> operating_point;
   /// The ideal second-order parameters when the loop is the paper's (built-in) loop;
   /// NaN for other loops. Reporting only: the emulator and the theory never read them.
   double a = std::numeric_limits<double>::quiet_NaN();
