@@ -3,7 +3,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
 
 hybridsim_layer(spec
-  SOURCES builtin_loop.cpp equations.cpp frame_schedule.cpp input_file.cpp json_keys.cpp loop_file.cpp loop_spec.cpp
+  SOURCES builtin_loop.cpp equations.cpp frame_schedule.cpp input_file.cpp json_keys.cpp linearise.cpp loop_file.cpp loop_spec.cpp
           table.cpp table_io.cpp units.cpp
   PUBLIC_LIBS Eigen3::Eigen nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE_LIBS PkgConfig::MUPARSER)

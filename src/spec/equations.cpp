@@ -6,6 +6,7 @@
 #include <muParser.h>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/json_keys.hpp"
 #include "hybridsim/spec/units.hpp"
 
 namespace hybridsim {
@@ -51,9 +52,10 @@ void check_names(const std::string& origin, const std::vector<std::pair<std::str
   const auto consts = p.GetConst();
   std::set<std::string> seen{"t", "f"};
   for (const auto& [name, where] : names) {
-    const bool ident = !name.empty() && !std::isdigit(static_cast<unsigned char>(name[0])) &&
-                       name.find_first_not_of("0123456789_abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ") ==
-                           std::string::npos;
+    const bool ident =
+        !name.empty() && !std::isdigit(static_cast<unsigned char>(name[0])) &&
+        name.find_first_not_of("0123456789_abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ") ==
+            std::string::npos;
     if (!ident)
       throw InputError(origin + ": " + where + ": '" + name +
                        "' cannot be used in equations (letters, digits and _, not starting with a digit)");
@@ -81,8 +83,21 @@ void check_expression(const EquationModel& m, const std::string& expr, const std
       throw InputError(m.origin + ": " + where + ": \"" + expr + "\" gives " + std::to_string(results) +
                        " values (a comma outside a function call?); an expression gives one");
   } catch (const mu::Parser::exception_type& e) {
-    std::string msg = m.origin + ": " + where + ": " + e.GetMsg();
-    if (e.GetPos() >= 0) msg += " (character " + std::to_string(e.GetPos() + 1) + " of \"" + expr + "\")";
+    std::string msg = m.origin + ": " + where + ": ";
+    if (e.GetCode() == mu::ecUNASSIGNABLE_TOKEN) {
+      // muparser calls it a token; to a user it is a name that the file never defined.
+      std::vector<std::string> known = m.states;
+      if (!channel) known.insert(known.end(), m.dacs.begin(), m.dacs.end());
+      for (const auto& prm : m.parameters) known.push_back(prm.first);
+      if (!channel) known.insert(known.end(), {"t", "f"});
+      msg += "unknown name '" + e.GetToken() + "'";
+      if (const std::string near = nearest_key(e.GetToken(), known); !near.empty())
+        msg += " (did you mean '" + near + "'?)";
+      msg += channel ? "; a channel reads the states and parameters" : "";
+    } else {
+      msg += e.GetMsg();
+    }
+    if (e.GetPos() >= 0) msg += " at character " + std::to_string(e.GetPos() + 1) + " of \"" + expr + "\"";
     throw InputError(msg);
   }
 }
@@ -166,7 +181,8 @@ void EquationEvaluator::fail(const std::string& what, double t, double value) {
   const EquationModel& m = *model_;
   const Layout L = layout_of(m);
   const double* v = impl_->vars.data();
-  std::string s = m.origin + ": " + what + " = " + format_double(value) + " at t = " + format_double(t) + " s";
+  std::string s =
+      m.origin + ": " + what + " = " + format_double(value) + " at t = " + format_double(t) + " s";
   if (frame_s_ > 0) s += " (frame " + std::to_string(static_cast<long long>(std::floor(t / frame_s_))) + ")";
   s += " with";
   for (std::size_t i = 0; i < L.n; ++i) s += " " + m.states[i] + " = " + format_double(v[i]) + ",";

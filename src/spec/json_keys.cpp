@@ -46,7 +46,8 @@ void check_keys(const nlohmann::json& obj, const std::string& origin, const std:
     const std::string& key = it.key();
     if (std::any_of(allowed.begin(), allowed.end(), [&](const char* k) { return key == k; })) continue;
     std::string msg = origin + ": " + (where.empty() ? "" : where + ".") + key + ": unknown key";
-    if (const std::string near = nearest_key(key, std::vector<std::string>(allowed.begin(), allowed.end())); !near.empty())
+    if (const std::string near = nearest_key(key, std::vector<std::string>(allowed.begin(), allowed.end()));
+        !near.empty())
       msg += " (did you mean '" + near + "'?)";
     msg += "; expected one of:";
     for (const char* k : allowed) msg += std::string(" ") + k;

@@ -13,7 +13,6 @@
 #include "hybridsim/spec/input_file.hpp"
 #include "hybridsim/spec/json_keys.hpp"
 #include "hybridsim/spec/table_io.hpp"
-#include "hybridsim/spec/units.hpp"
 
 namespace hybridsim {
 
@@ -47,31 +46,16 @@ Eigen::VectorXd gains(const Ctx& c, const json& v, const std::map<std::string, l
   Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
   for (auto it = v.begin(); it != v.end(); ++it) {
     auto s = index.find(it.key());
-    if (s == index.end()) c.fail(where + "." + it.key(), "no such state");
+    if (s == index.end()) {
+      std::vector<std::string> names;
+      for (const auto& [name, i] : index) names.push_back(name);
+      const std::string near = nearest_key(it.key(), names);
+      c.fail(where + "." + it.key(),
+             "no such state" + (near.empty() ? "" : " (did you mean '" + near + "'?)"));
+    }
     g(s->second) = number(c, it.value(), where + "." + it.key());
   }
   return g;
-}
-
-double duration(const Ctx& c, const json& v, const std::string& where) {
-  if (v.is_number()) {
-    const double d = number(c, v, where);
-    if (!(d > 0)) c.fail(where, "must be a positive duration");
-    return d;
-  }
-  if (!v.is_string()) c.fail(where, "expected a duration (\"1.6ms\", or a number of seconds)");
-  return parse_duration(v.get<std::string>(), c.origin + ": " + where);
-}
-
-bool boolean(const Ctx& c, const json& v, const std::string& where) {
-  if (!v.is_boolean()) c.fail(where, "expected true or false");
-  return v.get<bool>();
-}
-
-int integer(const Ctx& c, const json& v, const std::string& where) {
-  const double d = number(c, v, where);
-  if (d != std::floor(d) || std::abs(d) > 1e9) c.fail(where, "expected an integer");
-  return static_cast<int>(d);
 }
 
 // {"name": number, ...} with every name one of `names`.
@@ -103,54 +87,6 @@ std::vector<std::string> name_list(const Ctx& c, const json& v, const std::vecto
   return out;
 }
 
-// "timing", "update", "adc", "dac": the same settings as the flags (the command line
-// overrides them).
-void settings_from_json(const Ctx& c, const json& j, LoopSpec& out) {
-  if (const auto it = j.find("timing"); it != j.end()) {
-    if (!it->is_object()) c.fail("timing", "expected an object");
-    check_keys(*it, c.origin, "timing", {"frame", "duration", "dac_delay"});
-    if (it->contains("frame")) out.timing.frame_s = duration(c, (*it)["frame"], "timing.frame");
-    if (it->contains("duration")) out.timing.duration_s = duration(c, (*it)["duration"], "timing.duration");
-    if (it->contains("dac_delay")) out.timing.dac_delay_s = duration(c, (*it)["dac_delay"], "timing.dac_delay");
-  }
-  if (const auto it = j.find("update"); it != j.end()) {
-    if (!it->is_object()) c.fail("update", "expected an object");
-    check_keys(*it, c.origin, "update", {"enabled", "derivative", "tf", "horizon"});
-    out.update.enabled = it->contains("enabled") ? boolean(c, (*it)["enabled"], "update.enabled") : true;
-    if (it->contains("derivative")) {
-      const json& d = (*it)["derivative"];
-      const std::string v = d.is_string() ? d.get<std::string>() : "";
-      if (v == "analog") out.update.derivative = Derivative::Analog;
-      else if (v == "filtered") out.update.derivative = Derivative::Filtered;
-      else if (v == "digital") out.update.derivative = Derivative::Digital;
-      else c.fail("update.derivative", "expected \"analog\", \"filtered\" or \"digital\"");
-    }
-    if (it->contains("tf")) out.update.tf_s = duration(c, (*it)["tf"], "update.tf");
-    if (it->contains("horizon")) out.update.horizon_s = duration(c, (*it)["horizon"], "update.horizon");
-  }
-  if (const auto it = j.find("adc"); it != j.end()) {
-    if (!it->is_object()) c.fail("adc", "expected an object");
-    check_keys(*it, c.origin, "adc", {"sample_hold", "conversion_time", "bits", "range", "noise", "seed"});
-    if (it->contains("sample_hold")) out.adc.sample_hold = boolean(c, (*it)["sample_hold"], "adc.sample_hold");
-    if (it->contains("conversion_time"))
-      out.adc.conversion_time_s = duration(c, (*it)["conversion_time"], "adc.conversion_time");
-    if (it->contains("bits")) out.adc.bits = integer(c, (*it)["bits"], "adc.bits");
-    if (it->contains("range")) out.adc.range = number(c, (*it)["range"], "adc.range");
-    if (it->contains("noise")) out.adc.noise_rms = number(c, (*it)["noise"], "adc.noise");
-    if (it->contains("seed")) {
-      const int seed = integer(c, (*it)["seed"], "adc.seed");
-      if (seed < 0) c.fail("adc.seed", "must be >= 0");
-      out.adc.seed = static_cast<std::uint64_t>(seed);
-    }
-  }
-  if (const auto it = j.find("dac"); it != j.end()) {
-    if (!it->is_object()) c.fail("dac", "expected an object");
-    check_keys(*it, c.origin, "dac", {"bits", "range"});
-    if (it->contains("bits")) out.dac.bits = integer(c, (*it)["bits"], "dac.bits");
-    if (it->contains("range")) out.dac.range = number(c, (*it)["range"], "dac.range");
-  }
-}
-
 void trim_from_json(const Ctx& c, const json& t, const EquationModel& eq, TrimSpec& trim) {
   if (!t.is_object()) c.fail("trim", "expected an object");
   check_keys(t, c.origin, "trim", {"at", "zero", "free", "typical", "perturb"});
@@ -159,21 +95,24 @@ void trim_from_json(const Ctx& c, const json& t, const EquationModel& eq, TrimSp
   trim.given = true;
   if (t.contains("at")) {
     for (const char* k : {"zero", "free"})
-      if (t.contains(k)) c.fail(std::string("trim.") + k, "a given operating point (\"at\") is not solved for");
+      if (t.contains(k))
+        c.fail(std::string("trim.") + k, "a given operating point (\"at\") is not solved for");
     trim.at = named_numbers(c, t["at"], eq.states, "trim.at", "state");
   } else {
     trim.zero = t.contains("zero") ? name_list(c, t["zero"], eq.states, "trim.zero", "state") : eq.states;
-    trim.free = t.contains("free") ? name_list(c, t["free"], unknowns, "trim.free", "state or parameter")
-                                   : trim.zero;
+    trim.free =
+        t.contains("free") ? name_list(c, t["free"], unknowns, "trim.free", "state or parameter") : trim.zero;
     if (trim.free.size() != trim.zero.size())
       c.fail("trim", std::to_string(trim.zero.size()) + " states held still (\"zero\") but " +
                          std::to_string(trim.free.size()) +
                          " unknowns (\"free\"): the trim needs as many unknowns as equations");
-    if (t.contains("typical")) trim.typical = named_numbers(c, t["typical"], unknowns, "trim.typical", "unknown");
+    if (t.contains("typical"))
+      trim.typical = named_numbers(c, t["typical"], unknowns, "trim.typical", "unknown");
     for (const auto& [name, v] : trim.typical)
       if (!(v > 0)) c.fail("trim.typical." + name, "must be positive");
   }
-  if (t.contains("perturb")) trim.perturb = named_numbers(c, t["perturb"], eq.states, "trim.perturb", "state");
+  if (t.contains("perturb"))
+    trim.perturb = named_numbers(c, t["perturb"], eq.states, "trim.perturb", "state");
 }
 
 }  // namespace
@@ -182,8 +121,8 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
   const Ctx c{origin};
   if (!j.is_object()) c.fail("top level", "expected an object");
   check_keys(j, origin, "",
-             {"name", "description", "states", "A", "input", "parameters", "equations", "channels", "functions",
-              "trim", "timing", "update", "adc", "dac"});
+             {"name", "description", "states", "A", "input", "parameters", "equations", "channels",
+              "functions", "trim"});
   LoopSpec out = spec;
   out.name = std::filesystem::path(origin).stem().string();
   if (const auto it = j.find("name"); it != j.end()) {
@@ -195,7 +134,6 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
     c.fail("description", "expected a string");
   out.a = out.zeta = std::numeric_limits<double>::quiet_NaN();
   out.trim = TrimSpec{};
-  out.operating_point.clear();
 
   const json& states = member(c, j, "states", "top level");
   if (!states.is_array() || states.empty()) c.fail("states", "expected a non-empty array");
@@ -233,7 +171,8 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
         eq->parameters.emplace_back(p.key(), number(c, p.value(), "parameters." + p.key()));
     }
   } else {
-    if (j.contains("parameters")) c.fail("parameters", "parameters are for \"equations\"; this loop has none");
+    if (j.contains("parameters"))
+      c.fail("parameters", "parameters are for \"equations\"; this loop has none");
     if (j.contains("trim")) c.fail("trim", "a trim is for \"equations\"; a linear patch (\"A\") has none");
     const json& A = member(c, j, "A", "top level");
     if (!A.is_array() || static_cast<long>(A.size()) != n)
@@ -276,7 +215,8 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
       spec_ch.row(index[ch["state"].get<std::string>()]) = 1.0;
     } else if (ch.contains("reads") && ch["reads"].is_string()) {
       if (!with_equations)
-        c.fail(w + ".reads", "an expression needs \"equations\"; a linear patch reads {\"state\": gain, ...}");
+        c.fail(w + ".reads",
+               "an expression needs \"equations\"; a linear patch reads {\"state\": gain, ...}");
       expr = ch["reads"].get<std::string>();
     } else if (ch.contains("reads")) {
       spec_ch.row = gains(c, ch["reads"], index, n, w + ".reads").transpose();
@@ -368,7 +308,6 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
     out.patch.A = Eigen::MatrixXd::Zero(n, n);
     out.patch.equations = std::move(eq);
   }
-  settings_from_json(c, j, out);
   spec = std::move(out);
 }
 

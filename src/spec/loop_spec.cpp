@@ -144,11 +144,13 @@ void validate(const LoopSpec& s) {
   if (s.solver.integrator == SolverSpec::Integrator::Exact && p.rhs)
     fail("--integrator: exact needs a linear patch; this loop has a nonlinear right-hand side");
   if (s.solver.integrator == SolverSpec::Integrator::Exact && p.equations)
-    fail("--integrator: exact needs a linear patch; this loop's analog side is \"equations\" "
-         "(use cvode, the default)");
+    fail(
+        "--integrator: exact needs a linear patch; this loop's analog side is \"equations\" "
+        "(use cvode, the default)");
   if (p.equations && s.input.kind == InputSpec::Kind::Impulse)
-    fail("--input: an impulse is a jump of the states along a linear input column; this loop's input "
-         "enters through its equations (use step, sine or the states' initial values)");
+    fail(
+        "--input: an impulse is a jump of the states along a linear input column; this loop's input "
+        "enters through its equations (use step, sine or the states' initial values)");
 }
 
 }  // namespace hybridsim

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/json_keys.hpp"
 #include "hybridsim/spec/input_file.hpp"
 #include "hybridsim/spec/units.hpp"
 
@@ -330,10 +331,14 @@ class JsonParser {
                                         "values", "extrapolation", "description"};
     for (auto it = j.begin(); it != j.end(); ++it) {
       if (std::find_if(std::begin(kKeys), std::end(kKeys), [&](const char* k) { return it.key() == k; }) ==
-          std::end(kKeys))
+          std::end(kKeys)) {
+        const std::string near =
+            nearest_key(it.key(), std::vector<std::string>(std::begin(kKeys), std::end(kKeys)));
         fail("", "unknown key " + squote(it.key()) +
+                     (near.empty() ? "" : " (did you mean " + squote(near) + "?)") +
                      " (expected name, inputs, breakpoints, values, extrapolation, "
                      "description)");
+      }
     }
     std::string name = "table";
     if (auto it = j.find("name"); it != j.end()) {

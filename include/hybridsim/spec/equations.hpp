@@ -15,13 +15,13 @@ namespace hybridsim {
 /// it). Each user of it (one per analog model, so one per thread) makes its own
 /// EquationEvaluator.
 struct EquationModel {
-  std::string origin;                                     ///< loop file, for messages
-  std::vector<std::string> states;                        ///< patch state order
-  std::vector<std::string> dacs;                          ///< function names, DAC order
+  std::string origin;                                      ///< loop file, for messages
+  std::vector<std::string> states;                         ///< patch state order
+  std::vector<std::string> dacs;                           ///< function names, DAC order
   std::vector<std::pair<std::string, double>> parameters;  ///< name, value
-  std::vector<std::string> rhs;                           ///< one expression per state
-  std::vector<std::string> channels;                      ///< per channel; "" = linear row
-  std::vector<std::string> rhs_where;                     ///< key path of each rhs, for messages
+  std::vector<std::string> rhs;                            ///< one expression per state
+  std::vector<std::string> channels;                       ///< per channel; "" = linear row
+  std::vector<std::string> rhs_where;                      ///< key path of each rhs, for messages
 
   bool channel_is_expression(std::size_t k) const { return k < channels.size() && !channels[k].empty(); }
 };

@@ -35,10 +35,10 @@ using NonlinearRhs = std::function<void(double t, const double* x, const double*
 /// (x' = g(x, u, t, f)); it too replaces the linear form in the emulator.
 struct AnalogPatch {
   std::vector<StateSpec> states;
-  Eigen::MatrixXd A;  ///< n x n
-  Eigen::MatrixXd B;  ///< n x m: DAC j enters through column j
-  Eigen::VectorXd E;  ///< n: where the input f(t) enters
-  NonlinearRhs rhs;   ///< optional nonlinear replacement of A x + B u + E f
+  Eigen::MatrixXd A;                               ///< n x n
+  Eigen::MatrixXd B;                               ///< n x m: DAC j enters through column j
+  Eigen::VectorXd E;                               ///< n: where the input f(t) enters
+  NonlinearRhs rhs;                                ///< optional nonlinear replacement of A x + B u + E f
   std::shared_ptr<const EquationModel> equations;  ///< optional: the loop file's equations
 
   bool nonlinear() const { return rhs || equations; }
@@ -48,8 +48,8 @@ struct AnalogPatch {
 };
 
 /// One ADC channel: it reads the analog signal row . x (usually one state), or an
-/// expression of the states (EquationModel::channels) whose gradient at the operating
-/// point `row` then holds for the theory.
+/// expression of the states (EquationModel::channels; `row` is then zero until
+/// linearise() sets it to the expression's gradient).
 struct ChannelSpec {
   std::string name;
   Eigen::RowVectorXd row;  ///< 1 x n
@@ -159,9 +159,6 @@ struct LoopSpec {
   InputSpec input;
   SolverSpec solver;
   TrimSpec trim;
-  /// Channel values at which the theory linearises the tables (TheoryOptions::
-  /// operating_point); set by linearise_loop for loops with equations, empty otherwise.
-  std::vector<double> operating_point;
   /// The ideal second-order parameters when the loop is the paper's (built-in) loop;
   /// NaN for other loops. Reporting only: the emulator and the theory never read them.
   double a = std::numeric_limits<double>::quiet_NaN();
