@@ -2,7 +2,10 @@
 // brute-force simulation written here, and the failure of an equation in a run.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -250,4 +253,52 @@ TEST(LoopEquations, ANaNInARunIsARunErrorNamingTheFrameTheEquationAndTheValues) 
   EXPECT_FALSE(r2.completed);
   EXPECT_NE(r2.error.find("equations.th = inf"), std::string::npos) << r2.error;
   EXPECT_NE(r2.error.find("(frame 0)"), std::string::npos) << r2.error;
+}
+
+namespace {
+
+// The paper's loop with its analog side written as equations: x' = xdot, xdot' = -F + f.
+LoopSpec paper_loop_as_equations(LoopSpec s) {
+  auto eq = std::make_shared<EquationModel>();
+  eq->origin = "paper loop as equations";
+  eq->states = {"x", "xdot"};
+  eq->dacs = {"F"};
+  eq->rhs = {"xdot", "-F + f"};
+  eq->rhs_where = {"equations.x", "equations.xdot"};
+  eq->channels = {"", ""};
+  s.patch.equations = eq;
+  return s;
+}
+
+struct States final : FrameSink {
+  std::vector<double> x;
+  void on_frame(const FrameRecord& r) override { x.insert(x.end(), r.state, r.state + 2); }
+};
+
+}  // namespace
+
+TEST(LoopEquations, ThePaperLoopAsEquationsAgreesWithTheLinearPatchFrameByFrame) {
+  for (const bool update : {false, true}) {
+    for (const Derivative d : {Derivative::Analog, Derivative::Filtered, Derivative::Digital}) {
+      if (!update && d != Derivative::Analog) continue;
+      for (const double aT : {0.01, 0.1, 0.3}) {
+        LoopSpec lin = make_builtin_loop({});
+        lin.timing.frame_s = aT / lin.a;
+        lin.timing.duration_s = 2000 * lin.timing.frame_s;
+        lin.update.enabled = update;
+        lin.update.derivative = d;
+        if (d == Derivative::Filtered) lin.update.tf_s = lin.timing.frame_s / 4;
+        lin.input.kind = InputSpec::Kind::Step;
+        lin.input.amplitude = 0.3;
+        const LoopSpec eq = paper_loop_as_equations(lin);
+        States a, b;
+        ASSERT_TRUE(Emulator(lin).run(&a).completed);
+        ASSERT_TRUE(Emulator(eq).run(&b).completed);
+        ASSERT_EQ(a.x.size(), 4000u);
+        double worst = 0;
+        for (std::size_t i = 0; i < a.x.size(); ++i) worst = std::max(worst, std::abs(a.x[i] - b.x[i]));
+        EXPECT_LE(worst, 1e-9) << "update " << update << " " << to_string(d) << " aT " << aT;
+      }
+    }
+  }
 }

@@ -2,6 +2,8 @@
 // The command-line flags that describe a loop, shared by every subcommand that runs or
 // analyses one, and their translation into the one LoopSpec.
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -37,5 +39,9 @@ void add_loop_options(CLI::App& app, LoopOptions& o);
 /// Builds and validates the LoopSpec; throws InputError naming the flag. runs = false
 /// (theory): the frame may exceed the duration, which nothing uses.
 LoopSpec make_spec(const LoopOptions& o, bool runs = true);
+
+/// "alpha=2deg,q=0,theta=0.1rad" -> (name, value) pairs, angles in radians ("deg", "rad";
+/// a bare number as it is). Throws InputError naming `flag` and the item.
+std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text, const std::string& flag);
 
 }  // namespace hybridsim::cli

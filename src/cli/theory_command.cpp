@@ -1,33 +1,156 @@
-// `hybridsim theory`: the prediction alone, from the same loop flags as `run`.
-#include <sstream>
+// `hybridsim theory`: the prediction alone, from the same loop flags as `run`. A loop with
+// equations is first brought to its operating point (--op, the file's "trim", or a trim
+// solve) and linearised there (spec/linearise.hpp).
+#include <cmath>
+#include <complex>
+#include <limits>
 
 #include "analysis_report.hpp"
 #include "commands.hpp"
 #include "json_output.hpp"
 #include "output_file.hpp"
 #include "hybridsim/spec/errors.hpp"
-#include "hybridsim/telemetry/report.hpp"
+#include "hybridsim/spec/linearise.hpp"
 #include "hybridsim/spec/units.hpp"
+#include "hybridsim/telemetry/report.hpp"
 
 namespace hybridsim::cli {
 
 namespace {
 
-// "x=0.5,xdot=0" -> one value per channel (unnamed channels 0).
-std::vector<double> parse_operating_point(const std::string& text, const LoopSpec& spec) {
+// Linear loops: "x=0.5,xdot=0" -> one value per channel (unnamed channels 0).
+std::vector<double> channel_operating_point(const std::string& text, const LoopSpec& spec) {
   std::vector<double> op(spec.channels.size(), 0.0);
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    const auto eq = item.find('=');
-    if (eq == std::string::npos) throw InputError("--op: '" + item + "' is not NAME=VALUE");
-    const std::string name = item.substr(0, eq);
+  for (const auto& [name, v] : parse_named_values(text, "--op")) {
     std::size_t k = 0;
     while (k < spec.channels.size() && spec.channels[k].name != name) ++k;
     if (k == spec.channels.size()) throw InputError("--op: '" + name + "' is not a channel");
-    op[k] = parse_number(item.substr(eq + 1), "--op " + name);
+    op[k] = v;
   }
   return op;
+}
+
+// A continuous mode (T -> 0) and the hybrid loop's root that continues it: the hybrid
+// s-root nearest to it (the sampled loop moves each mode a little; the extraneous roots
+// lie far away, near the sample frequency or on the real axis far left).
+struct ModePair {
+  std::complex<double> s;       // continuous
+  std::complex<double> s_hat;   // hybrid, sigma + i omega of its z-root
+  double z_abs = 0;
+};
+
+std::vector<ModePair> pair_modes(const TheoryResult& t) {
+  std::vector<ModePair> out;
+  for (const auto& s : t.ideal_roots) {
+    if (s.imag() < 0) continue;  // one of each conjugate pair
+    double best = std::numeric_limits<double>::infinity();
+    ModePair p{s, {std::numeric_limits<double>::quiet_NaN(), 0}, 0};
+    for (const auto& r : t.roots) {
+      const std::complex<double> sh(r.sigma, std::abs(r.omega));
+      if (const double d = std::abs(sh - s); d < best) best = d, p.s_hat = sh, p.z_abs = r.abs;
+    }
+    out.push_back(p);
+  }
+  return out;
+}
+
+double mode_zeta(std::complex<double> s) { return std::abs(s) > 0 ? -s.real() / std::abs(s) : 1.0; }
+
+nlohmann::json modes_json(const std::vector<ModePair>& modes) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& m : modes) {
+    a.push_back({{"continuous", {{"sigma", m.s.real()}, {"omega", m.s.imag()}, {"wn", std::abs(m.s)},
+                                 {"zeta", mode_zeta(m.s)}}},
+                 {"hybrid", {{"sigma", m.s_hat.real()}, {"omega", m.s_hat.imag()}, {"wn", std::abs(m.s_hat)},
+                             {"zeta", mode_zeta(m.s_hat)}, {"abs_z", m.z_abs}}}});
+  }
+  return a;
+}
+
+nlohmann::json matrix_json(const Eigen::MatrixXd& M) {
+  nlohmann::json a = nlohmann::json::array();
+  for (long i = 0; i < M.rows(); ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (long j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
+    a.push_back(row);
+  }
+  return a;
+}
+
+nlohmann::json point_json(const LoopSpec& spec, const OperatingPoint& op) {
+  const EquationModel& m = *spec.patch.equations;
+  nlohmann::json j = {{"how", op.how}, {"iterations", op.iterations}};
+  for (std::size_t i = 0; i < m.states.size(); ++i) {
+    j["states"][m.states[i]] = op.x[i];
+    j["xdot"][m.states[i]] = op.xdot[i];
+  }
+  for (std::size_t i = 0; i < m.parameters.size(); ++i) j["parameters"][m.parameters[i].first] = op.params[i];
+  for (std::size_t k = 0; k < spec.channels.size(); ++k) j["channels"][spec.channels[k].name] = op.channels[k];
+  for (std::size_t i = 0; i < m.dacs.size(); ++i) j["dacs"][m.dacs[i]] = op.u[i];
+  return j;
+}
+
+void print_point(std::FILE* out, const LoopSpec& spec, const OperatingPoint& op) {
+  const EquationModel& m = *spec.patch.equations;
+  std::fprintf(out, "  operating point (%s", op.how.c_str());
+  if (op.how == "trim") std::fprintf(out, ", %d Newton iterations", op.iterations);
+  std::fprintf(out, "):\n    states    ");
+  for (std::size_t i = 0; i < m.states.size(); ++i) std::fprintf(out, " %s = %.10g", m.states[i].c_str(), op.x[i]);
+  double worst = 0;
+  for (double v : op.xdot) worst = std::max(worst, std::abs(v));
+  std::fprintf(out, "  (max |x'| = %.3g)\n", worst);
+  if (!m.parameters.empty()) {
+    std::fprintf(out, "    parameters");
+    for (std::size_t i = 0; i < m.parameters.size(); ++i)
+      std::fprintf(out, " %s = %.10g", m.parameters[i].first.c_str(), op.params[i]);
+    std::fprintf(out, "\n");
+  }
+  std::fprintf(out, "    channels  ");
+  for (std::size_t k = 0; k < spec.channels.size(); ++k)
+    std::fprintf(out, " %s = %.10g", spec.channels[k].name.c_str(), op.channels[k]);
+  std::fprintf(out, "\n    DACs      ");
+  for (std::size_t i = 0; i < m.dacs.size(); ++i) std::fprintf(out, " %s = %.10g", m.dacs[i].c_str(), op.u[i]);
+  std::fprintf(out, "\n");
+}
+
+void print_patch(std::FILE* out, const LoopSpec& spec, const LoopSpec& lin) {
+  const EquationModel& m = *spec.patch.equations;
+  std::fprintf(out, "  linear patch there, x' = A x + B u + E f (deviations):\n    %-10s", "");
+  for (const auto& s : m.states) std::fprintf(out, " %13s", ("A " + s).c_str());
+  for (const auto& d : m.dacs) std::fprintf(out, " %13s", ("B " + d).c_str());
+  std::fprintf(out, " %13s\n", "E f");
+  for (long i = 0; i < lin.patch.A.rows(); ++i) {
+    std::fprintf(out, "    %-10s", (m.states[static_cast<std::size_t>(i)] + "'").c_str());
+    for (long j = 0; j < lin.patch.A.cols(); ++j) std::fprintf(out, " %13.6g", lin.patch.A(i, j));
+    for (long j = 0; j < lin.patch.B.cols(); ++j) std::fprintf(out, " %13.6g", lin.patch.B(i, j));
+    std::fprintf(out, " %13.6g\n", lin.patch.E(i));
+  }
+  for (std::size_t k = 0; k < lin.channels.size(); ++k) {
+    std::fprintf(out, "    channel %s =", lin.channels[k].name.c_str());
+    for (long i = 0; i < lin.channels[k].row.size(); ++i)
+      if (lin.channels[k].row(i) != 0)
+        std::fprintf(out, " %+.6g %s", lin.channels[k].row(i), m.states[static_cast<std::size_t>(i)].c_str());
+    std::fprintf(out, "\n");
+  }
+  for (const auto& f : lin.functions) {
+    std::fprintf(out, "    table %s slopes:", f.table.name().c_str());
+    const auto& v = f.table.values();
+    for (std::size_t a = 0; a < f.table.inputs(); ++a)
+      // The corner (1, -1, ...) minus (-1, -1, ...) along axis a is twice the slope.
+      std::fprintf(out, " d/d%s %.6g", f.table.axes()[a].name.c_str(),
+                   (v[std::size_t{1} << (f.table.inputs() - 1 - a)] - v[0]) / 2);
+    std::fprintf(out, "\n");
+  }
+}
+
+void print_modes(std::FILE* out, const std::vector<ModePair>& modes) {
+  std::fprintf(out, "  modes: continuous (T -> 0) beside the hybrid loop's\n");
+  std::fprintf(out, "    %13s %13s %10s %10s   %13s %13s %10s %10s\n", "sigma 1/s", "omega rad/s", "wn rad/s",
+               "zeta", "sigma^", "omega^", "wn^", "zeta^");
+  for (const auto& m : modes)
+    std::fprintf(out, "    %13.6g %13.6g %10.6g %10.6g   %13.6g %13.6g %10.6g %10.6g\n", m.s.real(), m.s.imag(),
+                 std::abs(m.s), mode_zeta(m.s), m.s_hat.real(), m.s_hat.imag(), std::abs(m.s_hat),
+                 mode_zeta(m.s_hat));
 }
 
 }  // namespace
@@ -35,15 +158,48 @@ std::vector<double> parse_operating_point(const std::string& text, const LoopSpe
 int theory_command(const TheoryCommandOptions& o) {
   check_distinct_files({{"--json", o.json}}, {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
   const LoopSpec spec = make_spec(o.loop, /*runs=*/false);
-  TheoryOptions topt;
-  if (!o.op.empty()) topt.operating_point = parse_operating_point(o.op, spec);
-  const TheoryResult t = analyse(spec, topt);
   nlohmann::json j;
   j["config"] = config_json(spec);
+  std::FILE* out = o.json == "-" ? stderr : stdout;
+  if (spec.patch.equations) {
+    const OperatingPoint op = o.op.empty() ? default_operating_point(spec)
+                                           : operating_point_at(spec, parse_named_values(o.op, "--op"), "--op");
+    LinearisationReport rep;
+    const LoopSpec lin = linearise(spec, op, &rep);
+    const TheoryResult t = analyse(lin);
+    const auto modes = pair_modes(t);
+    j["operating_point"] = point_json(spec, op);
+    j["linearisation"] = {{"A", matrix_json(lin.patch.A)},
+                          {"B", matrix_json(lin.patch.B)},
+                          {"E", matrix_json(lin.patch.E)},
+                          {"max_relative_error", rep.max_relative_error},
+                          {"warnings", rep.warnings}};
+    for (const auto& c : lin.channels) j["linearisation"]["channels"][c.name] = matrix_json(c.row)[0];
+    j["modes"] = modes_json(modes);
+    j["theory"] = theory_json(lin, t);
+    if (!o.json.empty()) write_json_output(o.json, j);
+    if (!o.quiet) {
+      std::fprintf(out, "hybridsim theory: loop %s (equations), frame T = %.6g s, %s\n", spec.name.c_str(),
+                   spec.frame(),
+                   spec.update.enabled
+                       ? (std::string("updating, ") + to_string(spec.update.derivative) + " derivative").c_str()
+                       : "no updating");
+      print_point(out, spec, op);
+      print_patch(out, spec, lin);
+      std::fprintf(out, "  Jacobian: central differences, h = cbrt(eps) max(|v|, 1); estimated error %.2g (relative)\n",
+                   rep.max_relative_error);
+      for (const auto& w : rep.warnings) std::fprintf(out, "  warning: %s\n", w.c_str());
+      print_modes(out, modes);
+      print_analysis(out, lin, t, nullptr);
+    }
+    return 0;
+  }
+  TheoryOptions topt;
+  if (!o.op.empty()) topt.operating_point = channel_operating_point(o.op, spec);
+  const TheoryResult t = analyse(spec, topt);
   j["theory"] = theory_json(spec, t);
   if (!o.json.empty()) write_json_output(o.json, j);
   if (!o.quiet) {
-    std::FILE* out = o.json == "-" ? stderr : stdout;
     std::fprintf(out, "hybridsim theory: loop %s, frame T = %.6g s", spec.name.c_str(), spec.frame());
     if (std::isfinite(spec.a)) std::fprintf(out, " (aT = %.6g)", spec.a * spec.frame());
     std::fprintf(out, ", %s\n",

@@ -5,6 +5,7 @@
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include "hybridsim/spec/builtin_loop.hpp"
@@ -26,6 +27,20 @@ LoopSpec spec_for(double aT, SolverSpec::Integrator integ, bool update, double r
   return s;
 }
 
+// The same loop with its analog side as a loop file's equations (muparser), x' = xdot,
+// xdot' = -F + f: what a user's nonlinear loop costs against the linear patch.
+LoopSpec as_equations(LoopSpec s) {
+  auto eq = std::make_shared<EquationModel>();
+  eq->origin = "bench";
+  eq->states = {"x", "xdot"};
+  eq->dacs = {"F"};
+  eq->rhs = {"xdot", "-F + f"};
+  eq->rhs_where = {"equations.x", "equations.xdot"};
+  eq->channels = {"", ""};
+  s.patch.equations = eq;
+  return s;
+}
+
 struct Xs final : FrameSink {
   std::vector<double> x;
   void on_frame(const FrameRecord& r) override { x.push_back(r.state[0]); }
@@ -43,9 +58,10 @@ double deviation_from_exact(const LoopSpec& s) {
 }
 
 void BM_Loop(benchmark::State& st, SolverSpec::Integrator integ, double aT, bool update, double rtol = 1e-10,
-             SolverSpec::Method method = SolverSpec::Method::Adams) {
+             SolverSpec::Method method = SolverSpec::Method::Adams, bool equations = false) {
   LoopSpec s = spec_for(aT, integ, update, rtol);
   s.solver.method = method;
+  if (equations) s = as_equations(s);
   std::int64_t frames = 0;
   for (auto _ : st) {
     Emulator em(s);
@@ -70,6 +86,14 @@ BENCHMARK_CAPTURE(BM_Loop, exact_aT0 .1, SolverSpec::Integrator::Exact, 0.1, fal
 BENCHMARK_CAPTURE(BM_Loop, cvode_update_aT0 .01, SolverSpec::Integrator::Cvode, 0.01, true)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Loop, exact_update_aT0 .01, SolverSpec::Integrator::Exact, 0.01, true)
+    ->Unit(benchmark::kMillisecond);
+
+// The paper loop written as equations, beside cvode_aT0.01 and cvode_update_aT0.01.
+BENCHMARK_CAPTURE(BM_Loop, equations_aT0 .01, SolverSpec::Integrator::Cvode, 0.01, false, 1e-10,
+                  SolverSpec::Method::Adams, true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, equations_update_aT0 .01, SolverSpec::Integrator::Cvode, 0.01, true, 1e-10,
+                  SolverSpec::Method::Adams, true)
     ->Unit(benchmark::kMillisecond);
 
 // A tighter tolerance for comparison.
