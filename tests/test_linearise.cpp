@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <string>
 #include <vector>
@@ -40,8 +41,8 @@ double slope(double deg) {
 // th' = w, w' = -c w - g sin(th) + K cos(th) + d + f th, K = table(th in degrees).
 json loop() {
   json t = {{"name", "K"},
-            {"inputs", {"thdeg"}},
-            {"breakpoints", kBp},
+            {"inputs", json::array({"thdeg"})},
+            {"breakpoints", json::array({kBp})},
             {"values", kVals},
             {"extrapolation", "linear"}};
   return {{"states", {{{"name", "th"}, {"initial", 0.1}}, {{"name", "w"}, {"initial", 0.0}}}},
@@ -145,7 +146,8 @@ TEST(Linearise, TheTrimSolvesForAParameterAtAGivenState) {
   json j = loop();
   j["states"][0]["initial"] = 0.3;
   j["states"][1]["initial"] = 0.2;
-  j["trim"] = {{"zero", {"th", "w"}}, {"free", {"w", "d"}}, {"perturb", {{"th", 1e-4}}}};
+  j["trim"] = {
+      {"zero", json::array({"th", "w"})}, {"free", json::array({"w", "d"})}, {"perturb", {{"th", 1e-4}}}};
   const LoopSpec s = load(j);
   const OperatingPoint op = default_operating_point(s);
   const double d = 9.81 * std::sin(0.3) - table(180 / kPi * 0.3) * std::cos(0.3);
@@ -189,18 +191,64 @@ TEST(Linearise, TheLinearLoopRunsLikeTheNonlinearOneAtSmallAmplitude) {
 
 TEST(Linearise, TrimFailuresAreClearErrors) {
   json j = loop();
-  j["trim"] = {{"zero", {"th", "w"}}, {"free", {"c", "w"}}};  // c moves nothing at w = 0
+  j["trim"] = {{"zero", json::array({"th", "w"})},
+               {"free", json::array({"c", "w"})}};  // c moves nothing at w = 0
   const LoopSpec singular = load(j);
-  EXPECT_NE(error_of([&] { trim(singular); }).find("trim: the Jacobian of x' = 0 is singular"), std::string::npos)
+  EXPECT_NE(error_of([&] { trim(singular); }).find("trim: the Jacobian of x' = 0 is singular"),
+            std::string::npos)
       << error_of([&] { trim(singular); });
   j = loop();
   j["equations"]["w"] = "exp(th) + 1 + 0*K";  // w' > 0 everywhere: no equilibrium
   const LoopSpec none = load(j);
   const std::string e = error_of([&] { trim(none); });
   EXPECT_EQ(e.rfind("trim: Newton", 0), 0u) << e;
-  EXPECT_NE(error_of([&] { operating_point_at(load(loop()), {{"omega", 1}}, "--op"); })
-                .find("--op: 'omega' is not a state or parameter of the loop (names: th w c g d)"),
+  EXPECT_NE(error_of([&] {
+              operating_point_at(load(loop()), {{"omega", 1}}, "--op");
+            }).find("--op: 'omega' is not a state or parameter of the loop (names: th w c g d)"),
             std::string::npos);
   LoopSpec linear = make_builtin_loop({});
-  EXPECT_NE(error_of([&] { trim(linear); }).find("only a loop with \"equations\" has a trim"), std::string::npos);
+  EXPECT_NE(error_of([&] { trim(linear); }).find("only a loop with \"equations\" has a trim"),
+            std::string::npos);
+}
+
+TEST(Linearise, TheF16PitchExampleTrimsAndRunsLikeItsLinearisation) {
+  LoopSpec s = make_builtin_loop({});
+  s.timing.frame_s = 0.01;
+  s.timing.duration_s = 10;
+  load_loop_file(std::string(HYBRIDSIM_TEST_DATA) + "/../../docs/examples/f16-pitch.json", s);
+  const OperatingPoint op = default_operating_point(s);
+  // Level flight's neighbourhood at 500 ft/s: a few degrees of alpha, a small elevator.
+  EXPECT_GT(op.x[0], 1 * kPi / 180);
+  EXPECT_LT(op.x[0], 4 * kPi / 180);
+  EXPECT_NEAR(op.x[1], 0, 1e-12);
+  for (double v : op.xdot) EXPECT_LT(std::abs(v), 1e-9);
+  // The trimmed elevator holds the pitching moment at zero: Cm(alpha, el) + ... = 0.
+  std::size_t el = 0;
+  while (s.patch.equations->parameters[el].first != "el") ++el;
+  EXPECT_NEAR(op.x[3], op.params[el], 1e-9);  // de = el: the actuator at rest
+  EXPECT_LT(std::abs(op.params[el]), 5.0);    // degrees
+  LinearisationReport rep;
+  const LoopSpec lin = linearise(s, op, &rep);
+  EXPECT_TRUE(rep.warnings.empty());
+  const TheoryResult t = analyse(lin);
+  EXPECT_TRUE(t.stable);
+  EXPECT_TRUE(t.oscillatory);  // the short-period pair
+  // A small alpha disturbance: the nonlinear loop against its linearisation, both run.
+  for (const double d : {1e-4, 1e-2}) {
+    LoopSpec pert = s;
+    pert.trim.perturb = {{"alpha", d}};
+    const LoopSpec non = at_operating_point(pert, op), l = linearise(pert, op);
+    struct Rec final : FrameSink {
+      std::vector<double> a;
+      void on_frame(const FrameRecord& r) override { a.push_back(r.state[0]); }
+    } a, b;
+    ASSERT_TRUE(Emulator(non).run(&a).completed);
+    ASSERT_TRUE(Emulator(l).run(&b).completed);
+    double worst = 0;
+    for (std::size_t i = 0; i < a.a.size(); ++i)
+      worst = std::max(worst, std::abs((a.a[i] - op.x[0]) - b.a[i]));
+    std::printf("f16: alpha disturbance %g rad: max |nonlinear - linear| / disturbance = %.3g\n", d,
+                worst / d);
+    if (d == 1e-4) EXPECT_LT(worst / d, 1e-4);
+  }
 }

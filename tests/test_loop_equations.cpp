@@ -26,10 +26,10 @@ namespace {
 // reading the angle in degrees through an expression.
 json pendulum() {
   json table = {{"name", "K"},
-                {"inputs", {"thdeg"}},
-                {"breakpoints", {{-90, -45, 0, 30, 90}}},
+                {"inputs", json::array({"thdeg"})},
+                {"breakpoints", json::array({json::array({-90, -45, 0, 30, 90})})},
                 // Not linear: the slopes differ per cell, so the brute force must interpolate.
-                {"values", {{40, 18, 0, -9, -40}}},
+                {"values", json::array({40, 18, 0, -9, -40})},
                 {"extrapolation", "linear"}};
   return {{"name", "pendulum"},
           {"states", {{{"name", "th"}, {"initial", 0.6}}, {{"name", "w"}, {"initial", 0.0}}}},
@@ -120,10 +120,12 @@ TEST(LoopEquations, APendulumWithADigitalSpringMatchesABruteForceSimulation) {
 TEST(LoopEquations, EveryDocumentedFunctionEvaluates) {
   // One state per function, x' = expression at x = 0.5: CVODE integrates constants exactly.
   const std::vector<std::pair<std::string, double>> cases = {
-      {"sin(p)", std::sin(0.5)},          {"cos(p)", std::cos(0.5)},       {"tan(p)", std::tan(0.5)},
-      {"atan2(p, 2)", std::atan2(0.5, 2)}, {"exp(p)", std::exp(0.5)},       {"log(p)", std::log(0.5)},
-      {"sqrt(p)", std::sqrt(0.5)},        {"abs(-p)", 0.5},                {"min(p, 0.25)", 0.25},
-      {"max(p, 0.25)", 0.5},              {"pow(p, 3)", 0.125},            {"p^2 - p/4 + 2*p", 0.625}};
+      {"sin(p)", std::sin(0.5)},   {"cos(p)", std::cos(0.5)},
+      {"tan(p)", std::tan(0.5)},   {"atan2(p, 2)", std::atan2(0.5, 2)},
+      {"exp(p)", std::exp(0.5)},   {"log(p)", std::log(0.5)},
+      {"sqrt(p)", std::sqrt(0.5)}, {"abs(-p)", 0.5},
+      {"min(p, 0.25)", 0.25},      {"max(p, 0.25)", 0.5},
+      {"pow(p, 3)", 0.125},        {"p^2 - p/4 + 2*p", 0.625}};
   for (const auto& [expr, value] : cases) {
     json j = pendulum();
     j["parameters"]["p"] = 0.5;
@@ -146,14 +148,24 @@ TEST(LoopEquations, UnknownKeysAreErrorsNamingThePathAndTheNearestKey) {
     std::string expect;
   };
   const std::vector<Case> cases = {
-      {[](json& j) { j["chanels"] = j["channels"]; }, "loop.json: chanels: unknown key (did you mean 'channels'?)"},
-      {[](json& j) { j["states"][1]["inital"] = 1; }, "loop.json: states[1].inital: unknown key (did you mean 'initial'?)"},
-      {[](json& j) { j["channels"][0]["raeds"] = "th"; }, "loop.json: channels[0].raeds: unknown key (did you mean 'reads'?)"},
-      {[](json& j) { j["functions"][0]["tabel"] = 1; }, "loop.json: functions[0].tabel: unknown key (did you mean 'table'?)"},
-      {[](json& j) { j["functions"][0]["table"]["inptus"] = 1; }, "unknown key 'inptus' (did you mean 'inputs'?)"},
-      {[](json& j) { j["trim"] = {{"zreo", {"w"}}}; }, "loop.json: trim.zreo: unknown key (did you mean 'zero'?)"},
-      {[](json& j) { j["equations"]["ww"] = "0"; }, "loop.json: equations.ww: no such state (did you mean 'w'?)"},
-      {[](json& j) { j["Equations"] = j["equations"]; }, "loop.json: Equations: unknown key (did you mean 'equations'?)"},
+      {[](json& j) { j["chanels"] = j["channels"]; },
+       "loop.json: chanels: unknown key (did you mean 'channels'?)"},
+      {[](json& j) { j["states"][1]["inital"] = 1; },
+       "loop.json: states[1].inital: unknown key (did you mean 'initial'?)"},
+      {[](json& j) { j["channels"][0]["raeds"] = "th"; },
+       "loop.json: channels[0].raeds: unknown key (did you mean 'reads'?)"},
+      {[](json& j) { j["functions"][0]["tabel"] = 1; },
+       "loop.json: functions[0].tabel: unknown key (did you mean 'table'?)"},
+      {[](json& j) { j["functions"][0]["table"]["inptus"] = 1; },
+       "unknown key 'inptus' (did you mean 'inputs'?)"},
+      {[](json& j) {
+         j["trim"] = {{"zreo", json::array({"w"})}};
+       },
+       "loop.json: trim.zreo: unknown key (did you mean 'zero'?)"},
+      {[](json& j) { j["equations"]["ww"] = "0"; },
+       "loop.json: equations.ww: no such state (did you mean 'w'?)"},
+      {[](json& j) { j["Equations"] = j["equations"]; },
+       "loop.json: Equations: unknown key (did you mean 'equations'?)"},
   };
   for (const auto& c : cases) {
     json j = pendulum();
@@ -171,13 +183,17 @@ TEST(LoopEquations, UnknownKeysAreErrorsNamingThePathAndTheNearestKey) {
               {"channels", {{{"name", "x"}, {"state", "x"}}}},
               {"functions",
                {{{"dac", {{"vv", -1}}},
-                 {"table", {{"inputs", {"x"}}, {"breakpoints", {{-1, 1}}}, {"values", {-1, 1}}}}}}}};
+                 {"table",
+                  {{"inputs", json::array({"x"})},
+                   {"breakpoints", json::array({json::array({-1, 1})})},
+                   {"values", json::array({-1, 1})}}}}}}};
   EXPECT_NE(load_error(lin).find("functions[0].dac.vv: no such state (did you mean 'v'?)"), std::string::npos)
       << load_error(lin);
   lin["functions"][0]["dac"] = {{"v", -1}};
   EXPECT_EQ(load_error(lin), "(no error)");
   lin["inptu"] = {{"v", 1}};
-  EXPECT_NE(load_error(lin).find("inptu: unknown key (did you mean 'input'?)"), std::string::npos) << load_error(lin);
+  EXPECT_NE(load_error(lin).find("inptu: unknown key (did you mean 'input'?)"), std::string::npos)
+      << load_error(lin);
 }
 
 TEST(LoopEquations, ExpressionErrorsNameTheKeyAndTheCharacter) {
@@ -185,7 +201,8 @@ TEST(LoopEquations, ExpressionErrorsNameTheKeyAndTheCharacter) {
     std::string key, expr, expect;
   };
   const std::vector<Case> cases = {
-      {"w", "-c*w - gg*sin(th) + K", "loop.json: equations.w: unknown name 'gg' (did you mean 'g'?) at character 8"},
+      {"w", "-c*w - gg*sin(th) + K",
+       "loop.json: equations.w: unknown name 'gg' (did you mean 'g'?) at character 8"},
       {"w", "-c*w +* th", "loop.json: equations.w: Unexpected operator \"*\" found at position 7"},
       {"th", "sin(w", "loop.json: equations.th: Missing parenthesis"},
       {"th", "w, w", "loop.json: equations.th: \"w, w\" gives 2 values"},
@@ -203,10 +220,12 @@ TEST(LoopEquations, ExpressionErrorsNameTheKeyAndTheCharacter) {
   EXPECT_NE(load_error(j).find("equations: missing the equation of state 'w'"), std::string::npos);
   j = pendulum();
   j["parameters"]["sin"] = 1;
-  EXPECT_NE(load_error(j).find("parameters.sin: 'sin' is a built-in function"), std::string::npos) << load_error(j);
+  EXPECT_NE(load_error(j).find("parameters.sin: 'sin' is a built-in function"), std::string::npos)
+      << load_error(j);
   j = pendulum();
   j["parameters"]["th"] = 1;
-  EXPECT_NE(load_error(j).find("parameters.th: 'th' is already the name"), std::string::npos) << load_error(j);
+  EXPECT_NE(load_error(j).find("parameters.th: 'th' is already the name"), std::string::npos)
+      << load_error(j);
   j = pendulum();
   j["parameters"]["c"] = "0.3";
   EXPECT_NE(load_error(j).find("parameters.c: expected a number"), std::string::npos) << load_error(j);

@@ -209,7 +209,8 @@ LoopSpec make_spec(const LoopOptions& o, bool runs) {
   return spec;
 }
 
-std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text, const std::string& flag) {
+std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text,
+                                                               const std::string& flag) {
   std::vector<std::pair<std::string, double>> out;
   std::size_t start = 0;
   while (start <= text.size()) {
@@ -222,7 +223,8 @@ std::vector<std::pair<std::string, double>> parse_named_values(const std::string
     std::string value = trim_blanks(item.substr(eq + 1));
     double scale = 1;
     // Angles: the equations work in radians, a user thinks of an angle of attack in degrees.
-    for (const auto& [unit, factor] : {std::pair<const char*, double>{"deg", std::acos(-1.0) / 180}, {"rad", 1.0}}) {
+    for (const auto& [unit, factor] :
+         {std::pair<const char*, double>{"deg", std::acos(-1.0) / 180}, {"rad", 1.0}}) {
       const std::string u = unit;
       if (value.size() > u.size() && value.compare(value.size() - u.size(), u.size(), u) == 0) {
         value = trim_blanks(value.substr(0, value.size() - u.size()));

@@ -42,6 +42,7 @@ LoopSpec make_spec(const LoopOptions& o, bool runs = true);
 
 /// "alpha=2deg,q=0,theta=0.1rad" -> (name, value) pairs, angles in radians ("deg", "rad";
 /// a bare number as it is). Throws InputError naming `flag` and the item.
-std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text, const std::string& flag);
+std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text,
+                                                               const std::string& flag);
 
 }  // namespace hybridsim::cli

@@ -34,8 +34,8 @@ std::vector<double> channel_operating_point(const std::string& text, const LoopS
 // s-root nearest to it (the sampled loop moves each mode a little; the extraneous roots
 // lie far away, near the sample frequency or on the real axis far left).
 struct ModePair {
-  std::complex<double> s;       // continuous
-  std::complex<double> s_hat;   // hybrid, sigma + i omega of its z-root
+  std::complex<double> s;      // continuous
+  std::complex<double> s_hat;  // hybrid, sigma + i omega of its z-root
   double z_abs = 0;
 };
 
@@ -59,10 +59,15 @@ double mode_zeta(std::complex<double> s) { return std::abs(s) > 0 ? -s.real() / 
 nlohmann::json modes_json(const std::vector<ModePair>& modes) {
   nlohmann::json a = nlohmann::json::array();
   for (const auto& m : modes) {
-    a.push_back({{"continuous", {{"sigma", m.s.real()}, {"omega", m.s.imag()}, {"wn", std::abs(m.s)},
-                                 {"zeta", mode_zeta(m.s)}}},
-                 {"hybrid", {{"sigma", m.s_hat.real()}, {"omega", m.s_hat.imag()}, {"wn", std::abs(m.s_hat)},
-                             {"zeta", mode_zeta(m.s_hat)}, {"abs_z", m.z_abs}}}});
+    a.push_back(
+        {{"continuous",
+          {{"sigma", m.s.real()}, {"omega", m.s.imag()}, {"wn", std::abs(m.s)}, {"zeta", mode_zeta(m.s)}}},
+         {"hybrid",
+          {{"sigma", m.s_hat.real()},
+           {"omega", m.s_hat.imag()},
+           {"wn", std::abs(m.s_hat)},
+           {"zeta", mode_zeta(m.s_hat)},
+           {"abs_z", m.z_abs}}}});
   }
   return a;
 }
@@ -85,7 +90,8 @@ nlohmann::json point_json(const LoopSpec& spec, const OperatingPoint& op) {
     j["xdot"][m.states[i]] = op.xdot[i];
   }
   for (std::size_t i = 0; i < m.parameters.size(); ++i) j["parameters"][m.parameters[i].first] = op.params[i];
-  for (std::size_t k = 0; k < spec.channels.size(); ++k) j["channels"][spec.channels[k].name] = op.channels[k];
+  for (std::size_t k = 0; k < spec.channels.size(); ++k)
+    j["channels"][spec.channels[k].name] = op.channels[k];
   for (std::size_t i = 0; i < m.dacs.size(); ++i) j["dacs"][m.dacs[i]] = op.u[i];
   return j;
 }
@@ -95,7 +101,8 @@ void print_point(std::FILE* out, const LoopSpec& spec, const OperatingPoint& op)
   std::fprintf(out, "  operating point (%s", op.how.c_str());
   if (op.how == "trim") std::fprintf(out, ", %d Newton iterations", op.iterations);
   std::fprintf(out, "):\n    states    ");
-  for (std::size_t i = 0; i < m.states.size(); ++i) std::fprintf(out, " %s = %.10g", m.states[i].c_str(), op.x[i]);
+  for (std::size_t i = 0; i < m.states.size(); ++i)
+    std::fprintf(out, " %s = %.10g", m.states[i].c_str(), op.x[i]);
   double worst = 0;
   for (double v : op.xdot) worst = std::max(worst, std::abs(v));
   std::fprintf(out, "  (max |x'| = %.3g)\n", worst);
@@ -109,7 +116,8 @@ void print_point(std::FILE* out, const LoopSpec& spec, const OperatingPoint& op)
   for (std::size_t k = 0; k < spec.channels.size(); ++k)
     std::fprintf(out, " %s = %.10g", spec.channels[k].name.c_str(), op.channels[k]);
   std::fprintf(out, "\n    DACs      ");
-  for (std::size_t i = 0; i < m.dacs.size(); ++i) std::fprintf(out, " %s = %.10g", m.dacs[i].c_str(), op.u[i]);
+  for (std::size_t i = 0; i < m.dacs.size(); ++i)
+    std::fprintf(out, " %s = %.10g", m.dacs[i].c_str(), op.u[i]);
   std::fprintf(out, "\n");
 }
 
@@ -148,8 +156,8 @@ void print_modes(std::FILE* out, const std::vector<ModePair>& modes) {
   std::fprintf(out, "    %13s %13s %10s %10s   %13s %13s %10s %10s\n", "sigma 1/s", "omega rad/s", "wn rad/s",
                "zeta", "sigma^", "omega^", "wn^", "zeta^");
   for (const auto& m : modes)
-    std::fprintf(out, "    %13.6g %13.6g %10.6g %10.6g   %13.6g %13.6g %10.6g %10.6g\n", m.s.real(), m.s.imag(),
-                 std::abs(m.s), mode_zeta(m.s), m.s_hat.real(), m.s_hat.imag(), std::abs(m.s_hat),
+    std::fprintf(out, "    %13.6g %13.6g %10.6g %10.6g   %13.6g %13.6g %10.6g %10.6g\n", m.s.real(),
+                 m.s.imag(), std::abs(m.s), mode_zeta(m.s), m.s_hat.real(), m.s_hat.imag(), std::abs(m.s_hat),
                  mode_zeta(m.s_hat));
 }
 
@@ -162,8 +170,9 @@ int theory_command(const TheoryCommandOptions& o) {
   j["config"] = config_json(spec);
   std::FILE* out = o.json == "-" ? stderr : stdout;
   if (spec.patch.equations) {
-    const OperatingPoint op = o.op.empty() ? default_operating_point(spec)
-                                           : operating_point_at(spec, parse_named_values(o.op, "--op"), "--op");
+    const OperatingPoint op = o.op.empty()
+                                  ? default_operating_point(spec)
+                                  : operating_point_at(spec, parse_named_values(o.op, "--op"), "--op");
     LinearisationReport rep;
     const LoopSpec lin = linearise(spec, op, &rep);
     const TheoryResult t = analyse(lin);
@@ -179,15 +188,18 @@ int theory_command(const TheoryCommandOptions& o) {
     j["theory"] = theory_json(lin, t);
     if (!o.json.empty()) write_json_output(o.json, j);
     if (!o.quiet) {
-      std::fprintf(out, "hybridsim theory: loop %s (equations), frame T = %.6g s, %s\n", spec.name.c_str(),
-                   spec.frame(),
-                   spec.update.enabled
-                       ? (std::string("updating, ") + to_string(spec.update.derivative) + " derivative").c_str()
-                       : "no updating");
+      std::fprintf(
+          out, "hybridsim theory: loop %s (equations), frame T = %.6g s, %s\n", spec.name.c_str(),
+          spec.frame(),
+          spec.update.enabled
+              ? (std::string("updating, ") + to_string(spec.update.derivative) + " derivative").c_str()
+              : "no updating");
       print_point(out, spec, op);
       print_patch(out, spec, lin);
-      std::fprintf(out, "  Jacobian: central differences, h = cbrt(eps) max(|v|, 1); estimated error %.2g (relative)\n",
-                   rep.max_relative_error);
+      std::fprintf(
+          out,
+          "  Jacobian: central differences, h = cbrt(eps) max(|v|, 1); estimated error %.2g (relative)\n",
+          rep.max_relative_error);
       for (const auto& w : rep.warnings) std::fprintf(out, "  warning: %s\n", w.c_str());
       print_modes(out, modes);
       print_analysis(out, lin, t, nullptr);

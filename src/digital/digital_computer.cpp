@@ -21,7 +21,7 @@ DigitalComputer::DigitalComputer(const LoopSpec& spec)
   fn_.assign(m, 0.0);
   out_[0].assign(m, 0.0);
   out_[1].assign(m, 0.0);
-  zeros_.assign(m, 0.0);
+  initial_ = spec.dac.initial.empty() ? std::vector<double>(m, 0.0) : spec.dac.initial;
   cursors_.reserve(m);
   for (const auto& f : spec.functions) {
     cursors_.emplace_back(f.table);

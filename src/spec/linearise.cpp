@@ -105,13 +105,15 @@ OperatingPoint initial_point(const LoopSpec& spec) {
 
 void need_equations(const LoopSpec& spec, const char* what) {
   if (!spec.patch.equations)
-    throw InputError(std::string(what) + ": the loop's analog side is linear (\"A\"); only a loop with \"equations\" "
-                                         "has a trim");
+    throw InputError(std::string(what) +
+                     ": the loop's analog side is linear (\"A\"); only a loop with \"equations\" "
+                     "has a trim");
 }
 
 }  // namespace
 
-OperatingPoint operating_point_at(const LoopSpec& spec, const std::vector<std::pair<std::string, double>>& values,
+OperatingPoint operating_point_at(const LoopSpec& spec,
+                                  const std::vector<std::pair<std::string, double>>& values,
                                   const std::string& what) {
   need_equations(spec, what.c_str());
   OperatingPoint op = initial_point(spec);
@@ -152,7 +154,10 @@ OperatingPoint trim(const LoopSpec& spec) {
   auto value = [&](long k) -> double& {
     return k >= 0 ? op.x[static_cast<std::size_t>(k)] : op.params[static_cast<std::size_t>(-1 - k)];
   };
-  auto name_of = [&](long k) { return k >= 0 ? m.states[static_cast<std::size_t>(k)] : m.parameters[static_cast<std::size_t>(-1 - k)].first; };
+  auto name_of = [&](long k) {
+    return k >= 0 ? m.states[static_cast<std::size_t>(k)]
+                  : m.parameters[static_cast<std::size_t>(-1 - k)].first;
+  };
   std::vector<double> typical(N, 1.0);
   for (std::size_t i = 0; i < N; ++i)
     for (const auto& [name, v] : T.typical)
@@ -193,7 +198,8 @@ OperatingPoint trim(const LoopSpec& spec) {
     long worst_row = 0;
     for (long i = 0; i < r.size(); ++i) {
       double scale = 0;
-      for (long c = 0; c < J.cols(); ++c) scale = std::max(scale, std::abs(J(i, c)) * typical[static_cast<std::size_t>(c)]);
+      for (long c = 0; c < J.cols(); ++c)
+        scale = std::max(scale, std::abs(J(i, c)) * typical[static_cast<std::size_t>(c)]);
       const double rel = std::abs(r(i)) / std::max(scale, 1e-300);
       if (rel > worst) worst = rel, worst_row = i;
     }
@@ -202,16 +208,17 @@ OperatingPoint trim(const LoopSpec& spec) {
       break;
     }
     if (it == kMaxIterations)
-      throw InputError("trim: Newton did not converge in " + std::to_string(kMaxIterations) + " iterations: " +
-                       m.states[rows[static_cast<std::size_t>(worst_row)]] + "' = " +
-                       format_double(r(worst_row)) + " at " + point_text(m, op.x) +
+      throw InputError("trim: Newton did not converge in " + std::to_string(kMaxIterations) +
+                       " iterations: " + m.states[rows[static_cast<std::size_t>(worst_row)]] +
+                       "' = " + format_double(r(worst_row)) + " at " + point_text(m, op.x) +
                        "; start nearer the trim (the states' \"initial\") or give \"trim\": {\"at\": ...}");
     Eigen::FullPivLU<Eigen::MatrixXd> lu(J);
     if (lu.rank() < static_cast<long>(N)) {
       std::string names;
       for (long k : unknowns) names += " " + name_of(k);
-      throw InputError("trim: the Jacobian of x' = 0 is singular at " + point_text(m, op.x) + ": the unknowns" +
-                       names + " do not determine the held states (choose \"free\" and \"zero\" in \"trim\")");
+      throw InputError("trim: the Jacobian of x' = 0 is singular at " + point_text(m, op.x) +
+                       ": the unknowns" + names +
+                       " do not determine the held states (choose \"free\" and \"zero\" in \"trim\")");
     }
     const Eigen::VectorXd dz = lu.solve(-r);
     // Damped: halve the step until the residual falls (a full Newton step overshoots far
@@ -227,8 +234,9 @@ OperatingPoint trim(const LoopSpec& spec) {
     }
     if (!accepted) {
       for (std::size_t c = 0; c < N; ++c) value(unknowns[c]) = z0[c];
-      throw InputError("trim: Newton found no step that reduces x' at " + point_text(m, op.x) + " (max |x'| = " +
-                       format_double(r0) + "): no equilibrium near the initial values, or one the tables' " +
+      throw InputError("trim: Newton found no step that reduces x' at " + point_text(m, op.x) +
+                       " (max |x'| = " + format_double(r0) +
+                       "): no equilibrium near the initial values, or one the tables' " +
                        "cells hide; start nearer it or give \"trim\": {\"at\": ...}");
     }
   }
@@ -299,7 +307,8 @@ LoopSpec linearise(const LoopSpec& spec, const OperatingPoint& op, Linearisation
     for (std::size_t i = 0; i < n; ++i) col(static_cast<long>(i)) = (gp[i] - gm[i]) / (2 * h);
   };
   const std::size_t cols = n + nu + 1;
-  Eigen::MatrixXd J(static_cast<long>(n), static_cast<long>(cols)), err(static_cast<long>(n), static_cast<long>(cols));
+  Eigen::MatrixXd J(static_cast<long>(n), static_cast<long>(cols)),
+      err(static_cast<long>(n), static_cast<long>(cols));
   Eigen::VectorXd c1, c2;
   for (std::size_t c = 0; c < cols; ++c) {
     const double v = c < n ? x[c] : c < n + nu ? u[c - n] : 0.0;
@@ -310,7 +319,9 @@ LoopSpec linearise(const LoopSpec& spec, const OperatingPoint& op, Linearisation
     // D(2h) - D(h) ~ 3 c h^2: a third of it estimates D(h)'s truncation error.
     err.col(static_cast<long>(c)) = (c2 - c1).cwiseAbs() / 3;
   }
-  auto col_name = [&](std::size_t c) { return c < n ? m.states[c] : c < n + nu ? m.dacs[c - n] : std::string("f"); };
+  auto col_name = [&](std::size_t c) {
+    return c < n ? m.states[c] : c < n + nu ? m.dacs[c - n] : std::string("f");
+  };
   for (std::size_t i = 0; i < n; ++i) {
     const double scale = J.row(static_cast<long>(i)).cwiseAbs().maxCoeff();
     for (std::size_t c = 0; c < cols; ++c) {
@@ -362,13 +373,15 @@ LoopSpec at_operating_point(const LoopSpec& spec, const OperatingPoint& op) {
   need_equations(spec, "at_operating_point");
   LoopSpec out = spec;
   auto eq = std::make_shared<EquationModel>(*spec.patch.equations);
-  for (std::size_t i = 0; i < eq->parameters.size() && i < op.params.size(); ++i) eq->parameters[i].second = op.params[i];
+  for (std::size_t i = 0; i < eq->parameters.size() && i < op.params.size(); ++i)
+    eq->parameters[i].second = op.params[i];
   for (std::size_t i = 0; i < out.patch.states.size(); ++i) {
     out.patch.states[i].initial = op.x[i];
     for (const auto& [name, v] : spec.trim.perturb)
       if (name == eq->states[i]) out.patch.states[i].initial += v;
   }
   out.patch.equations = std::move(eq);
+  out.dac.initial = op.u;
   return out;
 }
 

@@ -143,6 +143,11 @@ void validate(const LoopSpec& s) {
   if (!(atol > 0 && std::isfinite(atol))) fail("--atol: must be positive, got " + num(atol));
   if (s.solver.integrator == SolverSpec::Integrator::Exact && p.rhs)
     fail("--integrator: exact needs a linear patch; this loop has a nonlinear right-hand side");
+  if (!s.dac.initial.empty() && s.dac.initial.size() != s.functions.size())
+    fail("dac.initial: " + std::to_string(s.dac.initial.size()) + " values for " +
+         std::to_string(s.functions.size()) + " DACs");
+  for (double v : s.dac.initial)
+    if (!std::isfinite(v)) fail("dac.initial: not a finite number");
   if (s.solver.integrator == SolverSpec::Integrator::Exact && p.equations)
     fail(
         "--integrator: exact needs a linear patch; this loop's analog side is \"equations\" "

@@ -37,7 +37,7 @@ class DigitalComputer {
   /// never reaches a DAC.
   void compute(std::int64_t n) { compute_(*this, n); }
   /// The DAC words computed in frame n (all zero for n < 0: the DAC holds 0 at start).
-  const double* outputs(std::int64_t n) const { return n < 0 ? zeros_.data() : out_[n & 1].data(); }
+  const double* outputs(std::int64_t n) const { return n < 0 ? initial_.data() : out_[n & 1].data(); }
 
   std::size_t channels() const { return nch_; }
   std::size_t functions() const { return cursors_.size(); }
@@ -78,7 +78,7 @@ class DigitalComputer {
   std::size_t nch_;  // channels
   std::vector<double> raw_, word_, upd_, prev_word_, fn_;
   std::vector<double> out_[2];
-  std::vector<double> zeros_;
+  std::vector<double> initial_;  // before the first result: DacSpec::initial, or 0
   // What the tables read: upd_ with digital updating, else the words themselves (no copy
   // on the frame's feedback path). shown_in_ is what updated() shows: table_in_, or a copy
   // kept by sample_uncomputed().

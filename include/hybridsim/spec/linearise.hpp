@@ -38,7 +38,8 @@ struct LinearisationReport {
 /// The loop's point with the named states (and parameters) at `values` and every other
 /// state at its initial value; the DAC outputs follow from the tables. Throws InputError
 /// naming an unknown name (`what` prefixes messages, e.g. "--op").
-OperatingPoint operating_point_at(const LoopSpec& spec, const std::vector<std::pair<std::string, double>>& values,
+OperatingPoint operating_point_at(const LoopSpec& spec,
+                                  const std::vector<std::pair<std::string, double>>& values,
                                   const std::string& what);
 
 /// Solves spec.trim (x' = 0 for trim.zero by varying trim.free; defaults: every state,
@@ -55,13 +56,14 @@ OperatingPoint default_operating_point(const LoopSpec& spec);
 /// B = dg/du, E = dg/df by central differences (parameters at op.params), expression
 /// channels' rows = their gradients, each table replaced by its linearisation at
 /// op.channels (FunctionTable::gradient: the slope of the cell), the states' initial
-/// values = trim.perturb (0 where it names none), as at_operating_point() starts. analyse() of the result needs no operating
-/// point, and the result runs like any linear loop. A linear loop (no equations) keeps its
+/// values = trim.perturb (0 where it names none), as at_operating_point() starts. analyse() of the result
+/// needs no operating point, and the result runs like any linear loop. A linear loop (no equations) keeps its
 /// patch; only its tables are linearised at op.channels.
 LoopSpec linearise(const LoopSpec& spec, const OperatingPoint& op, LinearisationReport* report = nullptr);
 
 /// The nonlinear loop started at `op`: states' initial values op.x plus trim.perturb, the
-/// parameters at op.params (a trim may have solved for some). For runs against the theory
+/// parameters at op.params (a trim may have solved for some), the DACs holding op.u until
+/// the first result (dac.initial). For runs against the theory
 /// of linearise(spec, op).
 LoopSpec at_operating_point(const LoopSpec& spec, const OperatingPoint& op);
 

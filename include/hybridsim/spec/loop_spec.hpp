@@ -110,6 +110,10 @@ struct AdcSpec {
 struct DacSpec {
   int bits = 0;          ///< 0: no quantization
   double range = 100.0;  ///< full scale: codes cover [-range, range)
+  /// Outputs held until the first frame's result reaches the DACs (empty: 0). A loop
+  /// started at its trim holds the trim's values (at_operating_point), as a hybrid
+  /// computer's DACs are loaded before it is put in operate.
+  std::vector<double> initial;
 };
 
 /// The forcing f(t) of the loop.
