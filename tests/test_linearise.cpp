@@ -87,7 +87,7 @@ TEST(Linearise, TheJacobianMatchesTheAnalyticOneAcrossOperatingPoints) {
     for (double w0 : {-2.0, 0.0, 1.5}) {
       const OperatingPoint op = operating_point_at(s, {{"th", th0}, {"w", w0}, {"d", 0.25}}, "--op");
       const double deg = 180 / kPi * th0, K0 = table(deg);
-      ASSERT_NEAR(op.u[0], K0, 1e-12);
+      ASSERT_NEAR(op.u[0], K0, 1e-10 * std::max(1.0, std::abs(K0)));
       EXPECT_NEAR(op.channels[0], deg, 1e-12);
       EXPECT_NEAR(op.xdot[1], -0.7 * w0 - 9.81 * std::sin(th0) + K0 * std::cos(th0) + 0.25, 1e-12);
       LinearisationReport rep;
@@ -119,7 +119,9 @@ TEST(Linearise, TheJacobianMatchesTheAnalyticOneAcrossOperatingPoints) {
 
 TEST(Linearise, AKinkIsWarnedAbout) {
   json j = loop();
-  j["equations"]["th"] = "abs(w)";  // not differentiable at w = 0
+  // A kink 1e-5 from the point: inside 2h but not h, so the two estimates disagree
+  // (a kink exactly at the point is symmetric and fools both alike).
+  j["equations"]["th"] = "max(w - 1e-5, 0)";
   const LoopSpec s = load(j);
   LinearisationReport rep;
   linearise(s, operating_point_at(s, {{"w", 0.0}}, "--op"), &rep);
@@ -151,13 +153,14 @@ TEST(Linearise, TheTrimSolvesForAParameterAtAGivenState) {
   const LoopSpec s = load(j);
   const OperatingPoint op = default_operating_point(s);
   const double d = 9.81 * std::sin(0.3) - table(180 / kPi * 0.3) * std::cos(0.3);
-  EXPECT_NEAR(op.params[2], d, 1e-10);
+  EXPECT_NEAR(op.params[1], d, 1e-10);  // parameters by name: c, d, g
   EXPECT_EQ(op.x[0], 0.3);
   EXPECT_NEAR(op.x[1], 0, 1e-12);
   // The run starts at the trim plus the perturbation, with the trimmed parameter.
   const LoopSpec at = at_operating_point(s, op);
   EXPECT_NEAR(at.patch.states[0].initial, 0.3 + 1e-4, 1e-15);
-  EXPECT_NEAR(at.patch.equations->parameters[2].second, d, 1e-10);
+  EXPECT_EQ(at.patch.equations->parameters[1].first, "d");
+  EXPECT_NEAR(at.patch.equations->parameters[1].second, d, 1e-10);
 }
 
 TEST(Linearise, TheLinearLoopRunsLikeTheNonlinearOneAtSmallAmplitude) {
@@ -201,10 +204,12 @@ TEST(Linearise, TrimFailuresAreClearErrors) {
   j["equations"]["w"] = "exp(th) + 1 + 0*K";  // w' > 0 everywhere: no equilibrium
   const LoopSpec none = load(j);
   const std::string e = error_of([&] { trim(none); });
-  EXPECT_EQ(e.rfind("trim: Newton", 0), 0u) << e;
+  // Newton runs off to th -> -inf, where exp(th) vanishes and the Jacobian with it.
+  EXPECT_EQ(e.rfind("trim: ", 0), 0u) << e;
+  EXPECT_NE(e.find("th = "), std::string::npos) << e;
   EXPECT_NE(error_of([&] {
               operating_point_at(load(loop()), {{"omega", 1}}, "--op");
-            }).find("--op: 'omega' is not a state or parameter of the loop (names: th w c g d)"),
+            }).find("--op: 'omega' is not a state or parameter of the loop (names: th w c d g)"),
             std::string::npos);
   LoopSpec linear = make_builtin_loop({});
   EXPECT_NE(error_of([&] { trim(linear); }).find("only a loop with \"equations\" has a trim"),

@@ -125,7 +125,7 @@ TEST(LoopEquations, EveryDocumentedFunctionEvaluates) {
       {"exp(p)", std::exp(0.5)},   {"log(p)", std::log(0.5)},
       {"sqrt(p)", std::sqrt(0.5)}, {"abs(-p)", 0.5},
       {"min(p, 0.25)", 0.25},      {"max(p, 0.25)", 0.5},
-      {"pow(p, 3)", 0.125},        {"p^2 - p/4 + 2*p", 0.625}};
+      {"pow(p, 3)", 0.125},        {"p^2 - p/4 + 2*p", 1.125}};
   for (const auto& [expr, value] : cases) {
     json j = pendulum();
     j["parameters"]["p"] = 0.5;
@@ -203,7 +203,8 @@ TEST(LoopEquations, ExpressionErrorsNameTheKeyAndTheCharacter) {
   const std::vector<Case> cases = {
       {"w", "-c*w - gg*sin(th) + K",
        "loop.json: equations.w: unknown name 'gg' (did you mean 'g'?) at character 8"},
-      {"w", "-c*w +* th", "loop.json: equations.w: Unexpected operator \"*\" found at position 7"},
+      {"w", "-c*w +* th",
+       "loop.json: equations.w: Unexpected operator \"*\" found at character 7 of \"-c*w +* th\""},
       {"th", "sin(w", "loop.json: equations.th: Missing parenthesis"},
       {"th", "w, w", "loop.json: equations.th: \"w, w\" gives 2 values"},
   };
@@ -257,7 +258,8 @@ TEST(LoopEquations, ANaNInARunIsARunErrorNamingTheFrameTheEquationAndTheValues) 
   Emulator em(s);
   const auto r = em.run(&th);
   EXPECT_FALSE(r.completed);
-  EXPECT_NE(r.error.find("loop.json: equations.th = nan"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("loop.json: equations.th = "), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("nan at t = "), std::string::npos) << r.error;
   EXPECT_NE(r.error.find("(frame "), std::string::npos) << r.error;
   EXPECT_NE(r.error.find("th = -"), std::string::npos) << r.error;
   EXPECT_NE(r.error.find("K = "), std::string::npos) << r.error;

@@ -1,5 +1,6 @@
 #include "hybridsim/spec/equations.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <set>
 
@@ -17,7 +18,13 @@ namespace {
 double pow2(double a, double b) { return std::pow(a, b); }
 
 // A parser with the project's extra functions; variables are bound by the caller.
-void add_functions(mu::Parser& p) { p.DefineFun("pow", pow2); }
+// muparser's own _pi is 3.141592653589 (13 digits: 2.5e-13 relative), which a table in
+// degrees (180/_pi*alpha) would carry into every lookup; the full doubles replace them.
+void add_functions(mu::Parser& p) {
+  p.DefineFun("pow", pow2);
+  p.DefineConst("_pi", std::acos(-1.0));
+  p.DefineConst("_e", std::exp(1.0));
+}
 
 // Variable order in an evaluator's storage: states, DAC outputs, t, f, parameters.
 struct Layout {
@@ -95,7 +102,15 @@ void check_expression(const EquationModel& m, const std::string& expr, const std
         msg += " (did you mean '" + near + "'?)";
       msg += channel ? "; a channel reads the states and parameters" : "";
     } else {
-      msg += e.GetMsg();
+      // muparser's own "at position N" counts from 0; the character below counts from 1.
+      std::string text = e.GetMsg();
+      if (const auto at = text.find(" at position "); at != std::string::npos) {
+        std::size_t end = at + 13;
+        while (end < text.size() && std::isdigit(static_cast<unsigned char>(text[end]))) ++end;
+        if (end < text.size() && text[end] == '.') ++end;
+        text.erase(at, end - at);
+      }
+      msg += text;
     }
     if (e.GetPos() >= 0) msg += " at character " + std::to_string(e.GetPos() + 1) + " of \"" + expr + "\"";
     throw InputError(msg);
