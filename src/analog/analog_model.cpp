@@ -54,6 +54,11 @@ AnalogModel::AnalogModel(const LoopSpec& spec)
     for (std::size_t k = 0; k < nch; ++k)
       x0_(n + static_cast<long>(k)) = spec.channels[k].row.dot(x0_.head(n));
 
+  a_rm_ = row_major(A_);
+  b_rm_ = row_major(B_);
+  c0_rm_ = row_major(C0_);
+  c1_rm_ = row_major(C1_);
+  // After the row-major copies: channel_value() of a linear channel reads them.
   if (spec.patch.equations) {
     eq_ = std::make_unique<EquationEvaluator>(spec.patch.equations, spec.frame());
     expr_channel_.resize(nch);
@@ -62,11 +67,6 @@ AnalogModel::AnalogModel(const LoopSpec& spec)
     if (filtered)
       for (std::size_t k = 0; k < nch; ++k) x0_(n + static_cast<long>(k)) = channel_value(k, x0_.data());
   }
-
-  a_rm_ = row_major(A_);
-  b_rm_ = row_major(B_);
-  c0_rm_ = row_major(C0_);
-  c1_rm_ = row_major(C1_);
 }
 
 double AnalogModel::input(double t) const {
