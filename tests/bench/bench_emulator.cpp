@@ -49,6 +49,7 @@ struct Xs final : FrameSink {
 double deviation_from_exact(const LoopSpec& s) {
   LoopSpec e = s;
   e.solver.integrator = SolverSpec::Integrator::Exact;
+  e.patch.equations = nullptr;  // the equations' reference: the same loop as a linear patch
   Xs a, b;
   Emulator(s).run(&a);
   Emulator(e).run(&b);
