@@ -445,8 +445,13 @@ TEST_F(TableIoTest, JsonSchemaErrors) {
   EXPECT_EQ(json_error(R"({"inputs": ["x"], "values": [0, 1]})"), "t.json: missing key \"breakpoints\"");
   EXPECT_EQ(
       json_error(R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1], "extrapolaton": "clamp"})"),
-      "t.json: unknown key 'extrapolaton' (expected name, inputs, breakpoints, values, "
-      "extrapolation, description)");
+      "t.json: unknown key 'extrapolaton' (did you mean 'extrapolation'?) (expected name, inputs, "
+      "breakpoints, "
+      "values, extrapolation, description)");
+  // Nothing near: no suggestion.
+  EXPECT_EQ(json_error(R"({"inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1], "zzzzzzzzzz": 1})"),
+            "t.json: unknown key 'zzzzzzzzzz' (expected name, inputs, breakpoints, values, extrapolation, "
+            "description)");
   EXPECT_EQ(json_error(R"({"name": 3, "inputs": ["x"], "breakpoints": [[0, 1]], "values": [0, 1]})"),
             "t.json: name: expected a non-empty string, found a number");
   EXPECT_EQ(json_error(R"({"inputs": [], "breakpoints": [], "values": []})"),
