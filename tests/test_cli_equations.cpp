@@ -23,7 +23,8 @@ TEST(CliEquations, TheoryTrimsTheF16LoopAndShowsItsModes) {
   const double alpha = j["operating_point"]["states"]["alpha"];
   EXPECT_GT(alpha, 0.01);
   EXPECT_LT(alpha, 0.08);
-  for (const auto& [name, v] : j["operating_point"]["xdot"].items()) EXPECT_LT(std::abs(v.get<double>()), 1e-9) << name;
+  for (const auto& [name, v] : j["operating_point"]["xdot"].items())
+    EXPECT_LT(std::abs(v.get<double>()), 1e-9) << name;
   // The actuator's row: de' = (el + f - de) / tact, exactly linear.
   EXPECT_NEAR(j["linearisation"]["A"][3][3].get<double>(), -1 / 0.0495, 1e-6);
   EXPECT_NEAR(j["linearisation"]["E"][3][0].get<double>(), 1 / 0.0495, 1e-6);
