@@ -239,7 +239,7 @@ TEST(Linearise, TheF16PitchExampleTrimsAndRunsLikeItsLinearisation) {
   EXPECT_TRUE(t.stable);
   EXPECT_TRUE(t.oscillatory);  // the short-period pair
   // A small alpha disturbance: the nonlinear loop against its linearisation, both run.
-  for (const double d : {1e-4, 1e-2}) {
+  for (const double d : {1e-4, 1e-3, 1e-2, 3e-2, 1e-1}) {
     LoopSpec pert = s;
     pert.trim.perturb = {{"alpha", d}};
     const LoopSpec non = at_operating_point(pert, op), l = linearise(pert, op);
@@ -254,6 +254,8 @@ TEST(Linearise, TheF16PitchExampleTrimsAndRunsLikeItsLinearisation) {
       worst = std::max(worst, std::abs((a.a[i] - op.x[0]) - b.a[i]));
     std::printf("f16: alpha disturbance %g rad: max |nonlinear - linear| / disturbance = %.3g\n", d,
                 worst / d);
-    if (d == 1e-4) EXPECT_LT(worst / d, 1e-4);
+    if (d <= 1e-3) EXPECT_LT(worst / d, 1e-4);
+    // 0.1 rad takes alpha past the tables' 5 deg breakpoint: the other cell's slopes show.
+    if (d == 1e-1) EXPECT_GT(worst / d, 1e-2);
   }
 }
