@@ -17,8 +17,9 @@ TEST(Progress, ALongVirtualRunOnATerminalShowsFramesPercentAndTimeLeft) {
   char tmpl[] = "/tmp/hybridsim-progress-XXXXXX";
   const std::string dir = mkdtemp(tmpl);
   const std::string typescript = dir + "/typescript";
-  const std::string cmd = "LCM_DEFAULT_URL=memq:// HYBRIDSIM_PROGRESS_FIRST_MS=0 script -q -e -c '" + std::string(HYBRIDSIM_CLI) + " " +
-                          kLongRun + " >/dev/null' " + typescript + " >/dev/null 2>&1";
+  const std::string cmd = "LCM_DEFAULT_URL=memq:// HYBRIDSIM_PROGRESS_FIRST_MS=0 script -q -e -c '" +
+                          std::string(HYBRIDSIM_CLI) + " " + kLongRun + " >/dev/null' " + typescript +
+                          " >/dev/null 2>&1";
   const int st = std::system(cmd.c_str());
   const std::string out = slurp(typescript);
   std::remove(typescript.c_str());

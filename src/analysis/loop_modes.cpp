@@ -259,19 +259,28 @@ ModeErrors mode_errors(const LoopMode& mode, const TrackedPoint& p, std::size_t 
 bool keeps_stability(const TrackedPoint& p, const std::vector<LoopMode>& modes, bool strict_only) {
   const TheoryResult& t = p.theory;
   std::vector<bool> exempt(t.roots.size(), false);
-  bool any = false;
   for (std::size_t k = 0; k < modes.size(); ++k) {
     if (modes[k].s.real() < 0 || p.root[k] < 0) continue;
-    any = true;
     exempt[static_cast<std::size_t>(p.root[k])] = true;
     const int cj = conjugate_of(t, p.root[k]);
     if (cj >= 0) exempt[static_cast<std::size_t>(cj)] = true;
   }
-  if (!any) return strict_only ? t.max_abs_root < 1.0 : t.stable;
-  double m = 0;
-  for (std::size_t i = 0; i < t.roots.size(); ++i)
-    if (!exempt[i]) m = std::max(m, t.roots[i].abs);
-  return strict_only ? m < 1.0 : m < 1.0 - t.marginal_band;
+  // The tracked root of a decaying mode slower than the marginal band (a near-neutral
+  // mode: the F-16's flight-path root at small T) sits within the band of 1 as its
+  // continuous root e^{sT} does: it is decided strictly, the other roots with the band.
+  std::vector<bool> tracked(t.roots.size(), false);
+  for (std::size_t k = 0; k < modes.size(); ++k) {
+    if (!(modes[k].s.real() < 0) || p.root[k] < 0) continue;
+    tracked[static_cast<std::size_t>(p.root[k])] = true;
+    const int cj = conjugate_of(t, p.root[k]);
+    if (cj >= 0) tracked[static_cast<std::size_t>(cj)] = true;
+  }
+  double m = 0, m_tracked = 0;
+  for (std::size_t i = 0; i < t.roots.size(); ++i) {
+    if (exempt[i]) continue;
+    (tracked[i] ? m_tracked : m) = std::max(tracked[i] ? m_tracked : m, t.roots[i].abs);
+  }
+  return strict_only ? std::max(m, m_tracked) < 1.0 : (m < 1.0 - t.marginal_band && m_tracked < 1.0);
 }
 
 TheoryResult focus_on_mode(const TheoryResult& t, const LoopMode& mode, int root) {

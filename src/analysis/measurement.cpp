@@ -90,7 +90,7 @@ void ResponseRecorder::on_frame(const FrameRecord& r) {
   }
   compact_step();
   if (seen_++ % static_cast<std::int64_t>(stride_) != 0) return;
-  const double v = d.raw(channel_);
+  const double v = d.raw(channel_) - offset_;
   if (compact_at_ == 0 && y_.size() == kCapacity) {
     // Full: keep the even samples (moved over the next frames), every other frame from now.
     stride_ *= 2;

@@ -6,6 +6,7 @@
 
 #include "hybridsim/analysis/loop_frame_rate.hpp"
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/linearise.hpp"
 #include "hybridsim/spec/loop_file.hpp"
 #include "hybridsim/spec/units.hpp"
 #include "json_output.hpp"
@@ -36,6 +37,9 @@ int require_loop_command(const RequireCommandOptions& o) {
   refuse_with_loop({{"--freq", o.freq}, {"--a", o.a}, {"--zeta", o.zeta}}, "require answers");
   LoopSpec spec;
   load_loop_file(o.loop_file, spec);
+  // A loop with equations: the requirement is that of its linearisation at the file's
+  // operating point (its trim, or a trim solve), as theory --loop shows it.
+  if (spec.patch.equations) spec = linearise(spec, default_operating_point(spec));
   LoopFrameRateQuery q;
   q.max_error = parse_fraction(o.max_error, "--max-error");
   q.damping = o.damping_error;

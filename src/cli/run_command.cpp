@@ -13,6 +13,7 @@
 #include "hybridsim/telemetry/csv_writer.hpp"
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/linearise.hpp"
 #include "hybridsim/telemetry/lcm_publisher.hpp"
 #include "hybridsim/analysis/loop_frame_rate.hpp"
 #include "hybridsim/analysis/loop_modes.hpp"
@@ -123,14 +124,26 @@ int run_command(const RunOptions& o) {
   // Opened before the run, so that a bad path fails before the work, not after it.
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");
-  Emulator em(make_spec(loop));
-  const TheoryResult full_theory = analyse(em.spec());
+  // A loop with equations runs from its operating point (the file's trim, or a trim
+  // solve) and is compared with the theory of its linearisation there (spec/linearise.hpp).
+  LoopSpec spec = make_spec(loop);
+  std::optional<OperatingPoint> op;
+  std::optional<LoopSpec> linear;
+  if (spec.patch.equations) {
+    op = default_operating_point(spec);
+    linear = linearise(spec, *op);
+    spec = at_operating_point(spec, *op);
+  }
+  Emulator em(spec);
+  const LoopSpec& theory_spec = linear ? *linear : em.spec();
+  const TheoryResult full_theory = analyse(theory_spec);
   const std::size_t channel = measured_channel(o.measure_channel, em.spec());
-  const std::optional<ChosenMode> chosen = chosen_mode(o.mode, em.spec(), full_theory);
+  const std::optional<ChosenMode> chosen = chosen_mode(o.mode, theory_spec, full_theory);
   // With --mode every figure (measured and theory) is against that mode's continuous root.
   const TheoryResult& theory = chosen ? chosen->theory : full_theory;
   TeeSink sinks;
   ResponseRecorder response(em.spec(), channel);
+  if (op) response.set_offset(op->channels.at(channel));
   std::unique_ptr<CsvFrameWriter> csv;
   if (!o.csv.empty()) sinks.add((csv = std::make_unique<CsvFrameWriter>(o.csv, em)).get());
   std::unique_ptr<LcmPublisher> lcm;  // LCM telemetry (lcm_options.hpp decides when)
@@ -193,7 +206,7 @@ int run_command(const RunOptions& o) {
   if (measured.ok && !measured.oscillatory && measured.real_roots.size() == 1 && theory.split &&
       theory.real_roots.size() == 2)
     summary["measured"]["note"] = "second real root not resolved by the fit (the theory has two)";
-  summary["theory"] = theory_json(em.spec(), theory);
+  summary["theory"] = theory_json(theory_spec, theory);
   if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
   summary["lcm"] =
       lcm ? lcm->finish(summary, RunOutcome::of(r, measured, theory)) : nlohmann::json{{"enabled", false}};
@@ -209,7 +222,7 @@ int run_command(const RunOptions& o) {
       std::fprintf(out, "  measured from channel %zu (%s), %s\n", channel,
                    em.spec().channels[channel].name.c_str(),
                    chosen ? chosen->mode.name().c_str() : "the dominant mode");
-    print_analysis(out, em.spec(), theory, &measured);
+    print_analysis(out, theory_spec, theory, &measured);
     print_lcm_summary(out, summary["lcm"]);
   }
   if (!r.completed) {

@@ -10,6 +10,7 @@
 #include "hybridsim/analysis/loop_sweep.hpp"
 #include "hybridsim/analysis/sweep.hpp"
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/linearise.hpp"
 #include "hybridsim/spec/loop_file.hpp"
 #include "hybridsim/spec/units.hpp"
 #include "output_file.hpp"
@@ -60,6 +61,9 @@ int sweep_loop_command(const SweepCommandOptions& o) {
   check_distinct_files({{"--csv", o.csv}, {"--json", o.json}}, {{"--loop", o.loop_file}});
   LoopSpec spec;
   load_loop_file(o.loop_file, spec);
+  // A loop with equations: the requirement is that of its linearisation at the file's
+  // operating point (its trim, or a trim solve), as theory --loop shows it.
+  if (spec.patch.equations) spec = linearise(spec, default_operating_point(spec));
   LoopSweepOptions lo;
   lo.frames_s = parse_frame_values(o.frame);
   lo.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");

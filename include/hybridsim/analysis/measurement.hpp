@@ -65,6 +65,10 @@ class ResponseRecorder final : public FrameSink {
   /// ("--measure-channel: ...") when out of range.
   explicit ResponseRecorder(const LoopSpec& spec, std::size_t channel = 0);
   void on_frame(const FrameRecord& r) override;
+  /// The measured channel's value at the loop's operating point (a trimmed nonlinear
+  /// loop rests there, not at 0): samples are recorded as deviations from it, as the
+  /// linearised theory describes them. Set before the run.
+  void set_offset(double v) { offset_ = v; }
   /// The measured channel's samples, one every stride() frames from frame 0 (call after the run:
   /// it completes a thinning still under way).
   const std::vector<double>& samples() const;
@@ -82,6 +86,7 @@ class ResponseRecorder final : public FrameSink {
 
  private:
   double range_;
+  double offset_ = 0;
   std::size_t channel_ = 0;
   std::vector<double> bounds_;
   double nonlinear_rel_ = 0;

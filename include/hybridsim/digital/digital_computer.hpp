@@ -91,7 +91,7 @@ class DigitalComputer {
   std::vector<double> out_[2];
   std::vector<double> zeros_;
   std::vector<double> remote_in_;  // show_remote_result's table inputs
-  std::vector<double> initial_;  // before the first result: DacSpec::initial, or 0
+  std::vector<double> initial_;    // before the first result: DacSpec::initial, or 0
   // What the tables read: upd_ with digital updating, else the words themselves (no copy
   // on the frame's feedback path). shown_in_ is what updated() shows: table_in_, or a copy
   // kept by sample_uncomputed().
