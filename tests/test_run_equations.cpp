@@ -17,7 +17,8 @@ const std::string kF16 = std::string(HYBRIDSIM_TEST_DATA) + "/../../docs/example
 TEST(RunEquations, F16RunsFromItsTrimAndMatchesTheLinearisedTheory) {
   // trim.perturb puts alpha 0.01 rad off the trim: the run's response is that deviation,
   // and the nonlinear loop differs from its linearisation by ~2e-4 of it (docs/loop-file.md).
-  const auto r = run_cli("run --loop " + kF16 + " --frame 10ms --duration 20s --clock virtual --no-lcm --json - -q");
+  const auto r =
+      run_cli("run --loop " + kF16 + " --frame 10ms --duration 20s --clock virtual --no-lcm --json - -q");
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   const auto& m = j["measured"];
