@@ -34,9 +34,10 @@
 //     (parametric bootstrap), (b) the standard error over 8 fits on disjoint
 //     interleaved sample groups (k >= 4; catches correlated noise such as
 //     quantization), (c) the change with model order M + 2.
-//  8. Growth: a significant mode that grows over the record makes the result
-//     divergent, provided the samples show it (the last tenth's peak above the
-//     first tenth's); otherwise it is taken for a glitch at the record's end.
+//  8. Growth: the dominant mode growing beyond 3x its uncertainty, or another
+//     significant mode at least doubling over the record, makes the result divergent,
+//     provided the samples show it (the last tenth's peak above the first tenth's);
+//     otherwise it is taken for a glitch at the record's end (or a ramp).
 //  9. Noise-limited tail: trailing blocks whose RMS is below 3x that noise level are
 //     dropped and the fit repeated once.
 #include "hybridsim/analysis/mode_fit.hpp"
@@ -701,10 +702,14 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt, const
     grow = an.pick.idx;
     grow_rate = res.sigma;
   }
+  // Another significant mode counts only when it at least doubles over the record: a slow
+  // decaying mode seen over a small part of its time constant (a step into a loop with a
+  // near-neutral mode, the F-16's flight path) is a ramp, and a ramp fits as a pair of
+  // real modes on either side of z = 1, one "growing" by a few tens of percent.
   for (std::size_t i = 0; i < an.p.w.size(); ++i) {
     if (an.p.energy[i] < kSignificant * emax) continue;
     const cd s = root_to_s(an.p.w[i], kT);
-    if (s.real() * trec > std::log(1.05) && s.real() > grow_rate) {
+    if (s.real() * trec > std::log(2.0) && s.real() > grow_rate) {
       grow = static_cast<int>(i);
       grow_rate = s.real();
     }
