@@ -1,5 +1,7 @@
 #include "hybridsim/spec/loop_spec.hpp"
 
+#include <cmath>
+#include <limits>
 #include <sstream>
 
 #include "hybridsim/spec/errors.hpp"
@@ -49,7 +51,11 @@ double LoopSpec::horizon() const {
 std::int64_t LoopSpec::frames() const {
   // The relative slack keeps duration = N*T (e.g. 10 s at 1.6 ms) from losing a frame
   // to the rounding of the division.
-  return static_cast<std::int64_t>(std::floor(timing.duration_s / timing.frame_s * (1 + 1e-12)));
+  const double n = std::floor(timing.duration_s / timing.frame_s * (1 + 1e-12));
+  // A count past int64 (--duration 1e300s) saturates instead of wrapping negative: the
+  // check in validate() must see it as too many.
+  if (!(n < 9.2e18)) return std::numeric_limits<std::int64_t>::max();
+  return static_cast<std::int64_t>(n);
 }
 
 namespace {
@@ -107,7 +113,8 @@ void validate(const LoopSpec& s) {
     fail("--frame: the frame (" + num(T) + " s) is longer than the run (--duration " +
          num(s.timing.duration_s) + " s)");
   if (s.frames() > (std::int64_t{1} << 40))
-    fail("--duration: too many frames (" + std::to_string(s.frames()) + ")");
+    fail("--duration: too many frames (" + num(s.timing.duration_s / T) + " frames of " + num(T) +
+         " s; at most 2^40 = " + std::to_string(std::int64_t{1} << 40) + ")");
   const double D = s.dac_delay();
   if (!std::isnan(s.timing.dac_delay_s)) positive_finite(s.timing.dac_delay_s, "--dac-delay");
   if (D > T * (1 + 1e-12)) fail("--dac-delay: " + num(D) + " s is longer than the frame (" + num(T) + " s)");
