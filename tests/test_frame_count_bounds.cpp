@@ -18,7 +18,8 @@ TEST(FrameCountBounds, HugeDurationOrTinyFrameIsRefusedNamingTheCount) {
 
 TEST(FrameCountBounds, TheLargestCountStillRuns) {
   // The bound (2^40) does not touch ordinary runs: their count is reported as it is.
-  const CliResult r = run_cli("run --clock virtual --no-lcm --integrator exact -q --duration 2s --frame 1ms --json -");
+  const CliResult r =
+      run_cli("run --clock virtual --no-lcm --integrator exact -q --duration 2s --frame 1ms --json -");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.out.find("\"frames\": 2000"), std::string::npos) << r.out;
 }
