@@ -128,7 +128,31 @@ nlohmann::json split_run(const std::string& loop, const std::string& plant_flags
 
 }  // namespace
 
+// True when this process's network namespace has no interface but the loopback (as
+// netns-run makes it): udpm traffic cannot leave it then. /proc/net/dev lists the
+// interfaces of the reader's own namespace.
+bool in_private_netns() {
+  std::ifstream dev("/proc/net/dev");
+  if (!dev) return false;
+  std::string line;
+  int n = 0;
+  for (; std::getline(dev, line); ++n) {
+    if (n < 2) continue;  // two header lines
+    const auto colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    const auto first = line.find_first_not_of(' ');
+    if (line.substr(first, colon - first) != "lo") return false;
+  }
+  return n > 2;
+}
+
 int main(int argc, char** argv) {
+  if (!in_private_netns()) {
+    std::fprintf(stderr,
+                 "bench_hil: refusing to run on the host's network (it sends LCM udpm multicast); "
+                 "run it in a private namespace: netns-run build/release/tests/bench/bench_hil\n");
+    return 2;
+  }
   const int rounds = argc > 1 ? std::atoi(argv[1]) : 3;
   std::printf("bench_hil: adc_t %d bytes, dac_t %d bytes, %s, %d round trips per run\n", adc_size(),
               dac_size(), kUrl.c_str(), kFrames);
