@@ -6,6 +6,7 @@
 
 #include "hybridsim/spec/builtin_loop.hpp"
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/units.hpp"
 #include "hybridsim/theory/theory.hpp"
 #include "search_grid.hpp"
 
@@ -15,12 +16,7 @@ namespace {
 
 constexpr double kTwoPi = 2 * 3.14159265358979323846;
 
-std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
+std::string fmt(double v) { return format_short(v); }
 
 using detail::bisect_log;
 using detail::log_grid;

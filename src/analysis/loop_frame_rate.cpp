@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/units.hpp"
 #include "search_grid.hpp"
 
 namespace hybridsim {
@@ -13,12 +14,7 @@ namespace {
 
 constexpr double kTwoPi = 2 * 3.14159265358979323846;
 
-std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
+std::string fmt(double v) { return format_short(v); }
 
 // One mechanism's scan of the modes asked for: the same grid, bisection and reading of
 // the crossing as required_frame_rate() of the paper's loop, on the tracked roots.

@@ -7,17 +7,13 @@
 #include <sstream>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/units.hpp"
 
 namespace hybridsim {
 
 namespace {
 
-std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
+std::string fmt(double v) { return format_short(v); }
 
 std::string cell(double v) {
   if (!std::isfinite(v)) return "";

@@ -38,19 +38,7 @@ struct Inbox {
   std::deque<HilPeer> peers;
   void on_adc(const lcm::ReceiveBuffer*, const std::string&, const adc_t* m) { adcs.push_back(*m); }
   void on_hil(const lcm::ReceiveBuffer*, const std::string&, const hil_run_t* m) {
-    if (m->role == "plant") {
-      HilPeer p;
-      p.role = m->role;
-      p.status = m->status;
-      p.digest = m->digest;
-      p.loop = m->loop;
-      p.message = m->message;
-      p.frames_total = m->frames_total;
-      p.frames_done = m->frames_done;
-      p.completed = m->completed;
-      p.frame_s = m->frame_s;
-      peers.push_back(p);
-    }
+    if (m->role == "plant") peers.push_back(peer_of(*m));
   }
 };
 

@@ -32,6 +32,8 @@ std::int64_t wall_now() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
 }
 
+}  // namespace
+
 HilPeer peer_of(const hil_run_t& m) {
   HilPeer p;
   p.role = m.role;
@@ -45,8 +47,6 @@ HilPeer peer_of(const hil_run_t& m) {
   p.frame_s = m.frame_s;
   return p;
 }
-
-}  // namespace
 
 std::shared_ptr<lcm::LCM> open_hil_lcm(const std::string& url) {
   try {

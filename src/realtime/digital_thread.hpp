@@ -34,27 +34,12 @@ class DigitalThread {
   }
 
  private:
-  bool stop_requested() {
-    if (sh_.opt.stop && sh_.opt.stop->load(relaxed)) {
-      sh_.stopped_by_signal = true;
-      return true;
-    }
-    if (sh_.stop_overrun.load(acquire)) {
-      if (!sh_.stopped_by_overrun) {
-        sh_.stopped_by_overrun = true;
-        if (sh_.digital_error.empty()) sh_.digital_error = "a frame missed its DAC deadline (--overrun stop)";
-      }
-      return true;
-    }
-    return false;
-  }
-
   void loop() {
     const std::int64_t T_total = sh_.frames_total;
     const auto load_ns = static_cast<std::int64_t>(std::llround(sh_.opt.compute_load_s * 1e9));
     std::int64_t n = 0;
     while (n < T_total) {
-      if (stop_requested()) return;
+      if (sh_.digital_should_stop()) return;
       const std::int64_t target = sh_.wall_of(sh_.sched.frame_start(n));
       sleep_until(target);
       const std::int64_t woke = mono_ns();

@@ -101,6 +101,22 @@ struct Shared {
   bool analog_should_end(std::int64_t m) const {
     return analog_failed.load(relaxed) || (digital_done.load(acquire) && m >= end_frame.load(relaxed));
   }
+  /// The digital side's check between frames (the in-process digital thread, or the HIL
+  /// link standing in for it): a signal or --overrun stop ends the run; records which.
+  bool digital_should_stop() {
+    if (opt.stop && opt.stop->load(relaxed)) {
+      stopped_by_signal = true;
+      return true;
+    }
+    if (stop_overrun.load(acquire)) {
+      if (!stopped_by_overrun) {
+        stopped_by_overrun = true;
+        if (digital_error.empty()) digital_error = "a frame missed its DAC deadline (--overrun stop)";
+      }
+      return true;
+    }
+    return false;
+  }
 };
 
 }  // namespace hybridsim::rt

@@ -69,21 +69,6 @@ class LinkThread {
     DacMessage msg;
   };
 
-  bool stop_requested() {
-    if (sh_.opt.stop && sh_.opt.stop->load(relaxed)) {
-      sh_.stopped_by_signal = true;
-      return true;
-    }
-    if (sh_.stop_overrun.load(acquire)) {
-      if (!sh_.stopped_by_overrun) {
-        sh_.stopped_by_overrun = true;
-        if (sh_.digital_error.empty()) sh_.digital_error = "a frame missed its DAC deadline (--overrun stop)";
-      }
-      return true;
-    }
-    return false;
-  }
-
   std::int64_t sample_wall(std::int64_t n) const {
     return sh_.wall_of(sh_.sched.time(n, sh_.compute_instant));
   }
@@ -101,7 +86,7 @@ class LinkThread {
     last_heard_ = sh_.t0;
     const std::int64_t total = sh_.frames_total;
     for (std::int64_t n = 0; n < total; ++n) {
-      if (stop_requested()) return;
+      if (sh_.digital_should_stop()) return;
       if (!pump(sh_.lockstep ? 0 : sample_wall(n))) return;
       if (n > 0 && !finalize(n - 1)) return;
       if (!read_latch(n)) return;
@@ -125,7 +110,7 @@ class LinkThread {
       if (n >= sh_.opt.startup_grace && !sh_.lockstep)
         sh_.wake.add(static_cast<double>(sent - m.sample_ns) * 1e-3);
     }
-    if (total > 0 && total != RealtimeOptions::kForever && !stop_requested()) {
+    if (total > 0 && total != RealtimeOptions::kForever && !sh_.digital_should_stop()) {
       if (!sh_.lockstep && !pump(deadline(total - 1))) return;
       finalize(total - 1);
     }

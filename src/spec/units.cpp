@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <utility>
 #include <vector>
 
@@ -78,6 +79,13 @@ std::string format_decimal(double v) {
   std::string s = format_double(v);
   if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
   return s;
+}
+
+std::string format_short(double v) {
+  std::ostringstream os;
+  os.precision(6);
+  os << v;
+  return os.str();
 }
 
 std::string format_double(double v) {

@@ -8,6 +8,7 @@
 
 #include "hybridsim/analog/analog_model.hpp"
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/units.hpp"
 #include "hybridsim/spec/frame_schedule.hpp"
 
 namespace hybridsim {
@@ -197,12 +198,7 @@ Eigen::MatrixXd table_jacobian(const LoopSpec& spec, const std::vector<double>& 
   return J;
 }
 
-std::string fmt(double v) {
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
-}
+std::string fmt(double v) { return format_short(v); }
 
 }  // namespace
 

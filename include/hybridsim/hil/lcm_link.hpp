@@ -18,6 +18,8 @@ class LCM;
 
 namespace hybridsim {
 
+class hil_run_t;
+
 /// The three channels of one split loop.
 struct HilChannels {
   std::string adc, dac, hil;
@@ -33,6 +35,9 @@ struct HilPeer {
   bool completed = false;
   double frame_s = 0;
 };
+
+/// A received run message as a HilPeer.
+HilPeer peer_of(const hil_run_t& m);
 
 /// Opens `url` for a hil side (InputError "--lcm: URL: ..." on a bad or unopenable URL).
 std::shared_ptr<lcm::LCM> open_hil_lcm(const std::string& url);

@@ -21,6 +21,10 @@ std::string format_double(double v);
 /// that quote numbers from user files.
 std::string format_decimal(double v);
 
+/// Six significant digits, as an ostream prints them by default ("0.00160833", "1e+06"):
+/// for messages and reports that show a computed figure, not a user's input.
+std::string format_short(double v);
+
 /// `s` without leading and trailing blanks (spaces, tabs).
 std::string trim_blanks(const std::string& s);
 
