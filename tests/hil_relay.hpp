@@ -35,13 +35,17 @@ class Relay {
     b_.subscribeFunction(s.prefix + "_HIL", &Relay::on_b_hil, this);
     thread_ = std::thread([this] { run(); });
   }
-  ~Relay() {
-    stop_ = true;
-    thread_.join();
-  }
+  ~Relay() { stop(); }
   bool good() { return a_.good() && b_.good(); }
   std::int64_t forwarded() const { return forwarded_; }
   std::int64_t dropped() const { return dropped_; }
+  /// The frames whose ADC (adc_t) and DAC (dac_t) messages were dropped, in order; read
+  /// after the relay is destroyed or stopped (the relay thread appends to them).
+  const std::vector<std::int64_t>& adc_dropped_frames() const { return adc_dropped_; }
+  const std::vector<std::int64_t>& dac_dropped_frames() const { return dac_dropped_; }
+  void stop() {
+    if (!stop_.exchange(true)) thread_.join();
+  }
 
  private:
   struct Due {
@@ -65,9 +69,18 @@ class Relay {
     if (n == 0 || 20 + n > rb->data_size) return "";
     return std::string(reinterpret_cast<const char*>(d + 20), n - 1);
   }
+  // adc_t and dac_t: 8-byte fingerprint, int64 sequence, then int64 frame (big-endian).
+  static std::int64_t frame_of(const lcm::ReceiveBuffer* rb) {
+    if (rb->data_size < 24) return -1;
+    const auto* d = static_cast<const unsigned char*>(rb->data);
+    std::uint64_t f = 0;
+    for (int i = 16; i < 24; ++i) f = (f << 8) | d[i];
+    return static_cast<std::int64_t>(f);
+  }
   void forward(const lcm::ReceiveBuffer* rb, const std::string& ch, bool to_b, bool lossy) {
     if (lossy && std::uniform_real_distribution<double>(0, 1)(rng_) < s_.loss) {
       ++dropped_;
+      (to_b ? adc_dropped_ : dac_dropped_).push_back(frame_of(rb));
       return;
     }
     const double d = s_.delay_s + std::uniform_real_distribution<double>(-s_.jitter_s, s_.jitter_s)(rng_);
@@ -123,6 +136,7 @@ class Relay {
   std::int64_t order_ = 0;
   std::atomic<bool> stop_{false};
   std::atomic<std::int64_t> forwarded_{0}, dropped_{0};
+  std::vector<std::int64_t> adc_dropped_, dac_dropped_;
   std::thread thread_;
 };
 

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -32,7 +33,8 @@ struct Scripted {
 };
 /// With a relay (hil_relay.hpp) the plant uses ${UA}, the digital side ${UB}; the script
 /// calls `relay_up` when the relay may open its URLs (after any network set-up) and goes on
-/// once it has. The relay's counts go to the files relay.forwarded and relay.dropped.
+/// once it has. The relay's counts go to the files relay.forwarded and relay.dropped, the
+/// frames of the ADC and DAC messages it dropped to relay.adc_dropped and relay.dac_dropped.
 Scripted in_netns(const std::string& script, const hiltest::Relay::Settings* relay = nullptr) {
   Scripted s;
   s.dir = lcmtest::temp_dir();
@@ -59,8 +61,12 @@ Scripted in_netns(const std::string& script, const hiltest::Relay::Settings* rel
       }
     }
     if (r) {
+      r->stop();
       std::ofstream(s.dir + "/relay.forwarded") << r->forwarded();
       std::ofstream(s.dir + "/relay.dropped") << r->dropped();
+      std::ofstream adc(s.dir + "/relay.adc_dropped"), dac(s.dir + "/relay.dac_dropped");
+      for (const auto f : r->adc_dropped_frames()) adc << f << '\n';
+      for (const auto f : r->dac_dropped_frames()) dac << f << '\n';
     }
     return WIFEXITED(st) ? WEXITSTATUS(st) : 99;
   });
@@ -266,44 +272,74 @@ TEST(HilFaults, LostMessagesAreCountedAsSlipsAndOverruns) {
   const auto j = nlohmann::json::parse(s.file("plant.json"));
   const auto& l = j["link"];
   const long long frames = 300, received = l["dac_received"], missing = l["dac_missing"];
-  const long long dropped = std::stoll(s.file("relay.dropped"));
+  const long long ignored = l["dac_ignored"];
   EXPECT_EQ(data_rows(s.file("plant.csv")), frames);
   EXPECT_EQ(l["adc_sent"], frames);
   EXPECT_EQ(received + missing, frames);  // a frame has its DAC message or is counted without one
-  // The digital side's own count: the ADC messages it never received, by sequence gaps
-  // (a loss after its last received message is not seen).
+  // The relay says which frames lost which message: the accounting is checked frame by
+  // frame against it, not against rates (the drops are seeded, the timing is the machine's).
+  const auto frames_in = [&](const std::string& f) {
+    std::set<long long> v;
+    for (const auto& line : lines_of(s.file(f))) v.insert(std::stoll(line));
+    return v;
+  };
+  const std::set<long long> adc_dropped = frames_in("relay.adc_dropped"),
+                            dac_dropped = frames_in("relay.dac_dropped");
+  EXPECT_GT(adc_dropped.size(), 5u);
+  EXPECT_GT(dac_dropped.size(), 5u);
+  EXPECT_EQ(static_cast<long long>(adc_dropped.size() + dac_dropped.size()),
+            std::stoll(s.file("relay.dropped")));
+  const auto listed_v = l["frames_missing"].get<std::vector<long long>>();
+  const auto late = l["frames_late"].get<std::vector<long long>>();
+  ASSERT_EQ(static_cast<long long>(listed_v.size()), missing);
+  const std::set<long long> listed(listed_v.begin(), listed_v.end());
+  ASSERT_EQ(listed.size(), listed_v.size()) << "a frame listed twice";
+  // Every dropped message, either way, is a frame without its result.
+  for (const long long k : adc_dropped)
+    EXPECT_TRUE(listed.count(k)) << "ADC of frame " << k << " dropped, not listed";
+  for (const long long k : dac_dropped)
+    EXPECT_TRUE(listed.count(k)) << "DAC of frame " << k << " dropped, not listed";
+  // The other frames without a result: a result that came after its frame was recorded
+  // (ignored; on a loaded machine) or was still on its way when the plant ended (the
+  // last frames only: the digital side keeps pace, so an earlier one is an ignored one).
+  constexpr long long kTail = 10;
+  long long extra = 0, extra_before_tail = 0;
+  for (const long long k : listed) {
+    ASSERT_GE(k, 0);
+    ASSERT_LT(k, frames);
+    if (adc_dropped.count(k) || dac_dropped.count(k)) continue;
+    ++extra;
+    if (k < frames - kTail) ++extra_before_tail;
+  }
+  EXPECT_GE(extra, ignored);
+  EXPECT_LE(extra_before_tail, ignored);
+  EXPECT_LE(extra - ignored, kTail);
+  // The digital side computed every frame whose ADC message reached it (those still on
+  // their way when the plant's end of run overtook them are the last ones).
   const std::string out = s.file("dig.out");
   const auto at = out.find(" frames computed");
   ASSERT_NE(at, std::string::npos) << out;
   const auto start = out.rfind(": ", at) + 2;
   const long long computed = std::stoll(out.substr(start, at - start));
-  const long long adc_lost = frames - computed, dac_lost = computed - received;
-  EXPECT_GT(adc_lost, 5);
-  EXPECT_GT(dac_lost, 5);
-  // Every message the relay dropped is a frame without its result; so is a DAC message
-  // that came after its frame was recorded (ignored; on a loaded machine), and at most the
-  // last frame's, still on its way when the plant ended.
-  const long long ignored = l["dac_ignored"];
-  EXPECT_GE(adc_lost + dac_lost - dropped - ignored, 0);
-  EXPECT_LE(adc_lost + dac_lost - dropped - ignored, 1);
-  EXPECT_GE(missing - dropped - ignored, 0);
-  EXPECT_LE(missing - dropped - ignored, 1);
-  // The plant's slip count is the digital side's, as its newest DAC message reported it.
-  EXPECT_LE(l["adc_lost"].get<long long>(), adc_lost);
-  EXPECT_GE(l["adc_lost"].get<long long>(), adc_lost - 3);
+  EXPECT_LE(computed, frames - static_cast<long long>(adc_dropped.size()));
+  EXPECT_GE(computed, frames - static_cast<long long>(adc_dropped.size()) - kTail);
+  // The plant's slip count is the digital side's, as its newest DAC message reported it:
+  // the ADC messages lost before the newest frame whose result arrived.
+  long long newest = -1;
+  for (long long k = frames - 1; k >= 0 && newest < 0; --k)
+    if (!listed.count(k)) newest = k;
+  ASSERT_GE(newest, 0);
+  const long long slips_then =
+      std::count_if(adc_dropped.begin(), adc_dropped.end(), [&](long long k) { return k < newest; });
+  EXPECT_EQ(l["adc_lost"].get<long long>(), slips_then);
   // Every frame without its result is an overrun, the DAC held.
   EXPECT_GE(j["timing"]["overruns"].get<long long>(), missing);
   EXPECT_GE(j["timing"]["dac_holds"].get<long long>(), missing - 1);  // the last frame's has no DAC event
-  // Listed, and held in the frame records: result k is due at frame k+1's DAC event, so
-  // without it frame k+1's DAC value is frame k's (unless a late result k-1 came in between).
-  const auto listed = l["frames_missing"].get<std::vector<long long>>();
-  const auto late = l["frames_late"].get<std::vector<long long>>();
-  ASSERT_EQ(static_cast<long long>(listed.size()), missing);
+  // Held in the frame records: result k is due at frame k+1's DAC event, so without it
+  // frame k+1's DAC value is frame k's (unless a late result k-1 came in between).
   const auto rows = lines_of(s.file("plant.csv"));
   int checked = 0;
   for (long long k : listed) {
-    ASSERT_GE(k, 0);
-    ASSERT_LT(k, frames);
     if (k + 1 >= frames || std::find(late.begin(), late.end(), k - 1) != late.end()) continue;
     const std::string& next = rows[static_cast<std::size_t>(k + 2)];
     const std::string& here = rows[static_cast<std::size_t>(k + 1)];
