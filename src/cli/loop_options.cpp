@@ -16,6 +16,7 @@
 namespace hybridsim::cli {
 
 void add_loop_options(CLI::App& app, LoopOptions& o) {
+  o.app = &app;
   const char* loop = "Loop";
   auto* loop_file = app.add_option("--loop", o.loop_file,
                                    "Loop file (JSON, docs/loop-file.md) instead of the built-in loop; it "
@@ -78,22 +79,19 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
       ->type_name(kDuration);
 
   const char* upd = "Rate updating";
-  auto* update =
-      app.add_flag("--update", o.update, "Feed each ADC channel v + h v' (rate updating)")->group(upd);
+  app.add_flag("--update", o.update, "Feed each ADC channel v + h v' (rate updating)")->group(upd);
   add_choice<Derivative>(
       app, "--derivative", o.derivative,
       {{"analog", Derivative::Analog}, {"filtered", Derivative::Filtered}, {"digital", Derivative::Digital}},
       "Source of v' (default analog)")
-      ->group(upd)
-      ->needs(update);
+      ->group(upd);
+  // These need updating on: checked in make_spec, where a loop file's "update" may turn it on.
   app.add_option("--tf", o.tf, "Differentiator lag T_f of --derivative filtered, with unit")
       ->group(upd)
-      ->type_name(kDuration)
-      ->needs(update);
+      ->type_name(kDuration);
   app.add_option("--horizon", o.horizon, "Override h (default T/2 + DAC delay, + T_f when filtered)")
       ->group(upd)
-      ->type_name(kDuration)
-      ->needs(update);
+      ->type_name(kDuration);
 
   const char* conv = "Converters";
   app.add_flag("--no-sample-hold", o.no_sample_hold, "No sample-hold: channel k is sampled at nT + k t_conv")
@@ -138,7 +136,106 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
       ->type_name(kNumber);
 }
 
-LoopSpec make_spec(const LoopOptions& o, bool runs) {
+namespace {
+
+bool on_command_line(const LoopOptions& o, const std::string& flag) {
+  return o.app && o.app->count(flag) > 0;
+}
+
+template <class Enum>
+Enum choice_of(const std::string& v, std::initializer_list<std::pair<const char*, Enum>> map) {
+  for (const auto& [name, e] : map)
+    if (v == name) return e;
+  throw InputError("'" + v + "': not a known choice");  // loop_file_settings checked it
+}
+
+int bits_of(const LoopFileSetting& s) {
+  const unsigned long long v = std::stoull(s.value);
+  if (v > 64) throw InputError(s.where + ": must be 0-64 bits, got " + s.value);
+  return static_cast<int>(v);
+}
+
+/// A loop file's settings into the flags the command line left alone; each value checked
+/// here so that a bad one names the file's key. Returns flag -> key of those it applied.
+std::vector<std::pair<std::string, std::string>> apply_file_settings(
+    LoopOptions& o, const std::vector<LoopFileSetting>& file) {
+  std::vector<std::pair<std::string, std::string>> applied;
+  for (const LoopFileSetting& s : file) {
+    if (on_command_line(o, s.flag)) continue;
+    const std::string& f = s.flag;
+    const std::string& v = s.value;
+    if (f == "--frame" || f == "--duration" || f == "--dac-delay" || f == "--tf" || f == "--horizon" ||
+        f == "--conversion-time") {
+      parse_duration(v, s.where);
+      (f == "--frame"       ? o.frame
+       : f == "--duration"  ? o.duration
+       : f == "--dac-delay" ? o.dac_delay
+       : f == "--tf"        ? o.tf
+       : f == "--horizon"   ? o.horizon
+                            : o.conversion_time) = v;
+    } else if (f == "--adc-range" || f == "--noise" || f == "--dac-range" || f == "--rtol" || f == "--atol") {
+      parse_number(v, s.where);
+      (f == "--adc-range"   ? o.adc_range
+       : f == "--noise"     ? o.noise
+       : f == "--dac-range" ? o.dac_range
+       : f == "--rtol"      ? o.rtol
+                            : o.atol) = v;
+    } else if (f == "--update") {
+      o.update = v == "true";
+    } else if (f == "--no-sample-hold") {
+      o.no_sample_hold = v == "true";
+    } else if (f == "--derivative") {
+      o.derivative = choice_of<Derivative>(v, {{"analog", Derivative::Analog},
+                                               {"filtered", Derivative::Filtered},
+                                               {"digital", Derivative::Digital}});
+    } else if (f == "--integrator") {
+      o.integrator = choice_of<SolverSpec::Integrator>(
+          v, {{"cvode", SolverSpec::Integrator::Cvode}, {"exact", SolverSpec::Integrator::Exact}});
+    } else if (f == "--solver") {
+      o.solver = choice_of<SolverSpec::Method>(
+          v, {{"adams", SolverSpec::Method::Adams}, {"bdf", SolverSpec::Method::Bdf}});
+    } else if (f == "--adc-bits") {
+      o.adc_bits = bits_of(s);
+    } else if (f == "--dac-bits") {
+      o.dac_bits = bits_of(s);
+    } else if (f == "--seed") {
+      o.seed = std::stoull(v);
+    } else {
+      throw InputError(s.where + ": no flag " + f);  // a section key without a mapping here
+    }
+    applied.emplace_back(f, s.where);
+  }
+  return applied;
+}
+
+/// Where the value of `flag` came from, for messages: the file's key or the flag.
+std::string source_of(const std::vector<std::pair<std::string, std::string>>& applied,
+                      const std::string& flag) {
+  for (const auto& [f, where] : applied)
+    if (f == flag) return where + " (" + flag + ")";
+  return flag;
+}
+
+/// The updating flags need updating on, from the command line or the loop file.
+void check_update_needed(const LoopOptions& o,
+                         const std::vector<std::pair<std::string, std::string>>& applied) {
+  if (o.update) return;
+  for (const char* flag : {"--derivative", "--tf", "--horizon"}) {
+    const bool from_file =
+        std::any_of(applied.begin(), applied.end(), [&](const auto& a) { return a.first == flag; });
+    if (on_command_line(o, flag) || from_file)
+      throw InputError(source_of(applied, flag) + ": needs rate updating on (--update" +
+                       (o.loop_file.empty() ? "" : ", or \"update\": {\"enabled\": true} in the loop file") +
+                       ")");
+  }
+}
+
+LoopSpec build_spec(const LoopOptions& o, LoopSpec spec, bool runs);
+
+}  // namespace
+
+LoopSpec make_spec(const LoopOptions& given, bool runs) {
+  LoopOptions o = given;
   InputSpec input;
   input.kind = o.input;
   input.amplitude = parse_number(o.amplitude, "--amplitude");
@@ -147,9 +244,12 @@ LoopSpec make_spec(const LoopOptions& o, bool runs) {
     throw InputError("--input-freq: a sine input needs a frequency");
 
   LoopSpec spec;
+  std::vector<std::pair<std::string, std::string>> applied;
   if (!o.loop_file.empty()) {
     spec.input = input;
-    load_loop_file(o.loop_file, spec);
+    std::vector<LoopFileSetting> file;
+    load_loop_file(o.loop_file, spec, &file);
+    applied = apply_file_settings(o, file);
   } else {
     BuiltinLoopParams p;
     p.a = parse_loop_frequency(o.freq, o.a);
@@ -164,7 +264,22 @@ LoopSpec make_spec(const LoopOptions& o, bool runs) {
     spec = make_builtin_loop(p);
     if (!o.table_file.empty()) use_table(spec, load_table_file(o.table_file));
   }
+  check_update_needed(o, applied);
+  try {
+    return build_spec(o, std::move(spec), runs);
+  } catch (const InputError& e) {
+    // A check below names the flag; a value the loop file gave is named by its key too.
+    const std::string what = e.what();
+    for (const auto& [flag, where] : applied)
+      if (what.rfind(flag + ":", 0) == 0)
+        throw InputError(where + " (" + flag + ")" + what.substr(flag.size()));
+    throw;
+  }
+}
 
+namespace {
+
+LoopSpec build_spec(const LoopOptions& o, LoopSpec spec, bool runs) {
   if (!o.aT.empty()) {
     const double aT = parse_number(o.aT, "--aT");
     if (!(aT > 0)) throw InputError("--aT: must be positive, got " + o.aT);
@@ -208,6 +323,8 @@ LoopSpec make_spec(const LoopOptions& o, bool runs) {
   validate(spec);
   return spec;
 }
+
+}  // namespace
 
 std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text,
                                                                const std::string& flag) {

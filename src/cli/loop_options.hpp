@@ -30,14 +30,18 @@ struct LoopOptions {
   SolverSpec::Integrator integrator = SolverSpec::Integrator::Cvode;
   SolverSpec::Method solver = SolverSpec::Method::Adams;
   std::string rtol, atol;
+  /// The parser these were read by (add_loop_options sets it): a loop file's settings
+  /// apply only to the flags the command line did not give.
+  const CLI::App* app = nullptr;
 };
 
 /// Registers the loop flags on `app`, with their relations (--freq or --a, --frame or
 /// --aT, --loop excludes the built-in loop's flags, the updating flags need --update).
 void add_loop_options(CLI::App& app, LoopOptions& o);
 
-/// Builds and validates the LoopSpec; throws InputError naming the flag. runs = false
-/// (theory): the frame may exceed the duration, which nothing uses.
+/// Builds and validates the LoopSpec; throws InputError naming the flag (or the loop
+/// file's key that gave its value). runs = false (theory): the frame may exceed the
+/// duration, which nothing uses.
 LoopSpec make_spec(const LoopOptions& o, bool runs = true);
 
 /// "alpha=2deg,q=0,theta=0.1rad" -> (name, value) pairs, angles in radians ("deg", "rad";

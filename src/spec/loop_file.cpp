@@ -117,12 +117,15 @@ void trim_from_json(const Ctx& c, const json& t, const EquationModel& eq, TrimSp
 
 }  // namespace
 
-void loop_from_json(const json& j, const std::string& origin, const std::string& base_dir, LoopSpec& spec) {
+void loop_from_json(const json& j, const std::string& origin, const std::string& base_dir, LoopSpec& spec,
+                    std::vector<LoopFileSetting>* settings) {
   const Ctx c{origin};
   if (!j.is_object()) c.fail("top level", "expected an object");
   check_keys(j, origin, "",
              {"name", "description", "states", "A", "input", "parameters", "equations", "channels",
-              "functions", "trim"});
+              "functions", "trim", "timing", "update", "adc", "dac", "solver"});
+  // Checked whether or not the caller takes them: a bad section is a bad file.
+  std::vector<LoopFileSetting> flags = loop_file_settings(j, origin);
   LoopSpec out = spec;
   out.name = std::filesystem::path(origin).stem().string();
   if (const auto it = j.find("name"); it != j.end()) {
@@ -309,16 +312,17 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
     out.patch.equations = std::move(eq);
   }
   spec = std::move(out);
+  if (settings) *settings = std::move(flags);
 }
 
-void load_loop_file(const std::string& path, LoopSpec& spec) {
+void load_loop_file(const std::string& path, LoopSpec& spec, std::vector<LoopFileSetting>* settings) {
   const std::string dir = std::filesystem::path(path).parent_path().string();
   loop_from_text(read_input_file(path, "loop file", InputCaps::kLoopFile), path, dir.empty() ? "." : dir,
-                 spec);
+                 spec, settings);
 }
 
 void loop_from_text(const std::string& text, const std::string& path, const std::string& base_dir,
-                    LoopSpec& spec) {
+                    LoopSpec& spec, std::vector<LoopFileSetting>* settings) {
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(path + ": empty loop file");
   json j;
   try {
@@ -331,7 +335,7 @@ void loop_from_text(const std::string& text, const std::string& path, const std:
     // A number too large for a double ("1e999") is reported so, not as a parse error.
     throw InputError(path + ": malformed JSON (" + json_reason(e.what()) + ")");
   }
-  loop_from_json(j, path, base_dir, spec);
+  loop_from_json(j, path, base_dir, spec, settings);
 }
 
 }  // namespace hybridsim

@@ -1,7 +1,9 @@
 #pragma once
 // Loop files: another analog patch with its ADC channels and function tables, as JSON
-// (format in docs/loop-file.md). Timing, converters, update and solver come from flags.
+// (format in docs/loop-file.md). Timing, converters, updating and solver may be given in
+// the file too, as defaults for the command line's flags (LoopFileSetting).
 #include <string>
+#include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
@@ -9,19 +11,33 @@
 
 namespace hybridsim {
 
+/// A value that a loop file's "timing", "update", "adc", "dac" or "solver" section gives
+/// for a command-line flag: the flag takes it unless the command line gives the flag.
+struct LoopFileSetting {
+  std::string flag;   ///< the flag it stands for: "--frame", "--update", "--adc-bits"
+  std::string value;  ///< as the flag would take it: "10ms", "true", "12", "filtered"
+  std::string where;  ///< "PATH: timing.frame", to name it in messages
+};
+
 /// Reads a loop file into `spec` (patch, channels, functions, name), keeping the rest of
 /// `spec` (timing, converters, ...) as it is. Throws InputError "PATH: where: problem";
 /// a file that is not regular or is over InputCaps::kLoopFile is refused the same way.
-void load_loop_file(const std::string& path, LoopSpec& spec);
+/// `settings`, when given, receives the file's flag settings (empty when it has none).
+void load_loop_file(const std::string& path, LoopSpec& spec,
+                    std::vector<LoopFileSetting>* settings = nullptr);
 
 /// The same from the file's text (`path` names it in messages, `base_dir` resolves table
 /// files given by name).
 void loop_from_text(const std::string& text, const std::string& path, const std::string& base_dir,
-                    LoopSpec& spec);
+                    LoopSpec& spec, std::vector<LoopFileSetting>* settings = nullptr);
 
 /// The same from a parsed document; `origin` names it in messages, `base_dir` resolves
 /// table files given by name.
 void loop_from_json(const nlohmann::json& j, const std::string& origin, const std::string& base_dir,
-                    LoopSpec& spec);
+                    LoopSpec& spec, std::vector<LoopFileSetting>* settings = nullptr);
+
+/// The flag settings of a parsed loop file's sections, each key checked (unknown keys and
+/// values of the wrong type are InputErrors naming ORIGIN and the key path).
+std::vector<LoopFileSetting> loop_file_settings(const nlohmann::json& j, const std::string& origin);
 
 }  // namespace hybridsim
