@@ -16,6 +16,7 @@ struct RunOptions {
   Clock clock = Clock::Realtime;
   RealtimeCliOptions rt;
   std::string csv, json;
+  std::string plot;  ///< run --plot FILE (run_plot.hpp)
   /// What to measure: a channel (name or index; empty: channel 0) and a mode of the
   /// continuous loop (number; empty: the dominant one).
   std::string measure_channel, mode;

@@ -1,66 +1,60 @@
 #pragma once
-// Progress of a long virtual run, for a person watching a terminal. Real-time runs have
-// their own status line (realtime_runner); a pipe or a file gets nothing, so logs and
-// `--json -` output stay clean.
-#include <unistd.h>
-
+// The status line of a run, for a person watching it or a log collecting it. On a terminal
+// one line rewritten with `\r`; to a pipe or a file a plain line every few seconds, so a log
+// gets readable lines and no carriage returns. It goes to stderr, so `--json -` and `--csv -`
+// on stdout stay clean; `--quiet` leaves it out (the CLI does not add the sink).
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <cstdio>
-#include <cstdlib>
+#include <mutex>
+#include <string>
+#include <thread>
 
 #include "hybridsim/emulator/emulator.hpp"
 
 namespace hybridsim::cli {
 
-/// Rewrites one `\r` line on a terminal about twice a second: frames done, percent, time left.
+/// Shows frames done, percent and time left (when the run has an end) of a virtual or a
+/// real-time run. A virtual run prints from its own thread; a real-time run's frames arrive
+/// on the digital thread, which must never wait on a full pipe, so there the sink only
+/// counts and a thread of its own prints.
 class ProgressSink final : public FrameSink {
  public:
-  /// Only a terminal gets a `\r` line.
-  static bool wanted(std::FILE* out) { return isatty(fileno(out)) == 1; }
+  /// frames <= 0: the run has no end (`--duration inf`), so no percent or time left.
+  ProgressSink(std::int64_t frames, double frame_s, Clock clock, std::FILE* out);
+  ~ProgressSink() override;
+  ProgressSink(const ProgressSink&) = delete;
+  ProgressSink& operator=(const ProgressSink&) = delete;
 
-  ProgressSink(std::int64_t frames, std::FILE* out)
-      : frames_(frames), out_(out), start_(Clock::now()), next_(start_ + first_delay()) {}
+  void on_frame(const FrameRecord& r) override;
 
-  void on_frame(const FrameRecord& r) override {
-    // The clock is read once every kCheckEvery frames: the exact path runs a frame in ~15 ns.
-    if ((r.frame & (kCheckEvery - 1)) != 0) return;
-    const auto now = Clock::now();
-    if (now < next_) return;
-    next_ = now + kEvery;
-    shown_ = true;
-    const double done = static_cast<double>(r.frame + 1);
-    const double elapsed = std::chrono::duration<double>(now - start_).count();
-    const double left = frames_ > 0 ? elapsed * (static_cast<double>(frames_) - done) / done : 0.0;
-    std::fprintf(out_, "\r  virtual run: frame %lld of %lld (%.1f%%), %.0f s left   ",
-                 static_cast<long long>(r.frame + 1), static_cast<long long>(frames_),
-                 frames_ > 0 ? 100.0 * done / static_cast<double>(frames_) : 0.0, left);
-    std::fflush(out_);
-  }
+  /// Stops the printer and clears a terminal's line, so that the summary starts on a clean one.
+  void finish();
 
-  /// Clears the line, so that the summary starts on a clean one.
-  void finish() {
-    if (shown_) std::fprintf(out_, "\r%70s\r", "");
-    shown_ = false;
-  }
+  /// The status text for `done` frames after `elapsed_s` of wall time (no `\r`, no newline).
+  std::string text(std::int64_t done, double elapsed_s) const;
 
  private:
-  using Clock = std::chrono::steady_clock;
-  // HYBRIDSIM_PROGRESS_FIRST_MS overrides the 1 s before the first line: a test cannot
-  // rely on a run lasting longer than that on a machine it does not know.
-  static std::chrono::milliseconds first_delay() {
-    const char* v = std::getenv("HYBRIDSIM_PROGRESS_FIRST_MS");
-    if (v == nullptr || *v == '\0') return kFirst;
-    char* end = nullptr;
-    const long ms = std::strtol(v, &end, 10);
-    return (*end == '\0' && ms >= 0) ? std::chrono::milliseconds(ms) : kFirst;
-  }
-  static constexpr std::int64_t kCheckEvery = 1 << 16;
-  static constexpr std::chrono::milliseconds kFirst{1000}, kEvery{500};
+  using SteadyClock = std::chrono::steady_clock;
+  void show(std::int64_t done);
+  void printer();
+
   std::int64_t frames_;
+  double frame_s_;
+  Clock clock_;
   std::FILE* out_;
-  Clock::time_point start_, next_;
+  bool terminal_;
+  SteadyClock::time_point start_, next_;
+  std::chrono::milliseconds every_;
   bool shown_ = false;
+  // Real time: written by the digital thread, read by the printer.
+  std::atomic<std::int64_t> done_{0}, overruns_{0}, slips_{0};
+  std::thread thread_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false;
 };
 
 }  // namespace hybridsim::cli

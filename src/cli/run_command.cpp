@@ -22,6 +22,7 @@
 #include "hybridsim/theory/theory.hpp"
 #include "analysis_report.hpp"
 #include "progress_sink.hpp"
+#include "run_plot.hpp"
 #include "value_types.hpp"
 
 namespace hybridsim::cli {
@@ -112,6 +113,11 @@ void add_measure_options(CLI::App& run, RunOptions& o) {
                  "them; default the dominant one)")
       ->group(g)
       ->type_name("N");
+  run.add_option("--plot", o.plot,
+                 "Figure of the response against the ideal continuous loop and the theory's envelope, "
+                 "FILE.svg, .png or .pdf (python3-matplotlib)")
+      ->group("Output")
+      ->type_name("FILE");
 }
 
 int run_command(const RunOptions& o) {
@@ -119,11 +125,13 @@ int run_command(const RunOptions& o) {
   const bool forever = take_duration_inf(loop, o.clock);  // --duration inf (realtime_options.hpp)
   if (o.csv == "-" && o.json == "-")
     throw InputError("--csv: --csv - and --json - cannot both write to stdout");
-  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}},
+  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}, {"--plot", o.plot}},
                        {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
   // Opened before the run, so that a bad path fails before the work, not after it.
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");
+  std::optional<Plotter> plot;
+  if (!o.plot.empty()) plot = check_run_plot(o.plot);
   // A loop with equations runs from its operating point (the file's trim, or a trim
   // solve) and is compared with the theory of its linearisation there (spec/linearise.hpp).
   LoopSpec spec = make_spec(loop);
@@ -160,13 +168,15 @@ int run_command(const RunOptions& o) {
       std::fprintf(stderr, "hybridsim: warning: %s; running without LCM\n", e.what());
     }
   }
-  // A long virtual run on a terminal shows how far it is (real-time runs have a status line).
+  // The status line on stderr, for both clocks (it replaces the real-time runner's own).
   std::unique_ptr<ProgressSink> progress;
-  if (!o.quiet && o.clock == Clock::Virtual && ProgressSink::wanted(stderr))
-    sinks.add((progress = std::make_unique<ProgressSink>(em.spec().frames(), stderr)).get());
+  if (!o.quiet)
+    sinks.add((progress = std::make_unique<ProgressSink>(forever ? 0 : em.spec().frames(), em.spec().frame(),
+                                                         o.clock, stderr))
+                  .get());
   // Last: it stops a diverging run by throwing, after the CSV and LCM got that frame.
   sinks.add(&response);
-  const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt, o.quiet, forever);
+  const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt, /*quiet: the ProgressSink is the status line*/ true, forever);
   if (progress) progress->finish();
   if (csv) csv->close();
   ModeFitOptions fit;
@@ -225,6 +235,7 @@ int run_command(const RunOptions& o) {
     print_analysis(out, theory_spec, theory, &measured);
     print_lcm_summary(out, summary["lcm"]);
   }
+  if (plot) write_run_plot(*plot, em.spec(), full_theory, response, op ? op->channels.at(channel) : 0.0, measured);
   if (!r.completed) {
     std::fprintf(stderr, "hybridsim: error: %s\n", r.error.c_str());
     return 1;

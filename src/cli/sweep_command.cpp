@@ -1,9 +1,6 @@
 // `hybridsim sweep`: the paper's Figure 3.1 (errors against zeta) and its counterpart
 // against frames per radian, for every updating mechanism: exact theory, the paper's
 // series and emulator-measured points, to CSV / JSON / SVG (through tools/plot-sweep).
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -20,90 +17,18 @@
 #include "choice.hpp"
 #include "frequency_options.hpp"
 #include "output_file.hpp"
+#include "plotting.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/analysis/sweep.hpp"
 #include "hybridsim/spec/units.hpp"
 #include "sweep_options.hpp"
 #include "value_types.hpp"
 
-extern char** environ;
-
 namespace hybridsim::cli {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-// The plotting script: $HYBRIDSIM_PLOT_SWEEP, next to the executable (build trees inside
-// the source tree, an installed share/hybridsim), or the source tree this was built from.
-fs::path find_plot_tool() {
-  if (const char* env = std::getenv("HYBRIDSIM_PLOT_SWEEP")) return env;
-  std::vector<fs::path> candidates;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    const fs::path dir = exe.parent_path();
-    candidates = {dir / "../tools/plot-sweep", dir / "../../tools/plot-sweep",
-                  dir / "../share/hybridsim/plot-sweep"};
-  }
-  // __FILE__ is src/cli/sweep_command.cpp of the source tree.
-  const fs::path src = fs::path(__FILE__).parent_path().parent_path().parent_path();
-  candidates.push_back(src / "tools/plot-sweep");
-  for (const auto& c : candidates)
-    if (fs::exists(c, ec)) return fs::weakly_canonical(c, ec);
-  return {};
-}
-
-// Runs argv (searched in PATH), stdout/stderr inherited or silenced; returns the exit code
-// (127: could not start).
-int spawn(const std::vector<std::string>& args, bool silent) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  if (silent) {
-    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-    posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
-  }
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) return 127;
-  int st = 0;
-  if (waitpid(pid, &st, 0) < 0) return 127;
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-}
-
-const char* kNoMatplotlib =
-    "--plot: needs python3 with matplotlib: install the Debian package python3-matplotlib "
-    "(tools/install-deps installs it), or write --csv and plot it yourself";
-
-struct Plotter {
-  fs::path tool;
-  std::string python;
-};
-
-// Fails early (before a long sweep) when the plot cannot be made. The interpreter:
-// $HYBRIDSIM_PYTHON if set, else the first of python3 (PATH) and /usr/bin/python3 (where
-// Debian's python3-matplotlib lives, when PATH holds another python3) that has matplotlib.
-Plotter check_plotting() {
-  Plotter p;
-  p.tool = find_plot_tool();
-  if (p.tool.empty())
-    throw RunError("--plot: tools/plot-sweep not found (set HYBRIDSIM_PLOT_SWEEP to its path)");
-  std::vector<std::string> pythons;
-  if (const char* env = std::getenv("HYBRIDSIM_PYTHON"))
-    pythons = {env};
-  else
-    pythons = {"python3", "/usr/bin/python3"};
-  for (const auto& py : pythons)
-    if (spawn({py, "-c", "import matplotlib"}, true) == 0) {
-      p.python = py;
-      return p;
-    }
-  throw RunError(kNoMatplotlib);
-}
 
 // A one-line progress bar on stderr, redrawn at most 10 times a second.
 class ProgressBar {
@@ -265,7 +190,6 @@ int sweep_command(const SweepCommandOptions& o) {
   validate(so);
   if (o.csv == "-" && o.json == "-")
     throw InputError("--csv: --csv - and --json - cannot both write to stdout");
-  if (o.plot == "-") throw InputError("--plot: needs a file name");
   {
     std::set<double> z(so.zetas.begin(), so.zetas.end()), t(so.aTs.begin(), so.aTs.end());
     if (z.size() != so.zetas.size()) throw InputError("--zeta: repeated value");
@@ -273,7 +197,7 @@ int sweep_command(const SweepCommandOptions& o) {
   }
   check_distinct_files({{"--csv", o.csv}, {"--json", o.json}, {"--plot", o.plot}}, {});
   Plotter plotter;
-  if (!o.plot.empty()) plotter = check_plotting();
+  if (!o.plot.empty()) plotter = check_plotting(o.plot, "--plot", "plot-sweep", "HYBRIDSIM_PLOT_SWEEP");
   // Open the outputs before the sweep, so a bad path fails at once.
   std::optional<OutputFile> csv_out, json_out;
   if (!o.csv.empty()) csv_out.emplace(o.csv, "--csv");
@@ -306,10 +230,13 @@ int sweep_command(const SweepCommandOptions& o) {
       std::ofstream f(tmp);
       write_sweep_csv(f, pts);
     }
-    const int rc = spawn({plotter.python, plotter.tool.string(), csv.string(), o.plot}, false);
+    try {
+      make_plot(plotter, {csv.string()}, "--plot");
+    } catch (...) {
+      if (!tmp.empty()) fs::remove(tmp);
+      throw;
+    }
     if (!tmp.empty()) fs::remove(tmp);
-    if (rc != 0)
-      throw RunError("--plot: " + plotter.tool.string() + " failed (exit " + std::to_string(rc) + ")");
     if (!o.quiet)
       std::fprintf(o.json == "-" || o.csv == "-" ? stderr : stdout, "  plot written to %s\n", o.plot.c_str());
   }
