@@ -129,7 +129,8 @@ TEST(Progress, QuietPrintsNoStatusLine) {
   EXPECT_EQ(p.out, "");
 }
 
-TEST(Progress, ARealTimeRunReportsFramesTimeLeftOverrunsAndSlips) {
+// RealtimeCli: ctest runs the real-time suites alone (tests/CMakeLists.txt).
+TEST(RealtimeCli, StatusLineReportsFramesTimeLeftOverrunsAndSlips) {
   const std::string run = "run --clock realtime --no-lcm --frame 2ms --duration 1.5s";
   const CliResult p = run_cli_env(std::string(kFirstNow) + "HYBRIDSIM_PROGRESS_EVERY_MS=300 ", run);
   ASSERT_EQ(p.code, 0) << p.err;

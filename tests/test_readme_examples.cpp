@@ -39,7 +39,11 @@ std::vector<Example> parse_readme() {
   std::vector<Example> out;
   for (std::size_t i = 0; i < lines.size(); ++i) {
     std::smatch m;
-    if (!std::regex_match(lines[i], m, marker)) continue;
+    if (lines[i].rfind("<!-- example:", 0) != 0) continue;
+    if (!std::regex_match(lines[i], m, marker)) {
+      ADD_FAILURE() << "README.md:" << i + 1 << ": unreadable example marker (name: a-z, 0-9, -): " << lines[i];
+      continue;
+    }
     Example e;
     e.name = m[1];
     e.netns = m[2].matched;
@@ -75,6 +79,8 @@ std::string mask(std::string s) {
   static const std::vector<std::pair<std::regex, std::string>> kMasks = {
       {std::regex(R"([0-9.]+ s wall \([0-9.e+]+ frames/s\))"), "<wall> s wall (<rate> frames/s)"},
       {std::regex(R"([0-9.]+ s wall)"), "<wall> s wall"},
+      // A trim's residual at rounding level differs between compilers and flags.
+      {std::regex(R"(\(max \|x'\| = [0-9.]+e-1[0-9]\))"), "(max |x'| = <rounding>)"},
   };
   for (const auto& [re, with] : kMasks) s = std::regex_replace(s, re, with);
   return s;
@@ -100,7 +106,8 @@ CliResult run_script(const std::string& script, bool netns) {
   for (const char* d : {"docs", "tests", "tools", "examples"})
     links += "ln -s " + shell_quote(kRoot + "/" + d) + " " + d + " && ";
   const std::string body = "cd " + shell_quote(dir) + " && " + links + "PATH=" + shell_quote(bin) + ":$PATH; " + script;
-  const std::string cmd = (netns ? kRoot + "/tools/netns-run sh -c " + shell_quote(body)
+  // In the namespace the examples use LCM's default URL (udpm), as a reader's shell does.
+  const std::string cmd = (netns ? "env -u LCM_DEFAULT_URL " + kRoot + "/tools/netns-run sh -c " + shell_quote(body)
                                  : "LCM_DEFAULT_URL=memq:// sh -c " + shell_quote(body)) +
                           " >" + dir + "/out 2>&1 </dev/null";
   CliResult r;
@@ -146,6 +153,9 @@ void compare(const std::string& where, const std::vector<std::string>& expected,
                   << out;
 }
 
+// gtest prints a failing parameter: its name, not its bytes.
+void PrintTo(const Example& e, std::ostream* os) { *os << e.name; }
+
 class ReadmeExample : public ::testing::TestWithParam<Example> {};
 
 TEST_P(ReadmeExample, OutputMatchesTheReadme) {
@@ -157,7 +167,7 @@ TEST_P(ReadmeExample, OutputMatchesTheReadme) {
     for (const auto& l : e.script) script += l + "\n";
     for (const auto& c : e.commands) script += c.text + "\n";
     const CliResult r = run_script("set -e\n" + script, e.netns);
-    EXPECT_EQ(r.code, 0) << where << " failed (output not compared: " << e.reason << "):\n" << r.out;
+    EXPECT_EQ(r.code, 0) << where << " failed (exit " << r.code << "; output not compared: " << e.reason << "):\n" << r.out;
     return;
   }
   ASSERT_FALSE(e.commands.empty()) << where << ": no `$ command` lines";
@@ -168,13 +178,25 @@ TEST_P(ReadmeExample, OutputMatchesTheReadme) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Readme, ReadmeExample, ::testing::ValuesIn(parse_readme()),
-                         [](const ::testing::TestParamInfo<Example>& i) {
-                           std::string n = i.param.name;
-                           for (char& c : n)
-                             if (c == '-') c = '_';
-                           return n;
-                         });
+// The examples that run in a network namespace are real-time runs over udpm: their prefix
+// matches tests/CMakeLists.txt's HYBRIDSIM_REALTIME_TESTS ("Hil*.*"), so ctest runs them
+// alone (a loaded machine makes lcm-logger drop messages and the run exit 1).
+std::vector<Example> examples(bool netns) {
+  std::vector<Example> out;
+  for (Example& e : parse_readme())
+    if (e.netns == netns) out.push_back(e);
+  return out;
+}
+
+std::string test_name(const ::testing::TestParamInfo<Example>& i) {
+  std::string n = i.param.name;
+  for (char& c : n)
+    if (c == '-') c = '_';
+  return n;
+}
+
+INSTANTIATE_TEST_SUITE_P(Readme, ReadmeExample, ::testing::ValuesIn(examples(false)), test_name);
+INSTANTIATE_TEST_SUITE_P(HilReadmeRealtime, ReadmeExample, ::testing::ValuesIn(examples(true)), test_name);
 
 // The README has examples, and every ``` block with a `$ ` line is marked: an unmarked
 // one would drift unseen.
