@@ -108,7 +108,8 @@ TEST(Progress, APipeGetsPlainLinesAndNoCarriageReturn) {
   EXPECT_EQ(r.out.find('\r'), std::string::npos);
   EXPECT_EQ(r.out.find("virtual run: frame"), std::string::npos) << "the status line goes to stderr";
   for (const std::string& l : lines_of(r.err))
-    EXPECT_TRUE(std::regex_match(l, std::regex(R"(  virtual run: frame \d+ of 4000000 \(.*\), .* left)"))) << l;
+    EXPECT_TRUE(std::regex_match(l, std::regex(R"(  virtual run: frame \d+ of 4000000 \(.*\), .* left)")))
+        << l;
   expect_consistent(r.err, 4000000, 1e-3, false);
 }
 

@@ -35,13 +35,15 @@ struct Example {
 
 std::vector<Example> parse_readme() {
   const std::vector<std::string> lines = lines_of(slurp(kRoot + "/README.md"));
-  const std::regex marker(R"(^<!-- example: ([a-z0-9-]+)(?: (netns))?(?: (excerpt|run-only|not-run)(?:: (.*?))?)? -->$)");
+  const std::regex marker(
+      R"(^<!-- example: ([a-z0-9-]+)(?: (netns))?(?: (excerpt|run-only|not-run)(?:: (.*?))?)? -->$)");
   std::vector<Example> out;
   for (std::size_t i = 0; i < lines.size(); ++i) {
     std::smatch m;
     if (lines[i].rfind("<!-- example:", 0) != 0) continue;
     if (!std::regex_match(lines[i], m, marker)) {
-      ADD_FAILURE() << "README.md:" << i + 1 << ": unreadable example marker (name: a-z, 0-9, -): " << lines[i];
+      ADD_FAILURE() << "README.md:" << i + 1
+                    << ": unreadable example marker (name: a-z, 0-9, -): " << lines[i];
       continue;
     }
     Example e;
@@ -105,11 +107,13 @@ CliResult run_script(const std::string& script, bool netns) {
   std::string links;
   for (const char* d : {"docs", "tests", "tools", "examples"})
     links += "ln -s " + shell_quote(kRoot + "/" + d) + " " + d + " && ";
-  const std::string body = "cd " + shell_quote(dir) + " && " + links + "PATH=" + shell_quote(bin) + ":$PATH; " + script;
+  const std::string body =
+      "cd " + shell_quote(dir) + " && " + links + "PATH=" + shell_quote(bin) + ":$PATH; " + script;
   // In the namespace the examples use LCM's default URL (udpm), as a reader's shell does.
-  const std::string cmd = (netns ? "env -u LCM_DEFAULT_URL " + kRoot + "/tools/netns-run sh -c " + shell_quote(body)
-                                 : "LCM_DEFAULT_URL=memq:// sh -c " + shell_quote(body)) +
-                          " >" + dir + "/out 2>&1 </dev/null";
+  const std::string cmd =
+      (netns ? "env -u LCM_DEFAULT_URL " + kRoot + "/tools/netns-run sh -c " + shell_quote(body)
+             : "LCM_DEFAULT_URL=memq:// sh -c " + shell_quote(body)) +
+      " >" + dir + "/out 2>&1 </dev/null";
   CliResult r;
   const int st = std::system(cmd.c_str());
   r.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
@@ -167,7 +171,9 @@ TEST_P(ReadmeExample, OutputMatchesTheReadme) {
     for (const auto& l : e.script) script += l + "\n";
     for (const auto& c : e.commands) script += c.text + "\n";
     const CliResult r = run_script("set -e\n" + script, e.netns);
-    EXPECT_EQ(r.code, 0) << where << " failed (exit " << r.code << "; output not compared: " << e.reason << "):\n" << r.out;
+    EXPECT_EQ(r.code, 0) << where << " failed (exit " << r.code << "; output not compared: " << e.reason
+                         << "):\n"
+                         << r.out;
     return;
   }
   ASSERT_FALSE(e.commands.empty()) << where << ": no `$ command` lines";

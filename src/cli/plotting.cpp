@@ -45,9 +45,12 @@ std::string extension_of(const std::string& path) {
 // system) and with its extension (matplotlib picks the format from it).
 std::string temp_name(const std::string& output) {
   const fs::path out(output);
-  return (out.parent_path() / ("." + out.stem().string() + ".tmp-" + std::to_string(getpid()) +
-                               out.extension().string()))
-      .string();
+  std::string name = ".";
+  name += out.stem().string();
+  name += ".tmp-";
+  name += std::to_string(getpid());
+  name += out.extension().string();
+  return (out.parent_path() / name).string();
 }
 
 }  // namespace
@@ -81,8 +84,8 @@ Plotter check_plotting(const std::string& output, const std::string& flag, const
     const std::string probe = temp_name(output);
     const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
     if (fd < 0)
-      throw InputError(flag + ": cannot write '" + output + "': " +
-                       std::error_code(errno, std::generic_category()).message());
+      throw InputError(flag + ": cannot write '" + output +
+                       "': " + std::error_code(errno, std::generic_category()).message());
     ::close(fd);
     ::unlink(probe.c_str());
     std::error_code ec;

@@ -176,7 +176,8 @@ int run_command(const RunOptions& o) {
                   .get());
   // Last: it stops a diverging run by throwing, after the CSV and LCM got that frame.
   sinks.add(&response);
-  const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt, /*quiet: the ProgressSink is the status line*/ true, forever);
+  const RunStats r =
+      run_with_clock(em, &sinks, o.clock, o.rt, /*quiet: the ProgressSink is the status line*/ true, forever);
   if (progress) progress->finish();
   if (csv) csv->close();
   ModeFitOptions fit;
@@ -235,7 +236,8 @@ int run_command(const RunOptions& o) {
     print_analysis(out, theory_spec, theory, &measured);
     print_lcm_summary(out, summary["lcm"]);
   }
-  if (plot) write_run_plot(*plot, em.spec(), full_theory, response, op ? op->channels.at(channel) : 0.0, measured);
+  if (plot)
+    write_run_plot(*plot, em.spec(), full_theory, response, op ? op->channels.at(channel) : 0.0, measured);
   if (!r.completed) {
     std::fprintf(stderr, "hybridsim: error: %s\n", r.error.c_str());
     return 1;

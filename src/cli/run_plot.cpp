@@ -76,7 +76,8 @@ void write_run_plot(const Plotter& p, const LoopSpec& spec, const TheoryResult& 
       {"update", spec.update.enabled ? to_string(spec.update.derivative) : "off"},
       {"dt", spec.frame() * static_cast<double>(response.stride())},
       {"samples", response.samples()},
-      {"ideal", {{"dt", ideal.dt}, {"samples", ideal.samples}, {"factor", ideal.factor}, {"error", ideal.error}}},
+      {"ideal",
+       {{"dt", ideal.dt}, {"samples", ideal.samples}, {"factor", ideal.factor}, {"error", ideal.error}}},
       {"theory",
        {{"sigma", have_root ? nlohmann::json(theory.roots[theory.principal].sigma) : nlohmann::json()},
         {"omega", have_root ? nlohmann::json(theory.roots[theory.principal].omega) : nlohmann::json()},
@@ -85,7 +86,8 @@ void write_run_plot(const Plotter& p, const LoopSpec& spec, const TheoryResult& 
         {"stable", theory.stable}}},
       {"measured",
        {{"ok", measured.ok},
-        {"freq_ratio", measured.ok && measured.oscillatory ? nlohmann::json(measured.figures.freq_ratio) : nlohmann::json()},
+        {"freq_ratio", measured.ok && measured.oscillatory ? nlohmann::json(measured.figures.freq_ratio)
+                                                           : nlohmann::json()},
         {"zeta_hat", measured.ok ? nlohmann::json(measured.figures.zeta_hat) : nlohmann::json()}}},
   };
   char tmpl[] = "/tmp/hybridsim-run-plot-XXXXXX";
