@@ -59,7 +59,8 @@ TEST(RunPlot, DrawsTheRunWithTheTheorysFiguresAndLeavesNoTemporaryFile) {
     EXPECT_EQ(fig.find(ascii), std::string::npos) << ascii;
   EXPECT_NE(fig.find("\\hat\\zeta"), std::string::npos);
   int files = 0;
-  for (const auto& e : fs::directory_iterator(d.path)) files += e.path().filename().string()[0] == '.' ? 100 : 1;
+  for (const auto& e : fs::directory_iterator(d.path))
+    files += e.path().filename().string()[0] == '.' ? 100 : 1;
   EXPECT_EQ(files, 2) << "only run.svg and run.json";
 }
 
@@ -77,8 +78,8 @@ TEST(RunPlot, PngAndPdfByTheName) {
 TEST(RunPlot, AnUnwritableOrUnknownPathFailsBeforeTheRun) {
   TempDir d;
   const std::string csv = d.path + "/frames.csv";
-  for (const std::string& bad : {std::string("/nonexistent-dir/run.svg"), d.path + "/run.txt", std::string("-"),
-                                 d.path}) {
+  for (const std::string& bad :
+       {std::string("/nonexistent-dir/run.svg"), d.path + "/run.txt", std::string("-"), d.path}) {
     const CliResult r = run_cli(kRun + " --csv " + csv + " --plot " + bad);
     EXPECT_EQ(r.code, 2) << bad << ": " << r.err;
     EXPECT_EQ(r.err.rfind("hybridsim: error: --plot: ", 0), 0u) << r.err;
@@ -92,8 +93,9 @@ TEST(RunPlot, AMissingMatplotlibIsAClearErrorBeforeTheRun) {
   const std::string csv = d.path + "/frames.csv", svg = d.path + "/run.svg";
   const CliResult r = run_env("HYBRIDSIM_PYTHON=/bin/false", kRun + " --csv " + csv + " --plot " + svg);
   EXPECT_EQ(r.code, 1) << r.err;
-  EXPECT_NE(r.err.find("--plot: needs python3 with matplotlib: install the Debian package python3-matplotlib"),
-            std::string::npos)
+  EXPECT_NE(
+      r.err.find("--plot: needs python3 with matplotlib: install the Debian package python3-matplotlib"),
+      std::string::npos)
       << r.err;
   EXPECT_FALSE(fs::exists(csv));
   EXPECT_FALSE(fs::exists(svg));
