@@ -76,9 +76,12 @@ std::string ProgressSink::text(std::int64_t done, double elapsed_s) const {
     const double left = clock_ == Clock::Realtime ? (total - f) * frame_s_
                         : f > 0                   ? elapsed_s * (total - f) / f
                                                   : 0.0;
-    n = std::snprintf(buf, sizeof buf, "  %s: frame %lld of %lld (%.1f%%), %s left", what,
+    // A virtual run's rate is not known from its first few frames (start-up, caches).
+    const bool known = clock_ == Clock::Realtime || elapsed_s >= 0.2;
+    const std::string eta = known ? duration_text(left) + " left" : "estimating the time left";
+    n = std::snprintf(buf, sizeof buf, "  %s: frame %lld of %lld (%.1f%%), %s", what,
                       static_cast<long long>(done), static_cast<long long>(frames_), 100.0 * f / total,
-                      duration_text(left).c_str());
+                      eta.c_str());
   } else {
     n = std::snprintf(buf, sizeof buf, "  %s: frame %lld, t = %.3f s, until stopped", what,
                       static_cast<long long>(done), static_cast<double>(done) * frame_s_);

@@ -26,11 +26,13 @@ struct Ideal {
   std::string error;  // why it is missing
 };
 
-Ideal ideal_response(const LoopSpec& spec, std::size_t channel, double offset) {
+Ideal ideal_response(const LoopSpec& spec, std::size_t channel, double offset, double duration_s) {
   Ideal out;
-  int k = 64;
-  while (k > 8 && spec.frames() * k > kMaxIdealFrames) k /= 2;
   LoopSpec fine = spec;
+  // As long as the run was (a run stopped early, or --duration inf, is not spec's duration).
+  fine.timing.duration_s = duration_s;
+  int k = 64;
+  while (k > 8 && static_cast<std::int64_t>(duration_s / spec.frame()) * k > kMaxIdealFrames) k /= 2;
   fine.timing.frame_s = spec.frame() / k;
   fine.timing.dac_delay_s = std::numeric_limits<double>::quiet_NaN();  // the next (fine) frame clock
   fine.update.enabled = false;
@@ -64,7 +66,8 @@ Plotter check_run_plot(const std::string& file) {
 
 void write_run_plot(const Plotter& p, const LoopSpec& spec, const TheoryResult& theory,
                     const ResponseRecorder& response, double offset, const Measurement& measured) {
-  const Ideal ideal = ideal_response(spec, response.channel(), offset);
+  const double run_s = static_cast<double>(response.samples().size() * response.stride()) * spec.frame();
+  const Ideal ideal = ideal_response(spec, response.channel(), offset, std::max(run_s, spec.frame()));
   const bool have_root = theory.principal >= 0;
   nlohmann::json d = {
       {"loop", spec.name},
