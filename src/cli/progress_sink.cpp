@@ -27,7 +27,9 @@ std::chrono::milliseconds from_env(const char* name, std::chrono::milliseconds f
 
 std::string duration_text(double s) {
   char buf[48];
-  if (s < 100)
+  if (s < 10)
+    std::snprintf(buf, sizeof buf, "%.1f s", s);
+  else if (s < 100)
     std::snprintf(buf, sizeof buf, "%.0f s", s);
   else if (s < 6000)
     std::snprintf(buf, sizeof buf, "%.0f min", s / 60);
