@@ -72,8 +72,9 @@ PtyResult run_on_pty(const std::string& env, const std::string& args) {
 // Every status line's figures against the run's own: frame k of N is 100 k / N percent; a
 // real-time run has (N - k) T left.
 void expect_consistent(const std::string& text, long long total, double frame_s, bool realtime) {
-  const std::regex line(std::string("  ") + (realtime ? "real time" : "virtual run") +
-                        R"(: frame (\d+) of (\d+) \(([0-9.]+)%\), ([0-9.]+) (s|min|h) left)");
+  const std::regex line(
+      std::string("  ") + (realtime ? "real time" : "virtual run") +
+      R"(: frame (\d+) of (\d+) \(([0-9.]+)%\), (?:([0-9.]+) (s|min|h) left|estimating the time left))");
   int seen = 0;
   for (auto it = std::sregex_iterator(text.begin(), text.end(), line); it != std::sregex_iterator(); ++it) {
     const long long k = std::stoll((*it)[1]);
@@ -81,6 +82,8 @@ void expect_consistent(const std::string& text, long long total, double frame_s,
     EXPECT_GE(k, 1);
     EXPECT_LE(k, total);
     EXPECT_NEAR(std::stod((*it)[3]), 100.0 * static_cast<double>(k) / static_cast<double>(total), 0.051);
+    // A virtual run estimates its time left only after 0.2 s; how many lines come before
+    // that depends on the machine's speed.
     if (realtime) {
       ASSERT_EQ((*it)[5], "s");
       EXPECT_NEAR(std::stod((*it)[4]), static_cast<double>(total - k) * frame_s, 0.51);
