@@ -12,6 +12,9 @@ endif()
 option(HYBRIDSIM_BUILD_TESTS "Build the test suite" ON)
 option(HYBRIDSIM_BUILD_BENCH "Build the benchmarks" ON)
 option(HYBRIDSIM_BUILD_FUZZ "Build the libFuzzer targets (clang; the fuzz preset)" OFF)
+option(HYBRIDSIM_BUILD_PYTHON "Build the Python module (pybind11) when pybind11 and Python 3 are found" ON)
+
+include(GNUInstallDirs)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED)
@@ -26,12 +29,19 @@ foreach(layer ${HYBRIDSIM_LAYERS})
   add_subdirectory(src/${layer})
 endforeach()
 
-# The umbrella: every layer, for the tests, the benches and whoever wants all of it.
+# The umbrella: every layer, for the tests, the benches and whoever wants all of it
+# (installed as hybridsim::hybridsim).
 add_library(hybridsim_lib INTERFACE)
 add_library(hybridsim::hybridsim ALIAS hybridsim_lib)
+set_target_properties(hybridsim_lib PROPERTIES EXPORT_NAME hybridsim)
 foreach(layer ${HYBRIDSIM_LIBRARY_LAYERS})
   target_link_libraries(hybridsim_lib INTERFACE hybridsim_${layer})
 endforeach()
+
+include(cmake/Install.cmake)
+if(HYBRIDSIM_BUILD_PYTHON)
+  include(cmake/Python.cmake)
+endif()
 
 if(HYBRIDSIM_BUILD_TESTS)
   enable_testing()

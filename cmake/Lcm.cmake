@@ -30,9 +30,14 @@ add_custom_target(hybridsim_lcm_cpp DEPENDS ${_lcm_hpps})
 
 add_library(hybridsim_lcm_types INTERFACE)
 add_dependencies(hybridsim_lcm_types hybridsim_lcm_cpp)
+# Installed, the generated headers sit beside the library's (include/hybridsim/<type>.hpp);
+# the paths header is for the tests of this build tree only.
+set_target_properties(hybridsim_lcm_types PROPERTIES EXPORT_NAME lcm_types)
 target_include_directories(hybridsim_lcm_types INTERFACE
-  ${HYBRIDSIM_LCM_GEN_DIR}/cpp ${HYBRIDSIM_LCM_GEN_DIR}/paths)
+  $<BUILD_INTERFACE:${HYBRIDSIM_LCM_GEN_DIR}/cpp> $<BUILD_INTERFACE:${HYBRIDSIM_LCM_GEN_DIR}/paths>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(hybridsim_lcm_types INTERFACE PkgConfig::LCM)
+set(HYBRIDSIM_LCM_HEADERS ${_lcm_hpps})
 
 set(HYBRIDSIM_LCM_JAR "")
 find_package(Java 11 COMPONENTS Development)

@@ -31,3 +31,35 @@ add_test(NAME Format.SourcesAreClangFormatted COMMAND ${PROJECT_SOURCE_DIR}/tool
 set_tests_properties(Format.SourcesAreClangFormatted PROPERTIES SKIP_RETURN_CODE 77)
 set_tests_properties(Layers.CheckerRejectsAnUpwardInclude PROPERTIES
   PASS_REGULAR_EXPRESSION "src/low/low.cpp:2: includes hybridsim/high/high.hpp: 'low' does not depend on 'high'")
+
+# The installed package as a user gets it (tests/package/check-install): cmake --install into
+# a temporary prefix, examples/cpp built there with find_package(hybridsim), a one-file
+# program with pkg-config, their figures checked against the paper's polynomials. The test
+# installs what the build made, so the tests' build makes everything that is installed.
+foreach(installed hybridsim_lcm_java hybridsim_python hybridsim_python_sources)
+  if(TARGET ${installed})
+    add_dependencies(hybridsim_tests ${installed})
+  endif()
+endforeach()
+add_test(NAME Package.InstalledPrefixBuildsAndRunsTheExamples
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/package/check-install
+          --build ${CMAKE_BINARY_DIR} --source ${PROJECT_SOURCE_DIR} --cxx ${CMAKE_CXX_COMPILER}
+          --generator ${CMAKE_GENERATOR} "--launcher=${CMAKE_CXX_COMPILER_LAUNCHER}"
+          "--cxx-flags=${CMAKE_CXX_FLAGS}" "--linker-flags=${CMAKE_EXE_LINKER_FLAGS}"
+          --python-module ${HYBRIDSIM_PYTHON_MODULE})
+set_tests_properties(Package.InstalledPrefixBuildsAndRunsTheExamples PROPERTIES TIMEOUT 300)
+
+# The Python module (tests/python, pytest), against the build tree's package and executable.
+if(HYBRIDSIM_PYTHON_MODULE)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import pytest, numpy"
+                  RESULT_VARIABLE _no_pytest OUTPUT_QUIET ERROR_QUIET)
+  if(_no_pytest)
+    message(WARNING "hybridsim: python3-pytest or python3-numpy missing (tools/install-deps): "
+                    "the Python module's tests are not run")
+  else()
+    add_test(NAME Python.Module
+      COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+    set_tests_properties(Python.Module PROPERTIES TIMEOUT 300 ENVIRONMENT
+      "PYTHONPATH=${HYBRIDSIM_PYTHON_BUILD_DIR};HYBRIDSIM_CLI=$<TARGET_FILE:hybridsim>;HYBRIDSIM_SOURCE_DIR=${PROJECT_SOURCE_DIR};LCM_DEFAULT_URL=memq://")
+  endif()
+endif()

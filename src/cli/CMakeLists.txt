@@ -1,14 +1,23 @@
-# The command-line program: the top layer, an executable over the whole library.
-add_executable(hybridsim
-  analysis_report.cpp analyze_command.cpp commands.cpp digital_command.cpp frequency_options.cpp json_output.cpp
-  lcm_options.cpp loop_options.cpp main.cpp output_file.cpp plant_command.cpp realtime_options.cpp require_command.cpp
+# The command-line program: the top layer, an executable over the whole library. The
+# commands are a static library (hybridsim_cli) so that the Python module runs the very
+# same code in-process (run_cli, cli_main.hpp); the executable is main.cpp over it.
+add_library(hybridsim_cli STATIC
+  analysis_report.cpp analyze_command.cpp cli_main.cpp commands.cpp digital_command.cpp frequency_options.cpp json_output.cpp
+  lcm_options.cpp loop_options.cpp output_file.cpp plant_command.cpp realtime_options.cpp require_command.cpp
   require_loop.cpp run_command.cpp sweep_command.cpp sweep_loop.cpp theory_command.cpp)
-target_compile_definitions(hybridsim PRIVATE HYBRIDSIM_VERSION="${PROJECT_VERSION}")
-target_compile_options(hybridsim PRIVATE -Wall -Wextra -Wpedantic)
+target_compile_definitions(hybridsim_cli PRIVATE HYBRIDSIM_VERSION="${PROJECT_VERSION}")
+target_compile_options(hybridsim_cli PRIVATE -Wall -Wextra -Wpedantic)
+target_include_directories(hybridsim_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 foreach(dep ${HYBRIDSIM_LAYER_DEPS_cli})
-  target_link_libraries(hybridsim PRIVATE hybridsim_${dep})
+  target_link_libraries(hybridsim_cli PUBLIC hybridsim_${dep})
 endforeach()
-target_link_libraries(hybridsim PRIVATE CLI11::CLI11)
+target_link_libraries(hybridsim_cli PUBLIC CLI11::CLI11)
+hybridsim_position_independent(hybridsim_cli)
+
+add_executable(hybridsim main.cpp)
+target_compile_options(hybridsim PRIVATE -Wall -Wextra -Wpedantic)
+target_link_libraries(hybridsim PRIVATE hybridsim_cli)
 # At the top of the build tree, where the README, the tools and the plot-sweep look-up
 # (sweep_command.cpp) expect it.
 set_target_properties(hybridsim PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+install(TARGETS hybridsim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,58 +1,10 @@
-// hybridsim: the command-line front end. Subcommands live in their own files; this file
-// only dispatches and maps errors to exit codes (2: bad input, 1: the run failed).
-#include <cstdio>
+// hybridsim: the command-line front end. The command line itself is run_cli (cli_main.cpp),
+// which the Python module calls too; subcommands live in their own files.
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
-
-#include "commands.hpp"
-#include "hybridsim/spec/errors.hpp"
-
-namespace {
-
-bool is_subcommand(const CLI::App& app, const std::string& name) {
-  for (const CLI::App* s : app.get_subcommands([](const CLI::App*) { return true; }))
-    if (s->get_name() == name) return true;
-  return false;
-}
-
-}  // namespace
+#include "cli_main.hpp"
 
 int main(int argc, char** argv) {
-  CLI::App app{
-      "hybridsim: real-time hybrid-loop emulator (analog CVODE plant, fixed-frame digital computer)"};
-  app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("hybridsim ") + HYBRIDSIM_VERSION);
-  hybridsim::cli::Commands commands(app);
-
-  // `hybridsim --frame 1.6ms` means `hybridsim run --frame 1.6ms`; `hybridsim help [NAME]`
-  // means `hybridsim NAME --help` (run's help, the default, lists the subcommands).
-  std::vector<std::string> args(argv + 1, argv + argc);
-  if (!args.empty() && args[0] == "help") {
-    const bool named = args.size() > 1 && is_subcommand(app, args[1]);
-    args = {named ? args[1] : "run", "--help"};
-  }
-  if (args.empty() || (!is_subcommand(app, args[0]) && args[0] != "--version"))
-    args.insert(args.begin(), "run");
-  std::vector<char*> cargs{argv[0]};
-  for (auto& a : args) cargs.push_back(a.data());
-
-  try {
-    app.parse(static_cast<int>(cargs.size()), cargs.data());
-  } catch (const CLI::Success& e) {  // --help, --version
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::fprintf(stderr, "hybridsim: error: %s (see hybridsim --help)\n", e.what());
-    return 2;
-  }
-  try {
-    return commands.execute();
-  } catch (const hybridsim::InputError& e) {
-    std::fprintf(stderr, "hybridsim: error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "hybridsim: error: %s\n", e.what());
-    return 1;
-  }
+  return hybridsim::cli::run_cli(std::vector<std::string>(argv + 1, argv + argc), argv[0]);
 }
