@@ -35,7 +35,7 @@ install(FILES ${PROJECT_BINARY_DIR}/cmake/hybridsimConfig.cmake
         DESTINATION ${HYBRIDSIM_INSTALL_CMAKEDIR})
 
 # pkg-config: the layers highest first (static libraries), then what the static ones use
-# privately (SUNDIALS has no .pc: its libraries by path).
+# privately (SUNDIALS has no .pc: its directory and library names).
 set(HYBRIDSIM_INSTALL_PKGCONFIGDIR ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 if(IS_ABSOLUTE "${HYBRIDSIM_INSTALL_PKGCONFIGDIR}")
   set(HYBRIDSIM_PC_PREFIX "${CMAKE_INSTALL_PREFIX}")
@@ -49,8 +49,9 @@ list(REVERSE _layers)
 foreach(layer ${_layers})
   string(APPEND HYBRIDSIM_PC_LIBS " -lhybridsim_${layer}")
 endforeach()
+string(APPEND HYBRIDSIM_PC_LIBS " -L$<TARGET_LINKER_FILE_DIR:SUNDIALS::cvode_shared>")
 foreach(lib cvode nvecserial sunmatrixdense sunlinsoldense sunnonlinsolfixedpoint)
-  string(APPEND HYBRIDSIM_PC_LIBS " $<TARGET_LINKER_FILE:SUNDIALS::${lib}_shared>")
+  string(APPEND HYBRIDSIM_PC_LIBS " -lsundials_${lib}")
 endforeach()
 configure_file(${PROJECT_SOURCE_DIR}/cmake/hybridsim.pc.in ${PROJECT_BINARY_DIR}/cmake/hybridsim.pc.configured @ONLY)
 file(GENERATE OUTPUT ${PROJECT_BINARY_DIR}/cmake/hybridsim.pc INPUT ${PROJECT_BINARY_DIR}/cmake/hybridsim.pc.configured)

@@ -3,6 +3,19 @@
 # in-process (run_cli), so Python gets exactly what the CLI computes.
 #   build tree:  ${CMAKE_BINARY_DIR}/python/hybridsim   (PYTHONPATH=${CMAKE_BINARY_DIR}/python)
 #   installed:   ${HYBRIDSIM_PYTHON_INSTALL_DIR}/hybridsim
+# The interpreter: -DPython3_EXECUTABLE=..., else the first of python3 on PATH and
+# /usr/bin/python3 that has numpy (Debian's python3-numpy and pybind11-dev belong to
+# /usr/bin/python3; PATH may hold another, e.g. pyenv's).
+if(NOT Python3_EXECUTABLE)
+  find_program(_hybridsim_path_python3 python3)
+  foreach(_py ${_hybridsim_path_python3} /usr/bin/python3)
+    execute_process(COMMAND ${_py} -c "import numpy" RESULT_VARIABLE _no_numpy OUTPUT_QUIET ERROR_QUIET)
+    if(EXISTS ${_py} AND NOT _no_numpy)
+      set(Python3_EXECUTABLE ${_py} CACHE FILEPATH "The Python 3 of the hybridsim module and its tests")
+      break()
+    endif()
+  endforeach()
+endif()
 find_package(Python3 COMPONENTS Interpreter Development.Module)
 if(Python3_FOUND)
   set(PYBIND11_FINDPYTHON ON)

@@ -28,7 +28,9 @@ class Capture {
  public:
   explicit Capture(int fd) : fd_(fd) {
     tmp_ = std::tmpfile();
-    if (!tmp_) throw std::runtime_error(std::string("hybridsim: cannot create a temporary file: ") + std::strerror(errno));
+    if (!tmp_)
+      throw std::runtime_error(std::string("hybridsim: cannot create a temporary file: ") +
+                               std::strerror(errno));
     saved_ = ::dup(fd_);
     if (saved_ < 0 || ::dup2(::fileno(tmp_), fd_) < 0) {
       const int e = errno;

@@ -28,11 +28,11 @@ bool compare(const char* name, const hybridsim::LoopSpec& spec) {
   hybridsim::Emulator emulator(spec);
   hybridsim::ResponseRecorder response(emulator.spec());  // a FrameSink: gets every frame
   const hybridsim::RunStats stats = emulator.run(&response);
-  const hybridsim::Measurement measured =
-      hybridsim::measure(response, spec.frame(), theory.a, theory.zeta);
+  const hybridsim::Measurement measured = hybridsim::measure(response, spec.frame(), theory.a, theory.zeta);
 
-  std::printf("case %s: a = %.12g rad/s, zeta = %.12g, T = %.12g s, updating %s, %lld frames\n", name, theory.a,
-              theory.zeta, spec.frame(), spec.update.enabled ? "on" : "off", static_cast<long long>(stats.frames));
+  std::printf("case %s: a = %.12g rad/s, zeta = %.12g, T = %.12g s, updating %s, %lld frames\n", name,
+              theory.a, theory.zeta, spec.frame(), spec.update.enabled ? "on" : "off",
+              static_cast<long long>(stats.frames));
   if (!stats.completed || !measured.ok || !measured.oscillatory || !theory.oscillatory) {
     std::printf("  no damped mode to compare: %s%s\n", stats.error.c_str(), measured.message.c_str());
     return false;
@@ -44,7 +44,8 @@ bool compare(const char* name, const hybridsim::LoopSpec& spec) {
               measured.figures.freq_ratio - theory.figures.freq_ratio,
               measured.figures.zeta_hat - theory.figures.zeta_hat, measured.freq_ratio_uncertainty,
               measured.zeta_hat_uncertainty);
-  std::printf("  stability margin max|z| = %.9f (%s)\n", theory.max_abs_root, hybridsim::stability_verdict(theory));
+  std::printf("  stability margin max|z| = %.9f (%s)\n", theory.max_abs_root,
+              hybridsim::stability_verdict(theory));
   return true;
 }
 
