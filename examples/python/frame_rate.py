@@ -64,7 +64,7 @@ if o.plot:
                   label=rf"$|\hat\omega/\omega - 1|$, {label}")
         ax.loglog(fpr, [abs(p["exact"]["zeta_hat"] - o.zeta) / o.zeta for p in pts], "C1" + style,
                   label=rf"$|\hat\zeta - \zeta|/\zeta$, {label}")
-    ax.axhline(bound, color="0.5", lw=0.8)
+    ax.axhline(bound, color="0.5", lw=0.8, label=f"bound {bound:g}")
     ax.set_xlabel(r"frames per radian, $1/(aT)$")
     ax.set_ylabel("error")
     ax.set_title(rf"Errors of the hybrid loop, $\zeta = {o.zeta}$ (exact theory)")

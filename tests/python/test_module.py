@@ -235,3 +235,19 @@ def test_cli_entry_returns_code_and_text():
 def test_version_is_the_executables():
     p = subprocess.run([CLI, "--version"], capture_output=True, text=True)
     assert p.stdout.strip() == "hybridsim " + hybridsim.__version__
+
+
+def test_frame_rate_example_meets_the_bound_it_asks_for():
+    script = SOURCE / "examples" / "python" / "frame_rate.py"
+    p = subprocess.run([os.sys.executable, str(script), "--freq", "2Hz", "--zeta", "0.3", "--max-error", "2%"],
+                       capture_output=True, text=True, env=dict(os.environ))
+    assert p.returncode == 0, p.stderr
+    rows = [ln.split() for ln in p.stdout.splitlines() if ln.startswith(("  none ", "  analog "))]
+    assert [r[0] for r in rows] == ["none", "analog"]
+    for r in rows:
+        # "NAME freq error F, damping error D (bound B; theory TF, TD); N frames"
+        f, d, b = float(r[3].rstrip(",")), float(r[6]), float(r[8].rstrip(";"))
+        tf, td = float(r[10].rstrip(",")), float(r[11].rstrip(");"))
+        assert b == 0.02
+        assert max(f, d) <= b * (1 + 1e-3)  # at the largest frame one error sits on the bound
+        assert abs(f - tf) < 1e-4 and abs(d - td) < 1e-4  # measured as the theory predicts
