@@ -39,6 +39,7 @@ foreach(layer ${HYBRIDSIM_LIBRARY_LAYERS})
 endforeach()
 
 include(cmake/Install.cmake)
+set(HYBRIDSIM_PYTHON_MODULE OFF)  # ON when cmake/Python.cmake builds it
 if(HYBRIDSIM_BUILD_PYTHON)
   include(cmake/Python.cmake)
 endif()

@@ -3,6 +3,14 @@
 # in-process (run_cli), so Python gets exactly what the CLI computes.
 #   build tree:  ${CMAKE_BINARY_DIR}/python/hybridsim   (PYTHONPATH=${CMAKE_BINARY_DIR}/python)
 #   installed:   ${HYBRIDSIM_PYTHON_INSTALL_DIR}/hybridsim
+# A sanitizer build's module cannot be loaded by an uninstrumented python3 (the sanitizer
+# runtime must come first), so those builds leave it out.
+if("${CMAKE_CXX_FLAGS}" MATCHES "-fsanitize")
+  message(STATUS "hybridsim: sanitizer build: the Python module is not built")
+  set(HYBRIDSIM_PYTHON_MODULE OFF)
+  return()
+endif()
+
 # The interpreter: -DPython3_EXECUTABLE=..., else the first of python3 on PATH and
 # /usr/bin/python3 that has numpy (Debian's python3-numpy and pybind11-dev belong to
 # /usr/bin/python3; PATH may hold another, e.g. pyenv's).
