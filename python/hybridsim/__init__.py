@@ -168,10 +168,13 @@ def _call(command, flags, run_frames=False):
             flags["csv"] = csv_path
         args = [command] + flags_to_args(**flags) + (["--quiet"] if quiet else [])
         env_set = None
-        if command == "sweep" and flags.get("plot") and "HYBRIDSIM_PLOT_SWEEP" not in os.environ:
-            tool = os.path.join(DATA_DIR, "plot-sweep")
+        # In-process, the executable's own look-up (beside bin/) does not apply: the
+        # plotting script is the one installed with this module.
+        plotters = {"sweep": ("plot-sweep", "HYBRIDSIM_PLOT_SWEEP"), "run": ("plot-run", "HYBRIDSIM_PLOT_RUN")}
+        if command in plotters and flags.get("plot") and plotters[command][1] not in os.environ:
+            tool = os.path.join(DATA_DIR, plotters[command][0])
             if os.path.exists(tool):
-                env_set = "HYBRIDSIM_PLOT_SWEEP"
+                env_set = plotters[command][1]
                 os.environ[env_set] = tool
         try:
             code, out, err = cli(*args)
