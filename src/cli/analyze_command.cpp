@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <optional>
 
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/telemetry/lcm_log.hpp"
@@ -143,6 +144,11 @@ int analyze_command(const AnalyzeOptions& o) {
   if (o.csv == "-" && o.json == "-")
     throw InputError("--csv: --csv - and --json - cannot both write to stdout");
   check_distinct_files({{"--csv", o.csv}, {"--json", o.json}}, {{"LOG", o.log}});
+  // Opened before the log is read, so that a bad path fails before the work.
+  std::optional<PendingFile> csv_out;
+  if (!o.csv.empty()) csv_out.emplace(o.csv, "--csv");
+  std::optional<OutputFile> json_out;
+  if (!o.json.empty()) json_out.emplace(o.json, "--json");
   const LcmLog log = read_lcm_log(o.log, o.channel);
   if (log.events == 0 && log.bytes > 0)
     throw InputError(o.log + ": not an LCM log (no event found: " +
@@ -150,8 +156,21 @@ int analyze_command(const AnalyzeOptions& o) {
   if (!log.last_run && log.frames.size() == 0)
     throw InputError(o.log + ": no hybridsim messages on " + o.channel + "_* (see --lcm-channel)");
   const LogAnalysis a = analyze_lcm_log(log);
-  if (!o.csv.empty()) write_frames_csv(log, o.csv);
-  if (!o.json.empty()) write_json_output(o.json, a.json);
+  // One failed output does not discard the other: each is tried, then the first error thrown.
+  std::string lost;
+  if (csv_out) {
+    try {
+      write_frames_csv(log, *csv_out);
+    } catch (const RunError& e) {
+      lost = e.what();
+    }
+  }
+  if (json_out) {
+    json_out->stream() << a.json.dump(2) << '\n';
+    const std::string e = json_out->try_finish();
+    if (lost.empty()) lost = e;
+  }
+  if (!lost.empty()) throw RunError(lost);
   if (!o.quiet) print_report(o.json == "-" || o.csv == "-" ? stderr : stdout, log, a);
   const bool damaged =
       !log.problems.empty() || log.missing > 0 || !log.last_run || log.last_run->status != "end";

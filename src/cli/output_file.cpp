@@ -10,16 +10,24 @@ namespace hybridsim::cli {
 
 OutputFile::OutputFile(const std::string& path, std::string flag) : path_(path), flag_(std::move(flag)) {
   if (path_ == "-") return;
-  file_.open(path_);
-  if (!file_) throw InputError(flag_ + ": " + path_ + ": cannot open for writing");
+  file_ = std::make_unique<PendingFile>(path_, flag_);
 }
 
-std::ostream& OutputFile::stream() { return path_ == "-" ? std::cout : file_; }
+std::ostream& OutputFile::stream() { return path_ == "-" ? std::cout : text_; }
+
+std::string OutputFile::try_finish() {
+  if (path_ == "-") {
+    std::cout.flush();
+    return std::cout ? "" : flag_ + ": stdout: write failed";
+  }
+  const std::string t = text_.str();
+  if (file_->write(t.data(), t.size()) && file_->commit()) return "";
+  return flag_ + ": " + path_ + ": write failed (" + file_->error() + ")";
+}
 
 void OutputFile::finish() {
-  std::ostream& s = stream();
-  s.flush();
-  if (!s) throw RunError(flag_ + ": " + (path_ == "-" ? "stdout" : path_) + ": write failed");
+  const std::string e = try_finish();
+  if (!e.empty()) throw RunError(e);
 }
 
 namespace {

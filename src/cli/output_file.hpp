@@ -1,17 +1,21 @@
 #pragma once
 // An output a flag names: a file, or stdout for "-".
-#include <fstream>
+#include <memory>
+#include <sstream>
 #include <ostream>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "hybridsim/telemetry/pending_file.hpp"
+
 namespace hybridsim::cli {
 
 /// Opened at construction, so that a bad path fails before any work is done (a sweep can
-/// run for minutes); finish() flushes and reports a failed write. Errors name the flag
-/// and the path: InputError "FLAG: PATH: cannot open for writing", RunError "FLAG: PATH:
-/// write failed".
+/// run for minutes); the text goes to memory and finish() writes it to PATH.partial and
+/// renames that into place (pending_file.hpp), so PATH appears only complete. Errors name
+/// the flag and the path: InputError "FLAG: PATH: cannot open for writing (REASON)",
+/// RunError "FLAG: PATH: write failed (REASON)". Not finished, nothing is left behind.
 class OutputFile {
  public:
   OutputFile(const std::string& path, std::string flag);
@@ -20,10 +24,14 @@ class OutputFile {
 
   std::ostream& stream();
   void finish();
+  /// finish() that returns the error instead of throwing it ("" when written).
+  std::string try_finish();
+  const std::string& path() const { return path_; }
 
  private:
   std::string path_, flag_;
-  std::ofstream file_;
+  std::unique_ptr<PendingFile> file_;
+  std::ostringstream text_;
 };
 
 /// A flag and the path it names ("" or "-": none, or stdout).

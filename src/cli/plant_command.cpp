@@ -21,6 +21,7 @@
 #include "hybridsim/telemetry/report.hpp"
 #include "hybridsim/theory/theory.hpp"
 #include "output_file.hpp"
+#include "run_outcome.hpp"
 #include "value_types.hpp"
 
 namespace hybridsim::cli {
@@ -216,7 +217,7 @@ int plant_command(const PlantCommandOptions& o) {
   }
   const RunStats& r = pr.stats;
   link.send_end(r.frames, r.completed && r.frames == spec.frames(), r.error);
-  if (csv) csv->close();
+  const CsvOutcome csv_outcome = csv ? csv->close() : CsvOutcome{};
 
   Measurement measured = measure(response, spec.frame(), theory.a, theory.zeta);
   auto summary = summary_json(spec, r);
@@ -224,6 +225,9 @@ int plant_command(const PlantCommandOptions& o) {
   summary["link"]["lockstep"] = po.lockstep;
   summary["measured"] = measured_json(measured);
   summary["theory"] = theory_json(spec, theory);
+  mark_stop(summary, r, signals.signal(), false);
+  RunLosses losses;
+  summary["outputs"] = outputs_json(csv ? &csv_outcome : nullptr, losses);
   std::FILE* out = o.json == "-" ? stderr : stdout;
   const bool arrival = o.dac_apply == PlantOptions::DacApply::Arrival;
   if (!o.quiet) {
@@ -240,14 +244,16 @@ int plant_command(const PlantCommandOptions& o) {
         print_arrival_theory(o.quiet ? nullptr : out, spec, theory, pr.link);
   if (json_out) {
     json_out->stream() << summary.dump(2) << '\n';
-    json_out->finish();
+    const std::string e = json_out->try_finish();
+    if (!e.empty()) losses.lines.push_back(e);
   }
-  if (!r.completed) {
+  if (!r.completed && !r.stopped_by_signal) {
     std::fprintf(stderr, "hybridsim: error: %s; %lld frames written\n", r.error.c_str(),
                  static_cast<long long>(r.frames));
+    run_exit_code(losses, r, 0, false, 1);
     return 1;
   }
-  return 0;
+  return run_exit_code(losses, r, signals.signal(), false, 0);
 }
 
 }  // namespace hybridsim::cli

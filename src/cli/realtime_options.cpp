@@ -3,6 +3,7 @@
 #include <signal.h>
 
 #include <atomic>
+#include <iterator>
 
 #include "choice.hpp"
 #include "value_types.hpp"
@@ -15,31 +16,37 @@ namespace hybridsim::cli {
 namespace {
 
 std::atomic<bool> g_stop{false};
+std::atomic<int> g_signal{0};
 static_assert(std::atomic<bool>::is_always_lock_free, "the signal handler needs a lock-free flag");
+static_assert(std::atomic<int>::is_always_lock_free, "the signal handler needs a lock-free flag");
 
-extern "C" void on_stop_signal(int) { g_stop.store(true, std::memory_order_relaxed); }
+extern "C" void on_stop_signal(int sig) {
+  int none = 0;
+  g_signal.compare_exchange_strong(none, sig, std::memory_order_relaxed);  // the first one names the stop
+  g_stop.store(true, std::memory_order_relaxed);
+}
 
-/// Installs the SIGINT/SIGTERM handlers for the lifetime of a real-time run.
+constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP};
+
+/// Installs the SIGINT/SIGTERM/SIGHUP handlers for its lifetime (the previous ones come back).
 class StopSignals {
  public:
   StopSignals() {
     g_stop.store(false);
+    g_signal.store(0);
     struct sigaction sa {};
     sa.sa_handler = on_stop_signal;
     sigemptyset(&sa.sa_mask);
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
+    for (std::size_t k = 0; k < std::size(kStopSignals); ++k) sigaction(kStopSignals[k], &sa, &old_[k]);
   }
   ~StopSignals() {
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
+    for (std::size_t k = 0; k < std::size(kStopSignals); ++k) sigaction(kStopSignals[k], &old_[k], nullptr);
   }
   StopSignals(const StopSignals&) = delete;
   StopSignals& operator=(const StopSignals&) = delete;
 
  private:
-  struct sigaction old_int_ {
-  }, old_term_{};
+  struct sigaction old_[std::size(kStopSignals)] {};
 };
 
 }  // namespace
@@ -118,20 +125,36 @@ bool realtime_defaults(const RealtimeCliOptions& rt) {
 StopOnSignal::StopOnSignal() : impl_(std::make_unique<Impl>()) {}
 StopOnSignal::~StopOnSignal() = default;
 const std::atomic<bool>* StopOnSignal::flag() const { return &g_stop; }
+int StopOnSignal::signal() const { return g_signal.load(std::memory_order_relaxed); }
+
+std::string signal_name(int sig) {
+  switch (sig) {
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGHUP:
+      return "SIGHUP";
+    default:
+      return "signal " + std::to_string(sig);
+  }
+}
 
 RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt, bool quiet,
-                        bool forever) {
+                        bool forever, const StopOnSignal& signals) {
   if (clock == Clock::Virtual) {
     if (!realtime_defaults(rt))
       throw InputError(
           "--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --analog-cpu, --no-mlock "
           "and "
           "--compute-load need --clock realtime");
-    return em.run(sink);
+    em.set_stop(signals.flag());
+    RunStats r = em.run(sink);
+    em.set_stop(nullptr);
+    return r;
   }
   RealtimeOptions o = make_realtime_options(em, rt, quiet, forever);
-  StopSignals signals;
-  o.stop = &g_stop;
+  o.stop = signals.flag();
   return run_realtime(em, sink, o);
 }
 

@@ -38,7 +38,8 @@ RealtimeOptions make_realtime_options(const Emulator& em, const RealtimeCliOptio
 /// true: no real-time flag was given (the virtual clock accepts only that).
 bool realtime_defaults(const RealtimeCliOptions& rt);
 
-/// While it lives, SIGINT and SIGTERM set flag() (the previous handlers come back after).
+/// While it lives, SIGINT, SIGTERM and SIGHUP set flag() (the previous handlers come back
+/// after); signal() is the first one caught (0: none). One at a time.
 class StopOnSignal {
  public:
   StopOnSignal();
@@ -46,16 +47,20 @@ class StopOnSignal {
   StopOnSignal(const StopOnSignal&) = delete;
   StopOnSignal& operator=(const StopOnSignal&) = delete;
   const std::atomic<bool>* flag() const;
+  int signal() const;
 
  private:
   class Impl;
   std::unique_ptr<Impl> impl_;
 };
 
-/// Runs `em` with the given clock: checks the flags (InputError
-/// naming the flag), stops at a frame boundary on SIGINT/SIGTERM, shows the live status
-/// line on stderr for long runs unless quiet.
+/// "SIGINT", "SIGTERM", "SIGHUP" (else "signal N").
+std::string signal_name(int sig);
+
+/// Runs `em` with the given clock: checks the flags (InputError naming the flag), stops at
+/// a frame boundary once `signals` caught one (either clock), shows the live status line
+/// on stderr for long runs unless quiet.
 RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt, bool quiet,
-                        bool forever);
+                        bool forever, const StopOnSignal& signals);
 
 }  // namespace hybridsim::cli

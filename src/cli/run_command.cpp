@@ -22,6 +22,8 @@
 #include "hybridsim/theory/theory.hpp"
 #include "analysis_report.hpp"
 #include "progress_sink.hpp"
+#include "run_outcome.hpp"
+#include "hybridsim/telemetry/lcm_url.hpp"
 #include "value_types.hpp"
 
 namespace hybridsim::cli {
@@ -119,8 +121,11 @@ int run_command(const RunOptions& o) {
   const bool forever = take_duration_inf(loop, o.clock);  // --duration inf (realtime_options.hpp)
   if (o.csv == "-" && o.json == "-")
     throw InputError("--csv: --csv - and --json - cannot both write to stdout");
-  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}},
+  const bool lcm_on = lcm_enabled(o.lcm, o.clock);
+  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}, {"--lcm-url", lcm_on ? lcm_log_path(o.lcm.url) : ""}},
                        {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
+  // From here a signal stops the run at a frame boundary and every output is still written.
+  StopOnSignal signals;
   // Opened before the run, so that a bad path fails before the work, not after it.
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");
@@ -147,7 +152,7 @@ int run_command(const RunOptions& o) {
   std::unique_ptr<CsvFrameWriter> csv;
   if (!o.csv.empty()) sinks.add((csv = std::make_unique<CsvFrameWriter>(o.csv, em)).get());
   std::unique_ptr<LcmPublisher> lcm;  // LCM telemetry (lcm_options.hpp decides when)
-  if (lcm_enabled(o.lcm, o.clock)) {
+  if (lcm_on) {
     LcmSettings ls = make_lcm_settings(o.lcm, o.clock);
     ls.ref_a = theory.a, ls.ref_zeta = theory.zeta;
     try {
@@ -166,15 +171,15 @@ int run_command(const RunOptions& o) {
     sinks.add((progress = std::make_unique<ProgressSink>(em.spec().frames(), stderr)).get());
   // Last: it stops a diverging run by throwing, after the CSV and LCM got that frame.
   sinks.add(&response);
-  const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt, o.quiet, forever);
+  const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt, o.quiet, forever, signals);
   if (progress) progress->finish();
-  if (csv) csv->close();
+  const CsvOutcome csv_outcome = csv ? csv->close() : CsvOutcome{};
   ModeFitOptions fit;
   if (chosen) fit.s_ideal = chosen->mode.s;  // the fit picks the fitted mode nearest it
   Measurement measured = measure(response, em.spec().frame(), theory.a, theory.zeta, fit);
   if (measured.diverged_frame < 0 && (measured.divergent || !r.completed))
     measured.diverged_frame = response.left_adc_range_at();
-  if (!r.completed) measured.divergent = true;
+  if (!r.completed && !r.stopped_by_signal) measured.divergent = true;
   // A response that grows without reaching the divergence bound is diverging too (README:
   // divergence exits 1): the fitted mode is outside the unit circle.
   std::string diverged;
@@ -208,11 +213,16 @@ int run_command(const RunOptions& o) {
     summary["measured"]["note"] = "second real root not resolved by the fit (the theory has two)";
   summary["theory"] = theory_json(theory_spec, theory);
   if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
+  mark_stop(summary, r, signals.signal(), forever);
+  RunLosses losses;
+  summary["outputs"] = outputs_json(csv ? &csv_outcome : nullptr, losses);
   summary["lcm"] =
       lcm ? lcm->finish(summary, RunOutcome::of(r, measured, theory)) : nlohmann::json{{"enabled", false}};
+  if (lcm && !lcm->log_error().empty()) losses.lines.push_back(lcm->log_error());
   if (json_out) {
     json_out->stream() << summary.dump(2) << '\n';
-    json_out->finish();
+    const std::string e = json_out->try_finish();
+    if (!e.empty()) losses.lines.push_back(e);
   }
   if (!o.quiet) {
     std::FILE* out = o.json == "-" || o.csv == "-" ? stderr : stdout;
@@ -225,15 +235,17 @@ int run_command(const RunOptions& o) {
     print_analysis(out, theory_spec, theory, &measured);
     print_lcm_summary(out, summary["lcm"]);
   }
-  if (!r.completed) {
+  if (!r.completed && !r.stopped_by_signal) {
     std::fprintf(stderr, "hybridsim: error: %s\n", r.error.c_str());
+    run_exit_code(losses, r, 0, forever, 1);
     return 1;
   }
   if (!diverged.empty()) {
     std::fprintf(stderr, "hybridsim: error: %s\n", diverged.c_str());
+    run_exit_code(losses, r, 0, forever, 1);
     return 1;
   }
-  return 0;
+  return run_exit_code(losses, r, signals.signal(), forever, 0);
 }
 
 }  // namespace hybridsim::cli

@@ -148,7 +148,7 @@ template <class Integ>
 void Emulator::run_frames(Integ& integ, FrameSink* sink, const TraceFn& trace) {
   const FrameLoop L = frame_loop(trace);
   const std::int64_t frames = spec_.frames();
-  while (frame_ < frames) step_with(L, integ, sink, trace);
+  while (frame_ < frames && !stop_requested()) step_with(L, integ, sink, trace);
 }
 
 void Emulator::run_exact_frames(FrameSink* sink, const TraceFn& trace) {
@@ -199,6 +199,10 @@ RunStats Emulator::run(FrameSink* sink, const TraceFn& trace) {
     error = e.what();
   }
   RunStats s = stats();
+  if (error.empty() && frame_ < spec_.frames()) {
+    s.stopped_by_signal = true;
+    error = "stopped by a signal at frame " + std::to_string(frame_);
+  }
   s.completed = error.empty();
   s.error = error;
   s.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

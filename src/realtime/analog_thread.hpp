@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "handoff.hpp"
+#include "hybridsim/realtime/rt_thread_mark.hpp"
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/emulator/frame_plan.hpp"
 
@@ -60,6 +61,7 @@ class AnalogThread {
   };
 
   void loop() {
+    const RealtimeFramesMark mark;
     const FramePlan::View plan = sh_.em.plan().view();
     for (std::int64_t m = 0; m < sh_.frames_total; ++m) {
       if (sh_.analog_should_end(m)) return;

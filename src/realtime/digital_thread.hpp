@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "handoff.hpp"
+#include "hybridsim/realtime/rt_thread_mark.hpp"
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/spec/errors.hpp"
 
@@ -35,13 +36,15 @@ class DigitalThread {
 
  private:
   void loop() {
+    const RealtimeFramesMark mark;
     const std::int64_t T_total = sh_.frames_total;
     const auto load_ns = static_cast<std::int64_t>(std::llround(sh_.opt.compute_load_s * 1e9));
     std::int64_t n = 0;
     while (n < T_total) {
       if (sh_.digital_should_stop()) return;
       const std::int64_t target = sh_.wall_of(sh_.sched.frame_start(n));
-      sleep_until(target);
+      sleep_until_or_stop(target, sh_.opt.stop);
+      if (sh_.digital_should_stop()) return;
       const std::int64_t woke = mono_ns();
       if (sh_.wake_mode) {
         sh_.request_ns.store(woke, relaxed);
@@ -53,7 +56,9 @@ class DigitalThread {
       dig_.compute(n);
       if (load_ns > 0) {
         const std::int64_t until = mono_ns() + load_ns;
-        while (mono_ns() < until) {
+        // Polls the stop request: a signal must end the run within a frame boundary's
+        // reach even when the load is long (seconds).
+        while (mono_ns() < until && !(sh_.opt.stop && sh_.opt.stop->load(relaxed))) {
         }
       }
       const std::int64_t ready = mono_ns();

@@ -16,6 +16,7 @@
 #include "analog_thread.hpp"
 #include "digital_thread.hpp"
 #include "handoff.hpp"
+#include "hybridsim/realtime/rt_thread_mark.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "rt_clock.hpp"
 #include "thread_runner.hpp"
@@ -31,11 +32,22 @@
 
 namespace hybridsim {
 
+bool& realtime_frames_on_this_thread() {
+  thread_local bool on = false;
+  return on;
+}
+
 using namespace rt;
 
 namespace {
 
 [[maybe_unused]] std::string errno_text() { return std::strerror(errno); }
+
+std::string fmt_g(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
 
 }  // namespace
 
@@ -44,7 +56,15 @@ void rt::prepare_shared(Shared& sh) {
   const RealtimeOptions& opt = sh.opt;
   const auto& spec = em.spec();
   const auto& sched = em.schedule();
-  if (opt.compute_load_s < 0) throw InputError("--compute-load: must be >= 0");
+  if (!(opt.compute_load_s >= 0)) throw InputError("--compute-load: must be >= 0");
+  if (opt.compute_load_s > kMaxComputeLoadS)
+    throw InputError("--compute-load: " + fmt_g(opt.compute_load_s) + " s is over the limit of " +
+                     fmt_g(kMaxComputeLoadS) + " s of busy work per frame");
+  if (!sh.lockstep && spec.frame() < kMinRealtimeFrameS)
+    throw InputError("--frame: " + fmt_g(spec.frame() * 1e6) + " us is below the real-time floor of " +
+                     fmt_g(kMinRealtimeFrameS * 1e6) +
+                     " us: a wake-up of the digital thread takes longer than that, so nearly every frame "
+                     "would slip (--clock virtual has no floor)");
   if (opt.startup_grace < 0) throw InputError("--startup-grace: must be >= 0");
 
   sh.frames_total = opt.frames < 0 ? spec.frames() : opt.frames;
@@ -165,6 +185,8 @@ RunStats rt::run_threads(Shared& sh, const std::function<void()>& digital_run) {
   s.clock = Clock::Realtime;
   s.frames = sh.end_frame.load(relaxed);
   s.error = !sh.analog_error.empty() ? sh.analog_error : sh.digital_error;
+  s.stopped_by_signal = sh.stopped_by_signal;
+  if (s.error.empty() && s.stopped_by_signal) s.error = "stopped by a signal at frame " + std::to_string(s.frames);
   s.completed = s.error.empty();
   s.wall_s = static_cast<double>(mono_ns() - wall0) * 1e-9;
   s.frames_per_s = s.wall_s > 0 ? static_cast<double>(s.frames) / s.wall_s : 0;

@@ -42,6 +42,20 @@ inline void sleep_until(std::int64_t abs_ns) {
   }
 }
 
+/// sleep_until, in slices of at most 10 ms while `stop` (may be null) is clear: a long
+/// frame (seconds) still ends within ~10 ms of a stop request. A frame shorter than the
+/// slice sleeps once, exactly as sleep_until does.
+inline void sleep_until_or_stop(std::int64_t abs_ns, const std::atomic<bool>* stop) {
+  constexpr std::int64_t kSlice = 10000000;
+  for (;;) {
+    const std::int64_t now = mono_ns();
+    if (abs_ns - now <= kSlice || !stop) break;
+    if (stop->load(std::memory_order_relaxed)) return;
+    sleep_until(now + kSlice);
+  }
+  if (!(stop && stop->load(std::memory_order_relaxed))) sleep_until(abs_ns);
+}
+
 /// A 32-bit event counter: waiters sleep in the kernel until it changes or a deadline.
 /// bump() makes the FUTEX_WAKE system call only when a thread is (about to be) waiting:
 /// most bumps have no waiter (the other thread is ahead), and on a virtual machine each

@@ -12,8 +12,12 @@
 namespace hybridsim {
 
 void write_frames_csv(const LcmLog& log, const std::string& path) {
-  std::FILE* f = path == "-" ? stdout : std::fopen(path.c_str(), "w");
-  if (!f) throw InputError("--csv: " + path + ": " + std::strerror(errno));
+  PendingFile out(path, "--csv");
+  write_frames_csv(log, out);
+}
+
+void write_frames_csv(const LcmLog& log, PendingFile& out) {
+  std::string text;
   const auto& F = log.frames;
   nlohmann::json config;
   if (log.last_run) config = nlohmann::json::parse(log.last_run->config_json, nullptr, false);
@@ -32,7 +36,7 @@ void write_frames_csv(const LcmLog& log, const std::string& path) {
   std::string header;
   for (const auto& c : csv_columns(F, names)) header += (header.empty() ? "" : ",") + c;
   header += ",seq,wall_time_ns,wake_latency_us,compute_us,overrun\n";
-  std::fputs(header.c_str(), f);
+  text = header;
   std::vector<char> line(64 * (F.width() + 8));
   for (std::size_t i = 0; i < F.size(); ++i) {
     char* p = line.data();
@@ -54,11 +58,14 @@ void write_frames_csv(const LcmLog& log, const std::string& path) {
     put(F.timing[i].compute_us);
     puti(F.timing[i].overrun ? 1 : 0);
     p[-1] = '\n';
-    std::fwrite(line.data(), 1, static_cast<std::size_t>(p - line.data()), f);
+    text.append(line.data(), static_cast<std::size_t>(p - line.data()));
+    if (text.size() >= (1u << 16)) {
+      if (!out.write(text.data(), text.size())) break;
+      text.clear();
+    }
   }
-  const bool bad = std::fflush(f) != 0 || std::ferror(f);
-  if (f != stdout) std::fclose(f);
-  if (bad) throw RunError("--csv: " + path + ": write failed");
+  if (!out.write(text.data(), text.size()) || !out.commit())
+    throw RunError(out.flag() + ": " + out.path() + ": write failed (" + out.error() + ")");
 }
 
 }  // namespace hybridsim

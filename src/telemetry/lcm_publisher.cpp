@@ -6,10 +6,13 @@
 #include <chrono>
 #include <cmath>
 #include <cerrno>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <ctime>
 
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
@@ -58,7 +61,14 @@ LcmPublisher::LcmPublisher(const LcmSettings& settings, const Emulator& em, cons
                      settings_.clock == Clock::Realtime ? 1.0 / (frame_s_ * settings_.publish_every) : 0.0);
   if (!lcm_) {
     check_lcm_url(settings_.url);
-    lcm_ = std::make_shared<lcm::LCM>(url_);
+    std::string open_url = url_;
+    log_path_ = lcm_log_path(settings_.url);
+    if (!log_path_.empty()) {
+      // The log appears under its name only whole (pending_file.hpp has the same rule).
+      log_partial_ = log_path_ + ".partial";
+      open_url = "file://" + log_partial_ + url_.substr(url_.find('?'));
+    }
+    lcm_ = std::make_shared<lcm::LCM>(open_url);
     if (!lcm_->good())
       throw InputError("--lcm-url: '" + url_ +
                        "': LCM could not open it (see LCM's message above; --no-lcm runs without LCM)");
@@ -143,6 +153,9 @@ std::size_t LcmPublisher::drain(std::size_t max_frames, bool partial) {
     if (rc < 0) {
       ++errors_;
     } else {
+      if (!log_path_.empty())
+        count_logged(b == 1 ? channels_.frame : channels_.frames,
+                     static_cast<unsigned>(b == 1 ? one.getEncodedSize() : many.getEncodedSize()));
       ++messages_;
       published_ += static_cast<std::int64_t>(k);
     }
@@ -195,6 +208,7 @@ nlohmann::json LcmPublisher::finish(const nlohmann::json& summary, const std::op
   have_summary_ = summary.is_object();
   stop_.store(true, std::memory_order_release);
   if (thread_.joinable()) thread_.join();
+  close_log();
   lcm_json_ = lcm_json_now();
   return lcm_json_;
 }
@@ -210,7 +224,29 @@ LcmStats LcmPublisher::stats() const {
   s.run_messages = run_messages_;
   s.publish_errors = errors_;
   s.queue_high_water = high_water_;
+  s.log_bytes_sent = log_bytes_;
+  s.log_bytes_in_file = log_in_file_;
   return s;
+}
+
+void LcmPublisher::count_logged(const std::string& channel, unsigned encoded_size) {
+  // An LCM log event: sync word, event number, timestamp, two lengths, channel, data.
+  log_bytes_ += 28 + static_cast<std::int64_t>(channel.size()) + encoded_size;
+}
+
+void LcmPublisher::close_log() {
+  if (log_path_.empty()) return;
+  lcm_.reset();  // closes (and flushes) the file
+  struct stat st {};
+  log_in_file_ = ::stat(log_partial_.c_str(), &st) == 0 ? static_cast<std::int64_t>(st.st_size) : 0;
+  if (log_in_file_ < log_bytes_ || errors_ > 0) {
+    log_error_ = "--lcm-url: " + log_path_ + ": " + std::to_string(log_in_file_) + " of " +
+                 std::to_string(log_bytes_) + " bytes reached the file, " + std::to_string(errors_) +
+                 " messages failed; what was written is in " + log_partial_;
+  } else if (std::rename(log_partial_.c_str(), log_path_.c_str()) != 0) {
+    log_error_ = "--lcm-url: " + log_path_ + ": cannot rename " + log_partial_ + " into place: " +
+                 std::strerror(errno);
+  }
 }
 
 }  // namespace hybridsim

@@ -74,7 +74,10 @@ void LcmPublisher::publish_run(const char* status, const nlohmann::json* summary
     s["lcm"] = lcm_json_now();
     m.summary_json = s.dump();
   }
-  if (lcm_->publish(channels_.run, &m) < 0) ++errors_;
+  if (lcm_->publish(channels_.run, &m) < 0)
+    ++errors_;
+  else if (!log_path_.empty())
+    count_logged(channels_.run, static_cast<unsigned>(m.getEncodedSize()));
   ++run_messages_;
 }
 
@@ -94,6 +97,12 @@ nlohmann::json LcmPublisher::lcm_json_now() const {
           {"messages", messages_},
           {"run_messages", run_messages_},
           {"publish_errors", errors_},
+          {"log", log_path_.empty() ? nlohmann::json()
+                                    : nlohmann::json{{"path", log_path_},
+                                                     {"bytes_sent", log_bytes_},
+                                                     {"bytes_in_file", log_in_file_},
+                                                     {"error", log_error_.empty() ? nlohmann::json()
+                                                                                  : nlohmann::json(log_error_)}}},
           {"queue_high_water", high_water_}};
 }
 

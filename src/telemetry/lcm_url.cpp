@@ -82,4 +82,10 @@ void check_lcm_url(const std::string& given) {
   }
 }
 
+std::string lcm_log_path(const std::string& given) {
+  const std::string url = effective_lcm_url(given);
+  if (url.rfind("file://", 0) != 0 || url.find("mode=r") != std::string::npos) return "";
+  return url.substr(7, url.find('?') - 7);
+}
+
 }  // namespace hybridsim

@@ -1,6 +1,7 @@
 #pragma once
 // The hybrid-loop emulator: the analog integrator and the digital computer driven
 // through the frame schedule, frame by frame.
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <limits>
@@ -75,6 +76,7 @@ using TraceFn = std::function<void(const TraceEvent&)>;
 struct RunStats {
   std::int64_t frames = 0;  ///< frames completed
   bool completed = false;   ///< false: stopped early (see error)
+  bool stopped_by_signal = false;  ///< ended early by the stop request (a signal), not by a failure
   std::string error;        ///< why the run stopped early
   double wall_s = 0;
   double frames_per_s = 0;
@@ -102,6 +104,10 @@ class Emulator {
   /// Runs all frames (spec.frames()), handing each to `sink` (may be null); a RunError
   /// mid-run ends the run with completed = false and the frames so far delivered.
   RunStats run(FrameSink* sink, const TraceFn& trace = {});
+
+  /// A stop request (set from a signal handler) that run() polls before every frame: set,
+  /// the run ends at that frame boundary with stopped_by_signal. May be null.
+  void set_stop(const std::atomic<bool>* stop) { stop_ = stop; }
 
   /// Frame-by-frame use (real time): start() then step() once per frame.
   void start();
@@ -139,6 +145,8 @@ class Emulator {
 
   std::vector<double> x_frame_, raw_, feed_;
   std::int64_t frame_ = 0;
+  const std::atomic<bool>* stop_ = nullptr;
+  bool stop_requested() const { return stop_ && stop_->load(std::memory_order_relaxed); }
 };
 
 }  // namespace hybridsim

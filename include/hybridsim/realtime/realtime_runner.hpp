@@ -30,6 +30,14 @@
 
 namespace hybridsim {
 
+/// The shortest frame a wall-clock run accepts, s. Below it one wake-up of the digital
+/// thread (tens of microseconds on a stock Linux kernel, more on a virtual machine) takes
+/// longer than the frame, so nearly every frame would slip: 100 ns frames ran 1,999,997
+/// slips in 2,000,000 frames. Virtual runs have no floor.
+constexpr double kMinRealtimeFrameS = 20e-6;
+/// The longest --compute-load, s: busy work on the digital thread, polled for a stop request.
+constexpr double kMaxComputeLoadS = 10.0;
+
 /// Settings of a real-time run.
 struct RealtimeOptions {
   enum class SampleAt { Frame, Wake };

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "hybridsim/telemetry/frame_layout.hpp"
+#include "hybridsim/telemetry/pending_file.hpp"
 #include "hybridsim/telemetry/lcm_publisher.hpp"
 #include "hybridsim/analysis/measurement.hpp"
 #include "hybridsim/run_t.hpp"
@@ -92,7 +93,10 @@ LogAnalysis analyze_lcm_log(const LcmLog& log);
 
 /// Writes the frames as CSV: the same columns as `hybridsim run --csv` (names from the run
 /// message's config), then seq, wall_time_ns, wake_latency_us, compute_us, overrun.
-/// Throws InputError when it cannot write.
+/// Throws InputError when it cannot open `path`, RunError when it cannot write it.
 void write_frames_csv(const LcmLog& log, const std::string& path);
+/// The same into an output opened beforehand, committed (renamed into place) when whole;
+/// RunError "--csv: PATH: write failed (REASON)" and nothing left behind when it cannot be.
+void write_frames_csv(const LcmLog& log, PendingFile& out);
 
 }  // namespace hybridsim

@@ -84,6 +84,9 @@ struct LcmStats {
   std::int64_t messages = 0;          ///< frame messages sent
   std::int64_t run_messages = 0;
   std::int64_t publish_errors = 0;   ///< messages LCM failed to send
+  /// file:// logs: bytes of the events sent, and bytes the closed file holds (less: the
+  /// rest was lost, a full disk say; LCM's file writer does not report a failed flush).
+  std::int64_t log_bytes_sent = 0, log_bytes_in_file = 0;
   std::size_t queue_high_water = 0;  ///< most frames ever waiting
 };
 
@@ -121,7 +124,9 @@ class LcmPublisher final : public FrameSink {
 
   /// Drains the queue, publishes the "end" run message with `summary` (the run's summary
   /// JSON, carried as text) and `outcome`'s figures (none: not completed, figures NaN),
-  /// and stops the thread. Returns lcm_json(). Idempotent.
+  /// and stops the thread. A file:// log is then closed, its size checked against the
+  /// events sent, and renamed from PATH.partial into place when whole (lcm_json()'s
+  /// "log_error" says what was lost otherwise). Returns lcm_json(). Idempotent.
   nlohmann::json finish(const nlohmann::json& summary,
                         const std::optional<RunOutcome>& outcome = std::nullopt);
 
@@ -132,6 +137,8 @@ class LcmPublisher final : public FrameSink {
   LcmStats stats() const;
   int batch() const { return batch_; }
   const std::string& url() const { return url_; }
+  /// "" or what a file:// log lost ("--lcm-url: PATH: N of M bytes written ...").
+  const std::string& log_error() const { return log_error_; }
 
  private:
   void thread_main();
@@ -170,6 +177,12 @@ class LcmPublisher final : public FrameSink {
   nlohmann::json final_summary_;
   bool have_summary_ = false;
   std::optional<RunOutcome> final_outcome_;
+
+  // file:// logs: written to log_partial_, renamed log_path_ by finish() once whole.
+  std::string log_path_, log_partial_, log_error_;
+  std::int64_t log_bytes_ = 0, log_in_file_ = 0;  // publisher thread; then finish()
+  void count_logged(const std::string& channel, unsigned encoded_size);
+  void close_log();
 
   std::thread thread_;
   bool finished_ = false;

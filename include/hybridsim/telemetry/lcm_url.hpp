@@ -12,4 +12,7 @@ std::string effective_lcm_url(const std::string& url);
 /// throws InputError "--lcm-url: URL: ..." (or "LCM_DEFAULT_URL: ...") in one line.
 void check_lcm_url(const std::string& url);
 
+/// The file a file:// URL writes ("" for any other provider, or a log opened for reading).
+std::string lcm_log_path(const std::string& url);
+
 }  // namespace hybridsim

@@ -1,0 +1,180 @@
+// The bad-input matrix: every invocation here is wrong in one way and must exit 2 (bad
+// input) or 1 (a run that failed), with one "hybridsim: error:" line that names the flag or
+// the file at fault, and never a library's raw text (std::, vector::, stoi, what(), ...).
+#include <sys/stat.h>
+
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "cli_runner.hpp"
+
+namespace {
+
+struct Case {
+  std::string args;   ///< after `hybridsim`; DIR/ is a scratch directory
+  std::string names;  ///< what the error line must name (a flag or a file)
+  int code = 2;
+};
+
+std::string scratch() {
+  static const std::string dir = [] {
+    const std::string d = ::testing::TempDir() + "/bad-input-" + std::to_string(::getpid());
+    std::system(("rm -rf " + d + " && mkdir -p " + d + "/sub").c_str());
+    auto put = [&](const std::string& f, const std::string& text) { std::ofstream(d + "/" + f) << text; };
+    put("t.csv", "x,f\n-1,-1\n0,0\n1,1\n");
+    put("big.csv", "x,f\n0,1e999\n1,2\n");
+    put("huge.csv", "x,f\n0,1e308\n1,-1e308\n");
+    put("one.csv", "x,f\n0,0\n");
+    put("unsorted.csv", "x,f\n1,0\n0,1\n");
+    put("nan.csv", "x,f\n0,nan\n1,1\n");
+    put("text.csv", "x,f\n0,zero\n1,1\n");
+    put("t.json", R"({"x": [0, 1], "f": [0, 1e999]})");
+    put("bad.json", "{\"x\": [0, 1],");
+    put("nullname.json", R"({"name": null, "states": []})");
+    put("empty.json", "");
+    put("loop-array.json", "[1, 2, 3]");
+    put("notlog.lcmlog", "this is not an LCM log");
+    put("empty.lcmlog", "");
+    ::mkfifo((d + "/fifo").c_str(), 0600);
+    return d;
+  }();
+  return dir;
+}
+
+std::string expand(std::string s) {
+  for (std::size_t p; (p = s.find("DIR/")) != std::string::npos;) s.replace(p, 4, scratch() + "/");
+  return s;
+}
+
+std::vector<Case> cases() {
+  std::vector<Case> c;
+  const std::string run = "run --clock virtual --no-lcm -q --duration 0.1s ";
+  // Numbers that are not numbers, or out of their range, on every numeric flag of run.
+  for (const char* flag : {"--zeta", "--x0", "--xdot0", "--amplitude", "--adc-range", "--dac-range", "--noise",
+                           "--rtol", "--atol", "--aT"})
+    for (const char* v : {"abc", "1e999", "nan"}) c.push_back({run + flag + " " + v, flag});
+  for (const char* flag : {"--frame", "--duration", "--dac-delay", "--conversion-time"})
+    for (const char* v : {"abc", "1parsec", "-1ms", "nan", "1e308s"}) c.push_back({run + flag + " " + v, flag});
+  for (const char* flag : {"--freq", "--a", "--input-freq"})
+    for (const char* v : {"abc", "1e308Hz", "-1Hz", "nan"}) c.push_back({run + "--input sine " + flag + " " + v, flag});
+  for (const char* flag : {"--adc-bits", "--dac-bits", "--seed"})
+    for (const char* v : {"-1", "abc", "1e3", "99999999999999999999"}) c.push_back({run + flag + " " + v, flag});
+  c.push_back({run + "--zeta 1e308", "--zeta"});
+  c.push_back({run + "--zeta -1e308", "--zeta"});
+  c.push_back({"run --clock virtual --no-lcm -q --frame 1e-300s", "--duration"});
+  c.push_back({"run --clock virtual --no-lcm -q --duration 1e300s", "--duration"});
+  c.push_back({"theory --frame 1e-300s", "--frame"});
+  c.push_back({"theory --aT 1e308", "--aT"});
+  // Real-time flags.
+  const std::string rt = "run --no-lcm -q --duration 0.05s ";
+  c.push_back({rt + "--frame 100ns", "--frame"});
+  c.push_back({rt + "--frame 5us", "--frame"});
+  c.push_back({rt + "--compute-load 1e10s", "--compute-load"});
+  c.push_back({rt + "--compute-load 11s", "--compute-load"});
+  c.push_back({rt + "--compute-load -1ms", "--compute-load"});
+  c.push_back({rt + "--compute-load abc", "--compute-load"});
+  c.push_back({rt + "--rt-priority 100", "--rt-priority"});
+  c.push_back({rt + "--rt-priority -1", "--rt-priority"});
+  c.push_back({rt + "--cpu -2", "--cpu"});
+  c.push_back({rt + "--startup-grace -1", "--startup-grace"});
+  c.push_back({rt + "--sample-at later", "--sample-at"});
+  c.push_back({rt + "--overrun retry", "--overrun"});
+  c.push_back({"run --clock virtual --no-lcm -q --duration inf", "--duration"});
+  c.push_back({"run --clock virtual --no-lcm -q --compute-load 1ms", "--clock"});
+  c.push_back({"run --clock sundial --no-lcm -q", "--clock"});
+  // Choices and combinations.
+  c.push_back({run + "--input ramp", "--input"});
+  c.push_back({run + "--integrator rk4", "--integrator"});
+  c.push_back({run + "--solver euler", "--solver"});
+  c.push_back({run + "--derivative analog", "--derivative"});
+  c.push_back({run + "--measure-channel nosuch", "--measure-channel"});
+  c.push_back({run + "--measure-channel 7", "--measure-channel"});
+  c.push_back({run + "--mode 9", "--mode"});
+  c.push_back({run + "--mode all", "--mode"});
+  c.push_back({run + "--frame 1ms --aT 0.1", "--frame"});
+  c.push_back({run + "--no-such-flag", "--no-such-flag"});
+  // LCM flags.
+  const std::string lcm = "run --clock virtual -q --duration 0.1s ";
+  c.push_back({lcm + "--lcm-url nosuch://x", "--lcm-url"});
+  c.push_back({lcm + "--lcm-url udpm://1.2.3", "--lcm-url"});
+  c.push_back({lcm + "--lcm-url file://DIR/r.lcmlog?mode=r", "--lcm-url"});
+  c.push_back({lcm + "--lcm-url file://DIR/sub", "--lcm-url"});
+  c.push_back({lcm + "--publish-every 0", "--publish-every"});
+  c.push_back({lcm + "--lcm-batch -1", "--lcm-batch"});
+  c.push_back({lcm + "--lcm-queue 1", "--lcm-queue"});
+  c.push_back({lcm + "--lcm-channel ''", "--lcm-channel"});
+  // Outputs: unwritable, a directory, the same as an input or another output.
+  c.push_back({run + "--json /nonexistent/dir/f.json", "--json"});
+  c.push_back({run + "--csv /nonexistent/dir/f.csv", "--csv"});
+  c.push_back({run + "--csv DIR/sub", "--csv"});
+  c.push_back({run + "--json DIR/sub", "--json"});
+  c.push_back({run + "--csv DIR/o.csv --json DIR/o.csv", "--json"});
+  c.push_back({run + "--csv - --json -", "--csv"});
+  c.push_back({run + "--table DIR/t.csv --csv DIR/t.csv", "--csv"});
+  c.push_back({run + "--table DIR/t.csv --json DIR/./t.csv", "--json"});
+  c.push_back({"run --clock virtual -q --duration 0.1s --csv DIR/l.log --lcm-url file://DIR/l.log", "--lcm-url"});
+  c.push_back({"theory --json /nonexistent/dir/t.json", "--json"});
+  c.push_back({"require --max-error 1% --json /nonexistent/dir/r.json", "--json"});
+  // Input files: missing, a directory, a FIFO, a device, damaged.
+  for (const char* flag : {"--table", "--loop"})
+    for (const char* f : {"DIR/missing.csv", "DIR/sub", "DIR/fifo", "/dev/zero", "/dev/null"})
+      c.push_back({run + flag + " " + f, f[0] == '/' ? std::string(f) : expand(f)});
+  c.push_back({run + "--table DIR/big.csv", "big.csv"});
+  c.push_back({run + "--table DIR/huge.csv", "huge.csv"});
+  c.push_back({run + "--table DIR/one.csv", "one.csv"});
+  c.push_back({run + "--table DIR/unsorted.csv", "unsorted.csv"});
+  c.push_back({run + "--table DIR/nan.csv", "nan.csv"});
+  c.push_back({run + "--table DIR/text.csv", "text.csv"});
+  c.push_back({run + "--table DIR/t.json", "t.json"});
+  c.push_back({run + "--table DIR/bad.json", "bad.json"});
+  c.push_back({run + "--loop DIR/nullname.json", "nullname.json"});
+  c.push_back({run + "--loop DIR/empty.json", "empty.json"});
+  c.push_back({run + "--loop DIR/loop-array.json", "loop-array.json"});
+  c.push_back({run + "--loop DIR/bad.json", "bad.json"});
+  // analyze: not a log, a directory, a FIFO, a device, outputs over the recording.
+  c.push_back({"analyze DIR/notlog.lcmlog", "notlog.lcmlog"});
+  c.push_back({"analyze DIR/empty.lcmlog", "empty.lcmlog"});
+  c.push_back({"analyze DIR/missing.lcmlog", "missing.lcmlog"});
+  c.push_back({"analyze DIR/sub", "sub"});
+  c.push_back({"analyze DIR/fifo", "fifo"});
+  c.push_back({"analyze /dev/zero", "/dev/zero"});
+  c.push_back({"analyze DIR/notlog.lcmlog --csv DIR/notlog.lcmlog", "--csv"});
+  c.push_back({"analyze DIR/notlog.lcmlog --json DIR/notlog.lcmlog", "--json"});
+  c.push_back({"analyze DIR/notlog.lcmlog --json /nonexistent/dir/a.json", "--json"});
+  // Other subcommands.
+  c.push_back({"require --max-error abc", "--max-error"});
+  c.push_back({"require --max-error -1%", "--max-error"});
+  c.push_back({"require --max-error 1% --mechanisms none,warp", "--mechanisms"});
+  c.push_back({"sweep --zeta 0.1:0.9:0 --aT 0.1", "--zeta"});
+  c.push_back({"sweep --zeta 0.2 --aT abc", "--aT"});
+  c.push_back({"theory --zeta abc", "--zeta"});
+  c.push_back({"theory --table DIR/fifo", expand("DIR/fifo")});
+  c.push_back({"nosuchcommand", "nosuchcommand"});
+  return c;
+}
+
+TEST(BadInputMatrix, EveryCaseExitsNonZeroWithOneLineNamingTheFlagOrFile) {
+  const auto all = cases();
+  ASSERT_GE(all.size(), 100u);
+  const char* raw[] = {"std::", "vector::", "stoi", "stod", "basic_string", "what()", "terminate", "Traceback",
+                       "_M_", "bad_alloc", "length_error", "out_of_range", "nlohmann", "json.exception"};
+  int failures = 0;
+  for (const Case& k : all) {
+    const std::string args = expand(k.args);
+    const CliResult r = run_cli(args + " </dev/null");
+    std::vector<std::string> errors;
+    for (const auto& l : lines_of(r.err))
+      if (l.find("error") != std::string::npos) errors.push_back(l);
+    bool ok = r.code == k.code && errors.size() == 1 && errors[0].find(expand(k.names)) != std::string::npos;
+    for (const char* w : raw) ok = ok && r.err.find(w) == std::string::npos && r.out.find(w) == std::string::npos;
+    if (!ok) ++failures;
+    EXPECT_TRUE(ok) << "hybridsim " << args << "\n  exit " << r.code << " (want " << k.code << "), want one error line naming '"
+                    << expand(k.names) << "'; stderr:\n" << r.err;
+  }
+  std::printf("  %zu bad invocations, %d not as required\n", all.size(), failures);
+}
+
+}  // namespace
