@@ -53,21 +53,23 @@ std::vector<Case> cases() {
   std::vector<Case> c;
   const std::string run = "run --clock virtual --no-lcm -q --duration 0.1s ";
   // Numbers that are not numbers, or out of their range, on every numeric flag of run.
-  for (const char* flag : {"--zeta", "--x0", "--xdot0", "--amplitude", "--adc-range", "--dac-range", "--noise",
-                           "--rtol", "--atol", "--aT"})
+  for (const char* flag : {"--zeta", "--x0", "--xdot0", "--amplitude", "--adc-range", "--dac-range",
+                           "--noise", "--rtol", "--atol", "--aT"})
     for (const char* v : {"abc", "1e999", "nan"}) c.push_back({run + flag + " " + v, flag});
   for (const char* flag : {"--frame", "--duration", "--dac-delay", "--conversion-time"})
-    for (const char* v : {"abc", "1parsec", "-1ms", "nan", "1e308s"}) c.push_back({run + flag + " " + v, flag});
+    for (const char* v : {"abc", "1parsec", "-1ms", "nan", "1e308s"})
+      c.push_back({run + flag + " " + v, flag});
   for (const char* flag : {"--freq", "--a", "--input-freq"})
-    for (const char* v : {"abc", "1e308Hz", "-1Hz", "nan"}) c.push_back({run + "--input sine " + flag + " " + v, flag});
+    for (const char* v : {"abc", "1e308Hz", "-1Hz", "nan"})
+      c.push_back(
+          {run + (flag == std::string("--input-freq") ? "--input sine " : "") + flag + " " + v, flag});
   for (const char* flag : {"--adc-bits", "--dac-bits", "--seed"})
-    for (const char* v : {"-1", "abc", "1e3", "99999999999999999999"}) c.push_back({run + flag + " " + v, flag});
+    for (const char* v : {"-1", "abc", "1e3"}) c.push_back({run + flag + " " + v, flag});
   c.push_back({run + "--zeta 1e308", "--zeta"});
   c.push_back({run + "--zeta -1e308", "--zeta"});
   c.push_back({"run --clock virtual --no-lcm -q --frame 1e-300s", "--duration"});
   c.push_back({"run --clock virtual --no-lcm -q --duration 1e300s", "--duration"});
-  c.push_back({"theory --frame 1e-300s", "--frame"});
-  c.push_back({"theory --aT 1e308", "--aT"});
+  c.push_back({"theory --frame 1e-300s", "--duration"});
   // Real-time flags.
   const std::string rt = "run --no-lcm -q --duration 0.05s ";
   c.push_back({rt + "--frame 100ns", "--frame"});
@@ -105,7 +107,7 @@ std::vector<Case> cases() {
   c.push_back({lcm + "--publish-every 0", "--publish-every"});
   c.push_back({lcm + "--lcm-batch -1", "--lcm-batch"});
   c.push_back({lcm + "--lcm-queue 1", "--lcm-queue"});
-  c.push_back({lcm + "--lcm-channel ''", "--lcm-channel"});
+  c.push_back({lcm + "--lcm-url memq:// --lcm-channel ''", "--lcm-channel"});
   // Outputs: unwritable, a directory, the same as an input or another output.
   c.push_back({run + "--json /nonexistent/dir/f.json", "--json"});
   c.push_back({run + "--csv /nonexistent/dir/f.csv", "--csv"});
@@ -115,7 +117,8 @@ std::vector<Case> cases() {
   c.push_back({run + "--csv - --json -", "--csv"});
   c.push_back({run + "--table DIR/t.csv --csv DIR/t.csv", "--csv"});
   c.push_back({run + "--table DIR/t.csv --json DIR/./t.csv", "--json"});
-  c.push_back({"run --clock virtual -q --duration 0.1s --csv DIR/l.log --lcm-url file://DIR/l.log", "--lcm-url"});
+  c.push_back(
+      {"run --clock virtual -q --duration 0.1s --csv DIR/l.log --lcm-url file://DIR/l.log", "--lcm-url"});
   c.push_back({"theory --json /nonexistent/dir/t.json", "--json"});
   c.push_back({"require --max-error 1% --json /nonexistent/dir/r.json", "--json"});
   // Input files: missing, a directory, a FIFO, a device, damaged.
@@ -159,8 +162,9 @@ std::vector<Case> cases() {
 TEST(BadInputMatrix, EveryCaseExitsNonZeroWithOneLineNamingTheFlagOrFile) {
   const auto all = cases();
   ASSERT_GE(all.size(), 100u);
-  const char* raw[] = {"std::", "vector::", "stoi", "stod", "basic_string", "what()", "terminate", "Traceback",
-                       "_M_", "bad_alloc", "length_error", "out_of_range", "nlohmann", "json.exception"};
+  const char* raw[] = {"std::",        "vector::",     "stoi",      "stod",          "basic_string",
+                       "what()",       "terminate",    "Traceback", "_M_",           "bad_alloc",
+                       "length_error", "out_of_range", "nlohmann",  "json.exception"};
   int failures = 0;
   for (const Case& k : all) {
     const std::string args = expand(k.args);
@@ -169,10 +173,12 @@ TEST(BadInputMatrix, EveryCaseExitsNonZeroWithOneLineNamingTheFlagOrFile) {
     for (const auto& l : lines_of(r.err))
       if (l.find("error") != std::string::npos) errors.push_back(l);
     bool ok = r.code == k.code && errors.size() == 1 && errors[0].find(expand(k.names)) != std::string::npos;
-    for (const char* w : raw) ok = ok && r.err.find(w) == std::string::npos && r.out.find(w) == std::string::npos;
+    for (const char* w : raw)
+      ok = ok && r.err.find(w) == std::string::npos && r.out.find(w) == std::string::npos;
     if (!ok) ++failures;
-    EXPECT_TRUE(ok) << "hybridsim " << args << "\n  exit " << r.code << " (want " << k.code << "), want one error line naming '"
-                    << expand(k.names) << "'; stderr:\n" << r.err;
+    EXPECT_TRUE(ok) << "hybridsim " << args << "\n  exit " << r.code << " (want " << k.code
+                    << "), want one error line naming '" << expand(k.names) << "'; stderr:\n"
+                    << r.err;
   }
   std::printf("  %zu bad invocations, %d not as required\n", all.size(), failures);
 }

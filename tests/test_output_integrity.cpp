@@ -28,7 +28,9 @@ bool exists(const std::string& p) {
   return ::lstat(p.c_str(), &st) == 0;
 }
 
-std::size_t fields(const std::string& line) { return static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1; }
+std::size_t fields(const std::string& line) {
+  return static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+}
 
 // Runs `inner` (shell text) in a private mount namespace with a 64 KiB tmpfs on MNT; false
 // (and why) where that is not permitted.
@@ -47,9 +49,9 @@ TEST(OutputIntegrity, CsvOnAFullDiskKeepsItsWholeRowsAndTheJsonSaysWhatWasLost) 
   const std::string d = fresh_dir("full-csv"), mnt = d + "/small";
   ASSERT_EQ(::mkdir(mnt.c_str(), 0755), 0);
   const std::string inner = "LCM_DEFAULT_URL=memq:// " + std::string(HYBRIDSIM_CLI) +
-                            " run --clock virtual --no-lcm -q --duration 10s --csv " + mnt + "/f.csv --json " + d +
-                            "/f.json 2>" + d + "/err; echo $? >" + d + "/code; cp " + mnt + "/f.csv.partial " + d +
-                            "/kept.csv; ls " + mnt + " >" + d + "/ls";
+                            " run --clock virtual --no-lcm -q --duration 10s --csv " + mnt +
+                            "/f.csv --json " + d + "/f.json 2>" + d + "/err; echo $? >" + d + "/code; cp " +
+                            mnt + "/f.csv.partial " + d + "/kept.csv; ls " + mnt + " >" + d + "/ls";
   std::string why;
   if (!run_with_small_disk(mnt, inner, why)) GTEST_SKIP() << why;
   EXPECT_EQ(std::stoi(slurp(d + "/code")), 1) << slurp(d + "/err");
@@ -69,16 +71,18 @@ TEST(OutputIntegrity, CsvOnAFullDiskKeepsItsWholeRowsAndTheJsonSaysWhatWasLost) 
     ASSERT_EQ(lines[k].substr(0, lines[k].find(',')), std::to_string(k - 1));
   }
   const std::string err = slurp(d + "/err");
-  EXPECT_NE(err.find("--csv: " + mnt + "/f.csv: write failed (No space left on device)"), std::string::npos) << err;
+  EXPECT_NE(err.find("--csv: " + mnt + "/f.csv: write failed (No space left on device)"), std::string::npos)
+      << err;
   EXPECT_NE(err.find(std::to_string(lost) + " frames lost"), std::string::npos) << err;
 }
 
 TEST(OutputIntegrity, LcmFileLogOnAFullDiskIsCountedAndExitsOne) {
   const std::string d = fresh_dir("full-lcm"), mnt = d + "/small";
   ASSERT_EQ(::mkdir(mnt.c_str(), 0755), 0);
-  const std::string inner = std::string(HYBRIDSIM_CLI) + " run --clock virtual -q --duration 10s --lcm-url file://" + mnt +
-                            "/r.lcmlog --json " + d + "/f.json 2>" + d + "/err; echo $? >" + d + "/code; ls " + mnt +
-                            " >" + d + "/ls";
+  const std::string inner = std::string(HYBRIDSIM_CLI) +
+                            " run --clock virtual -q --duration 10s --lcm-url file://" + mnt +
+                            "/r.lcmlog --json " + d + "/f.json 2>" + d + "/err; echo $? >" + d +
+                            "/code; ls " + mnt + " >" + d + "/ls";
   std::string why;
   if (!run_with_small_disk(mnt, inner, why)) GTEST_SKIP() << why;
   EXPECT_EQ(std::stoi(slurp(d + "/code")), 1) << slurp(d + "/err");
@@ -88,12 +92,14 @@ TEST(OutputIntegrity, LcmFileLogOnAFullDiskIsCountedAndExitsOne) {
   EXPECT_LE(log["bytes_in_file"].get<std::int64_t>(), 64 * 1024);
   EXPECT_GT(log["bytes_sent"].get<std::int64_t>(), log["bytes_in_file"].get<std::int64_t>());
   EXPECT_TRUE(log["error"].is_string());
-  EXPECT_NE(slurp(d + "/err").find("--lcm-url: " + mnt + "/r.lcmlog"), std::string::npos) << slurp(d + "/err");
+  EXPECT_NE(slurp(d + "/err").find("--lcm-url: " + mnt + "/r.lcmlog"), std::string::npos)
+      << slurp(d + "/err");
 }
 
 TEST(OutputIntegrity, AWholeLcmLogIsRenamedIntoPlaceWithEveryByteCounted) {
   const std::string d = fresh_dir("lcm-ok");
-  const auto r = run_cli("run --clock virtual -q --duration 1s --lcm-url file://" + d + "/r.lcmlog --json " + d + "/f.json");
+  const auto r = run_cli("run --clock virtual -q --duration 1s --lcm-url file://" + d + "/r.lcmlog --json " +
+                         d + "/f.json");
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_FALSE(exists(d + "/r.lcmlog.partial"));
   struct stat st {};
@@ -107,11 +113,12 @@ TEST(OutputIntegrity, AWholeLcmLogIsRenamedIntoPlaceWithEveryByteCounted) {
 
 TEST(OutputIntegrity, AKilledRunLeavesOnlyThePartialCsv) {
   const std::string d = fresh_dir("killed");
-  const std::string cmd = "LCM_DEFAULT_URL=memq:// " + std::string(HYBRIDSIM_CLI) +
-                          " run --no-lcm -q --frame 1ms --duration 60s --csv " + d + "/f.csv --json " + d +
-                          "/f.json >/dev/null 2>&1 & pid=$!; i=0; while [ \"$(stat -c %s " + d +
-                          "/f.csv.partial 2>/dev/null || echo 0)\" -lt 1000 ] && [ $i -lt 600 ]; do sleep 0.05; "
-                          "i=$((i+1)); done; kill -KILL $pid; wait $pid; true";
+  const std::string cmd =
+      "LCM_DEFAULT_URL=memq:// " + std::string(HYBRIDSIM_CLI) +
+      " run --no-lcm -q --frame 1ms --duration 60s --csv " + d + "/f.csv --json " + d +
+      "/f.json >/dev/null 2>&1 & pid=$!; i=0; while [ \"$(stat -c %s " + d +
+      "/f.csv.partial 2>/dev/null || echo 0)\" -lt 1000 ] && [ $i -lt 600 ]; do sleep 0.05; "
+      "i=$((i+1)); done; kill -KILL $pid; wait $pid; true";
   ASSERT_EQ(std::system(("sh -c '" + cmd + "'").c_str()), 0);
   EXPECT_TRUE(exists(d + "/f.csv.partial"));
   EXPECT_FALSE(exists(d + "/f.csv")) << "a killed run's CSV must not look finished";
@@ -124,14 +131,16 @@ TEST(OutputIntegrity, ABadJsonPathFailsBeforeTheFirstFrame) {
   const auto r = run_cli("run --clock virtual --no-lcm -q --duration 100000s --json /nonexistent/dir/f.json");
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("--json: /nonexistent/dir/f.json: cannot open for writing"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--json: /nonexistent/dir/f.json: cannot open for writing"), std::string::npos)
+      << r.err;
   EXPECT_LT(s, 5.0) << "the 100000 s run must not have started";
 }
 
 TEST(OutputIntegrity, ASymlinkedOutputKeepsItsLinkAndADeviceIsWrittenInPlace) {
   const std::string d = fresh_dir("links");
   ASSERT_EQ(::symlink((d + "/target.csv").c_str(), (d + "/link.csv").c_str()), 0);
-  const auto r = run_cli("run --clock virtual --no-lcm -q --duration 0.1s --csv " + d + "/link.csv --json /dev/null");
+  const auto r =
+      run_cli("run --clock virtual --no-lcm -q --duration 0.1s --csv " + d + "/link.csv --json /dev/null");
   ASSERT_EQ(r.code, 0) << r.err;
   struct stat st {};
   ASSERT_EQ(::lstat((d + "/link.csv").c_str(), &st), 0);

@@ -66,7 +66,10 @@ using namespace hybridsim;
 
 TEST(RealtimeNoAlloc, TheCounterSeesAnAllocationOnAMarkedThreadOnly) {
   const long before = g_rt_allocations.load();
-  { auto* p = new std::string(100, 'x'); delete p; }
+  {
+    auto* p = new std::string(100, 'x');
+    delete p;
+  }
   EXPECT_EQ(g_rt_allocations.load(), before);
   {
     const RealtimeFramesMark mark;

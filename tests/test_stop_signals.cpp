@@ -94,7 +94,8 @@ Stopped stop_run(const std::vector<std::string>& args, int sig, long ready_bytes
   kill(pid, sig);
   int st = 0;
   waitpid(pid, &st, 0);
-  s.signal_to_exit_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count();
+  s.signal_to_exit_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count();
   s.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
   return s;
 }

@@ -46,7 +46,7 @@ class StopSignals {
   StopSignals& operator=(const StopSignals&) = delete;
 
  private:
-  struct sigaction old_[std::size(kStopSignals)] {};
+  struct sigaction old_[std::size(kStopSignals)]{};
 };
 
 }  // namespace

@@ -101,6 +101,21 @@ std::optional<ChosenMode> chosen_mode(const std::string& text, const LoopSpec& s
   return ChosenMode{m, focus_on_mode(t, m, p.root[static_cast<std::size_t>(k[0] - 1)])};
 }
 
+// The theory of a loop whose values defeat the eigen-solver (a table or A entry of 1e308)
+// fails with a message that names the files the loop came from.
+TheoryResult analyse_naming_inputs(const LoopSpec& spec, const LoopOptions& loop) {
+  try {
+    return analyse(spec);
+  } catch (const RunError& e) {
+    std::string from;
+    if (!loop.loop_file.empty()) from += " --loop " + loop.loop_file;
+    if (!loop.table_file.empty()) from += " --table " + loop.table_file;
+    if (from.empty()) throw;
+    throw RunError(std::string(e.what()) + " for the loop of" + from +
+                   " (are its values finite and of sane size?)");
+  }
+}
+
 }  // namespace
 
 void add_measure_options(CLI::App& run, RunOptions& o) {
@@ -122,8 +137,9 @@ int run_command(const RunOptions& o) {
   if (o.csv == "-" && o.json == "-")
     throw InputError("--csv: --csv - and --json - cannot both write to stdout");
   const bool lcm_on = lcm_enabled(o.lcm, o.clock);
-  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}, {"--lcm-url", lcm_on ? lcm_log_path(o.lcm.url) : ""}},
-                       {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
+  check_distinct_files(
+      {{"--csv", o.csv}, {"--json", o.json}, {"--lcm-url", lcm_on ? lcm_log_path(o.lcm.url) : ""}},
+      {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
   // From here a signal stops the run at a frame boundary and every output is still written.
   StopOnSignal signals;
   // Opened before the run, so that a bad path fails before the work, not after it.
@@ -141,7 +157,7 @@ int run_command(const RunOptions& o) {
   }
   Emulator em(spec);
   const LoopSpec& theory_spec = linear ? *linear : em.spec();
-  const TheoryResult full_theory = analyse(theory_spec);
+  const TheoryResult full_theory = analyse_naming_inputs(theory_spec, o.loop);
   const std::size_t channel = measured_channel(o.measure_channel, em.spec());
   const std::optional<ChosenMode> chosen = chosen_mode(o.mode, theory_spec, full_theory);
   // With --mode every figure (measured and theory) is against that mode's continuous root.

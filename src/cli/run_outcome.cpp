@@ -23,7 +23,8 @@ nlohmann::json outputs_json(const CsvOutcome* csv, RunLosses& losses) {
 
 void mark_stop(nlohmann::json& summary, const RunStats& r, int signal, bool forever) {
   summary["run"]["stopped_by_signal"] = r.stopped_by_signal;
-  summary["run"]["signal"] = r.stopped_by_signal && signal ? nlohmann::json(signal_name(signal)) : nlohmann::json();
+  summary["run"]["signal"] =
+      r.stopped_by_signal && signal ? nlohmann::json(signal_name(signal)) : nlohmann::json();
   if (r.stopped_by_signal && signal)
     summary["run"]["error"] = "stopped by " + signal_name(signal) + " at frame " + std::to_string(r.frames);
   if (forever) summary["config"]["frames"] = nullptr;

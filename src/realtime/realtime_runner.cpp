@@ -186,7 +186,8 @@ RunStats rt::run_threads(Shared& sh, const std::function<void()>& digital_run) {
   s.frames = sh.end_frame.load(relaxed);
   s.error = !sh.analog_error.empty() ? sh.analog_error : sh.digital_error;
   s.stopped_by_signal = sh.stopped_by_signal;
-  if (s.error.empty() && s.stopped_by_signal) s.error = "stopped by a signal at frame " + std::to_string(s.frames);
+  if (s.error.empty() && s.stopped_by_signal)
+    s.error = "stopped by a signal at frame " + std::to_string(s.frames);
   s.completed = s.error.empty();
   s.wall_s = static_cast<double>(mono_ns() - wall0) * 1e-9;
   s.frames_per_s = s.wall_s > 0 ? static_cast<double>(s.frames) / s.wall_s : 0;

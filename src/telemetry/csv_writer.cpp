@@ -87,9 +87,11 @@ CsvOutcome CsvFrameWriter::close() {
   outcome_.rows_lost = rows_lost_;
   outcome_.path = ok ? file_->path() : file_->writing_path();
   if (!ok)
-    outcome_.error = "--csv: " + file_->path() + ": write failed (" + file_->error() + ") after " +
-                     std::to_string(rows_written_) + " rows; " + std::to_string(rows_lost_) +
-                     " frames lost" + (file_->writing_path() != file_->path() ? "; the whole rows are in " + file_->writing_path() : std::string());
+    outcome_.error =
+        "--csv: " + file_->path() + ": write failed (" + file_->error() + ") after " +
+        std::to_string(rows_written_) + " rows; " + std::to_string(rows_lost_) + " frames lost" +
+        (file_->writing_path() != file_->path() ? "; the whole rows are in " + file_->writing_path()
+                                                : std::string());
   return outcome_;
 }
 

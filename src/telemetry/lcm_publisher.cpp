@@ -244,8 +244,8 @@ void LcmPublisher::close_log() {
                  std::to_string(log_bytes_) + " bytes reached the file, " + std::to_string(errors_) +
                  " messages failed; what was written is in " + log_partial_;
   } else if (std::rename(log_partial_.c_str(), log_path_.c_str()) != 0) {
-    log_error_ = "--lcm-url: " + log_path_ + ": cannot rename " + log_partial_ + " into place: " +
-                 std::strerror(errno);
+    log_error_ = "--lcm-url: " + log_path_ + ": cannot rename " + log_partial_ +
+                 " into place: " + std::strerror(errno);
   }
 }
 

@@ -82,28 +82,29 @@ void LcmPublisher::publish_run(const char* status, const nlohmann::json* summary
 }
 
 nlohmann::json LcmPublisher::lcm_json_now() const {
-  return {{"enabled", true},
-          {"url", url_},
-          {"channels", {{"frame", batch_ == 1 ? channels_.frame : channels_.frames}, {"run", channels_.run}}},
-          {"publish_every", settings_.publish_every},
-          {"batch", batch_},
-          {"queue_frames", queue_.capacity()},
-          {"blocking", settings_.block_when_full},
-          {"publisher_period_s", lcm_publisher_period_s(settings_, frame_s_, batch_)},
-          {"publisher_nice", settings_.clock == Clock::Realtime ? settings_.publisher_nice : 0},
-          {"frames_offered", offered_.load(std::memory_order_relaxed)},
-          {"frames_published", published_},
-          {"frames_dropped", dropped_.load(std::memory_order_relaxed)},
-          {"messages", messages_},
-          {"run_messages", run_messages_},
-          {"publish_errors", errors_},
-          {"log", log_path_.empty() ? nlohmann::json()
-                                    : nlohmann::json{{"path", log_path_},
-                                                     {"bytes_sent", log_bytes_},
-                                                     {"bytes_in_file", log_in_file_},
-                                                     {"error", log_error_.empty() ? nlohmann::json()
-                                                                                  : nlohmann::json(log_error_)}}},
-          {"queue_high_water", high_water_}};
+  return {
+      {"enabled", true},
+      {"url", url_},
+      {"channels", {{"frame", batch_ == 1 ? channels_.frame : channels_.frames}, {"run", channels_.run}}},
+      {"publish_every", settings_.publish_every},
+      {"batch", batch_},
+      {"queue_frames", queue_.capacity()},
+      {"blocking", settings_.block_when_full},
+      {"publisher_period_s", lcm_publisher_period_s(settings_, frame_s_, batch_)},
+      {"publisher_nice", settings_.clock == Clock::Realtime ? settings_.publisher_nice : 0},
+      {"frames_offered", offered_.load(std::memory_order_relaxed)},
+      {"frames_published", published_},
+      {"frames_dropped", dropped_.load(std::memory_order_relaxed)},
+      {"messages", messages_},
+      {"run_messages", run_messages_},
+      {"publish_errors", errors_},
+      {"log", log_path_.empty() ? nlohmann::json()
+                                : nlohmann::json{{"path", log_path_},
+                                                 {"bytes_sent", log_bytes_},
+                                                 {"bytes_in_file", log_in_file_},
+                                                 {"error", log_error_.empty() ? nlohmann::json()
+                                                                              : nlohmann::json(log_error_)}}},
+      {"queue_high_water", high_water_}};
 }
 
 }  // namespace hybridsim

@@ -35,7 +35,8 @@ PendingFile::PendingFile(const std::string& path, std::string flag) : path_(path
   in_place_ = stat(target.c_str(), &st) == 0 && !S_ISREG(st.st_mode);
   path_ = target;
   writing_ = in_place_ ? target : target + ".partial";
-  fd_ = ::open(writing_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | (in_place_ ? 0 : O_NOFOLLOW), 0666);
+  fd_ =
+      ::open(writing_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | (in_place_ ? 0 : O_NOFOLLOW), 0666);
   if (fd_ < 0)
     throw InputError(flag_ + ": " + path + ": cannot open for writing (" + std::strerror(errno) + ")");
 }

@@ -74,10 +74,10 @@ using TraceFn = std::function<void(const TraceEvent&)>;
 
 /// Totals of one run.
 struct RunStats {
-  std::int64_t frames = 0;  ///< frames completed
-  bool completed = false;   ///< false: stopped early (see error)
+  std::int64_t frames = 0;         ///< frames completed
+  bool completed = false;          ///< false: stopped early (see error)
   bool stopped_by_signal = false;  ///< ended early by the stop request (a signal), not by a failure
-  std::string error;        ///< why the run stopped early
+  std::string error;               ///< why the run stopped early
   double wall_s = 0;
   double frames_per_s = 0;
   IntegratorStats integrator;

@@ -13,10 +13,10 @@ namespace hybridsim {
 
 /// What became of a CSV output (the summary JSON's "outputs.csv").
 struct CsvOutcome {
-  std::string path;          ///< where the rows are: the file, or PATH.partial after a failure
-  std::int64_t rows = 0;     ///< complete rows in it (every one whole: a cut row is removed)
+  std::string path;            ///< where the rows are: the file, or PATH.partial after a failure
+  std::int64_t rows = 0;       ///< complete rows in it (every one whole: a cut row is removed)
   std::int64_t rows_lost = 0;  ///< frames that could not be written
-  std::string error;         ///< "": every frame written and the file in place
+  std::string error;           ///< "": every frame written and the file in place
   bool ok() const { return error.empty(); }
 };
 
@@ -51,7 +51,7 @@ class CsvFrameWriter final : public FrameSink {
   FrameLayout layout_;
   std::vector<double> row_;  ///< the frame packed in the layout's order
   std::vector<char> line_;
-  std::vector<char> buf_;    ///< whole rows not yet written
+  std::vector<char> buf_;  ///< whole rows not yet written
   std::size_t used_ = 0;
   bool header_pending_ = true;  ///< the buffer starts with the header row
   std::int64_t rows_buffered_ = 0, rows_written_ = 0, rows_lost_ = 0;

@@ -83,7 +83,7 @@ struct LcmStats {
   std::int64_t frames_dropped = 0;    ///< queue full
   std::int64_t messages = 0;          ///< frame messages sent
   std::int64_t run_messages = 0;
-  std::int64_t publish_errors = 0;   ///< messages LCM failed to send
+  std::int64_t publish_errors = 0;  ///< messages LCM failed to send
   /// file:// logs: bytes of the events sent, and bytes the closed file holds (less: the
   /// rest was lost, a full disk say; LCM's file writer does not report a failed flush).
   std::int64_t log_bytes_sent = 0, log_bytes_in_file = 0;
