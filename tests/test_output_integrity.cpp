@@ -123,7 +123,9 @@ TEST(OutputIntegrity, AKilledRunLeavesOnlyThePartialCsv) {
   EXPECT_TRUE(exists(d + "/f.csv.partial"));
   EXPECT_FALSE(exists(d + "/f.csv")) << "a killed run's CSV must not look finished";
   EXPECT_FALSE(exists(d + "/f.json"));
-  EXPECT_FALSE(exists(d + "/f.json.partial"));
+  // The JSON is written at the end: the killed run has none (its partial file, opened to
+  // check the path before the first frame, is empty).
+  EXPECT_TRUE(!exists(d + "/f.json.partial") || slurp(d + "/f.json.partial").empty());
 }
 
 TEST(OutputIntegrity, ABadJsonPathFailsBeforeTheFirstFrame) {

@@ -30,7 +30,14 @@ CsvFrameWriter::CsvFrameWriter(const std::string& path, const Emulator& em)
   used_ = header.size();
 }
 
-CsvFrameWriter::~CsvFrameWriter() { close(); }
+CsvFrameWriter::~CsvFrameWriter() {
+  if (closed_) return;
+  // Not closed: the run was cut short by an exception. Its rows stay in PATH.partial
+  // (never under PATH, which would look finished); with no row there is nothing to keep.
+  if (rows_buffered_ + rows_written_ == 0) return;
+  flush();
+  file_->keep_partial();
+}
 
 void CsvFrameWriter::flush() {
   if (used_ == 0) return;

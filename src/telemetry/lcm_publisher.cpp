@@ -63,6 +63,9 @@ LcmPublisher::LcmPublisher(const LcmSettings& settings, const Emulator& em, cons
     check_lcm_url(settings_.url);
     std::string open_url = url_;
     log_path_ = lcm_log_path(settings_.url);
+    struct stat st {};
+    if (!log_path_.empty() && ::stat(log_path_.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+      throw InputError("--lcm-url: " + log_path_ + ": is a directory, not a log file to write");
     if (!log_path_.empty()) {
       // The log appears under its name only whole (pending_file.hpp has the same rule).
       log_partial_ = log_path_ + ".partial";

@@ -21,20 +21,23 @@ PendingFile::PendingFile(const std::string& path, std::string flag) : path_(path
     writing_ = path_;
     return;
   }
-  std::string target = path;
+  // Renaming onto a link would replace the link, not the file it names (which may not
+  // exist yet): follow the chain of links to the name that is not one.
+  namespace fs = std::filesystem;
+  fs::path target = path;
   struct stat st {};
-  if (lstat(path.c_str(), &st) == 0 && S_ISLNK(st.st_mode)) {
-    // Renaming onto the link would replace the link, not the file it names.
+  for (int hops = 0; hops < 40 && lstat(target.c_str(), &st) == 0 && S_ISLNK(st.st_mode); ++hops) {
     std::error_code ec;
-    const auto t = std::filesystem::weakly_canonical(path, ec);
-    if (!ec) target = t.string();
+    const fs::path to = fs::read_symlink(target, ec);
+    if (ec) break;
+    target = to.is_absolute() ? to : target.parent_path() / to;
   }
   if (stat(target.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
     throw InputError(flag_ + ": " + path + ": is a directory, not a file to write");
   // A device or FIFO is written in place: renaming over /dev/null would replace the device.
   in_place_ = stat(target.c_str(), &st) == 0 && !S_ISREG(st.st_mode);
-  path_ = target;
-  writing_ = in_place_ ? target : target + ".partial";
+  path_ = target.string();
+  writing_ = in_place_ ? path_ : path_ + ".partial";
   fd_ =
       ::open(writing_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | (in_place_ ? 0 : O_NOFOLLOW), 0666);
   if (fd_ < 0)

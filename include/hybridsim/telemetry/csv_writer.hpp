@@ -38,6 +38,7 @@ class CsvFrameWriter final : public FrameSink {
 
   void on_frame(const FrameRecord& r) override;
   /// Flushes and renames the file into place; never throws: the outcome says what was lost.
+  /// Destroyed without close(), the rows so far stay in PATH.partial.
   CsvOutcome close();
 
   /// Column names, in order.
