@@ -270,7 +270,10 @@ TEST(Realtime, StopRequestEndsAnEndlessRunAtAFrameBoundary) {
   });
   const RunStats rs = run_realtime(rt, &r, o);
   stopper.join();
-  ASSERT_TRUE(rs.completed) << rs.error;
+  // Stopped, not completed (issue 15): the run says why it ended, and that no failure did it.
+  EXPECT_FALSE(rs.completed);
+  EXPECT_TRUE(rs.stopped_by_signal) << rs.error;
+  EXPECT_EQ(rs.error, "stopped by a signal at frame " + std::to_string(rs.frames));
   EXPECT_TRUE(rs.timing->stopped_by_signal);
   EXPECT_GT(rs.frames, 0);
   ASSERT_EQ(static_cast<std::int64_t>(r.rows.size()), rs.frames);
@@ -367,7 +370,7 @@ TEST(RealtimeCli, SigintStopsAnEndlessRunAtAFrameBoundaryAndFlushesTheOutputs) {
   const std::string cmd =
       "sh -c '" + std::string(HYBRIDSIM_CLI) + " --frame 1ms --duration inf --no-lcm -q --csv " + csv +
       " --json " + json + " >/dev/null 2>&1 & pid=$!; i=0; " + "while [ \"$(cat " + csv +
-      " 2>/dev/null | wc -l)\" -lt 50 ] && [ $i -lt 600 ]; do sleep 0.05; i=$((i+1)); done; " +
+      ".partial 2>/dev/null | wc -l)\" -lt 50 ] && [ $i -lt 600 ]; do sleep 0.05; i=$((i+1)); done; " +
       "kill -INT $pid; wait $pid; echo $? >" + code + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0);
   EXPECT_EQ(std::stoi(slurp(code)), 0);
