@@ -34,7 +34,7 @@ CLI::App* add_digital_command(CLI::App& app, DigitalCommandOptions& o) {
       ->type_name(kDuration);
   c->add_flag("--quiet,-q", o.quiet, "No summary")->group("Output");
   c->footer(
-      "Ends at the plant's end of run (exit 0), on SIGINT/SIGTERM (exit 0), or when the plant goes\n"
+      "Ends at the plant's end of run (exit 0), on SIGINT/SIGTERM/SIGHUP (exit 0), or when the plant goes\n"
       "silent for --link-timeout (exit 1). Exit 2: bad input or a loop that differs from the plant's.");
   return c;
 }
