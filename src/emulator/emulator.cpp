@@ -148,7 +148,13 @@ template <class Integ>
 void Emulator::run_frames(Integ& integ, FrameSink* sink, const TraceFn& trace) {
   const FrameLoop L = frame_loop(trace);
   const std::int64_t frames = spec_.frames();
-  while (frame_ < frames && !stop_requested()) step_with(L, integ, sink, trace);
+  // The stop request is looked at every 64 frames: the inner loop stays the tight one of
+  // the exact path (tens of millions of frames/s), and even a slow loop (1000 frames/s)
+  // stops within ~64 ms.
+  while (frame_ < frames && !stop_requested()) {
+    const std::int64_t end = std::min(frames, frame_ + 64);
+    while (frame_ < end) step_with(L, integ, sink, trace);
+  }
 }
 
 void Emulator::run_exact_frames(FrameSink* sink, const TraceFn& trace) {
