@@ -23,6 +23,8 @@
 #include "analysis_report.hpp"
 #include "progress_sink.hpp"
 #include "run_plot.hpp"
+#include "run_outcome.hpp"
+#include "hybridsim/telemetry/lcm_url.hpp"
 #include "value_types.hpp"
 
 namespace hybridsim::cli {
@@ -100,6 +102,21 @@ std::optional<ChosenMode> chosen_mode(const std::string& text, const LoopSpec& s
   return ChosenMode{m, focus_on_mode(t, m, p.root[static_cast<std::size_t>(k[0] - 1)])};
 }
 
+// The theory of a loop whose values defeat the eigen-solver (a table or A entry of 1e308)
+// fails with a message that names the files the loop came from.
+TheoryResult analyse_naming_inputs(const LoopSpec& spec, const LoopOptions& loop) {
+  try {
+    return analyse(spec);
+  } catch (const RunError& e) {
+    std::string from;
+    if (!loop.loop_file.empty()) from += " --loop " + loop.loop_file;
+    if (!loop.table_file.empty()) from += " --table " + loop.table_file;
+    if (from.empty()) throw;
+    throw RunError(std::string(e.what()) + " for the loop of" + from +
+                   " (are its values finite and of sane size?)");
+  }
+}
+
 }  // namespace
 
 void add_measure_options(CLI::App& run, RunOptions& o) {
@@ -125,8 +142,14 @@ int run_command(const RunOptions& o) {
   const bool forever = take_duration_inf(loop, o.clock);  // --duration inf (realtime_options.hpp)
   if (o.csv == "-" && o.json == "-")
     throw InputError("--csv: --csv - and --json - cannot both write to stdout");
-  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}, {"--plot", o.plot}},
+  const bool lcm_on = lcm_enabled(o.lcm, o.clock);
+  check_distinct_files({{"--csv", o.csv},
+                        {"--json", o.json},
+                        {"--plot", o.plot},
+                        {"--lcm-url", lcm_on ? lcm_log_path(o.lcm.url) : ""}},
                        {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
+  // From here a signal stops the run at a frame boundary and every output is still written.
+  StopOnSignal signals;
   // Opened before the run, so that a bad path fails before the work, not after it.
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");
@@ -144,7 +167,7 @@ int run_command(const RunOptions& o) {
   }
   Emulator em(spec);
   const LoopSpec& theory_spec = linear ? *linear : em.spec();
-  const TheoryResult full_theory = analyse(theory_spec);
+  const TheoryResult full_theory = analyse_naming_inputs(theory_spec, o.loop);
   const std::size_t channel = measured_channel(o.measure_channel, em.spec());
   const std::optional<ChosenMode> chosen = chosen_mode(o.mode, theory_spec, full_theory);
   // With --mode every figure (measured and theory) is against that mode's continuous root.
@@ -155,7 +178,7 @@ int run_command(const RunOptions& o) {
   std::unique_ptr<CsvFrameWriter> csv;
   if (!o.csv.empty()) sinks.add((csv = std::make_unique<CsvFrameWriter>(o.csv, em)).get());
   std::unique_ptr<LcmPublisher> lcm;  // LCM telemetry (lcm_options.hpp decides when)
-  if (lcm_enabled(o.lcm, o.clock)) {
+  if (lcm_on) {
     LcmSettings ls = make_lcm_settings(o.lcm, o.clock);
     ls.ref_a = theory.a, ls.ref_zeta = theory.zeta;
     try {
@@ -176,16 +199,16 @@ int run_command(const RunOptions& o) {
                   .get());
   // Last: it stops a diverging run by throwing, after the CSV and LCM got that frame.
   sinks.add(&response);
-  const RunStats r =
-      run_with_clock(em, &sinks, o.clock, o.rt, /*quiet: the ProgressSink is the status line*/ true, forever);
+  const RunStats r = run_with_clock(em, &sinks, o.clock, o.rt,
+                                    /*quiet: the ProgressSink is the status line*/ true, forever, signals);
   if (progress) progress->finish();
-  if (csv) csv->close();
+  const CsvOutcome csv_outcome = csv ? csv->close() : CsvOutcome{};
   ModeFitOptions fit;
   if (chosen) fit.s_ideal = chosen->mode.s;  // the fit picks the fitted mode nearest it
   Measurement measured = measure(response, em.spec().frame(), theory.a, theory.zeta, fit);
   if (measured.diverged_frame < 0 && (measured.divergent || !r.completed))
     measured.diverged_frame = response.left_adc_range_at();
-  if (!r.completed) measured.divergent = true;
+  if (!r.completed && !r.stopped_by_signal) measured.divergent = true;
   // A response that grows without reaching the divergence bound is diverging too (README:
   // divergence exits 1): the fitted mode is outside the unit circle.
   std::string diverged;
@@ -219,11 +242,16 @@ int run_command(const RunOptions& o) {
     summary["measured"]["note"] = "second real root not resolved by the fit (the theory has two)";
   summary["theory"] = theory_json(theory_spec, theory);
   if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
+  mark_stop(summary, r, signals.signal(), forever);
+  RunLosses losses;
+  summary["outputs"] = outputs_json(csv ? &csv_outcome : nullptr, losses);
   summary["lcm"] =
       lcm ? lcm->finish(summary, RunOutcome::of(r, measured, theory)) : nlohmann::json{{"enabled", false}};
+  if (lcm && !lcm->log_error().empty()) losses.lines.push_back(lcm->log_error());
   if (json_out) {
     json_out->stream() << summary.dump(2) << '\n';
-    json_out->finish();
+    const std::string e = json_out->try_finish();
+    if (!e.empty()) losses.lines.push_back(e);
   }
   if (!o.quiet) {
     std::FILE* out = o.json == "-" || o.csv == "-" ? stderr : stdout;
@@ -238,15 +266,17 @@ int run_command(const RunOptions& o) {
   }
   if (plot)
     write_run_plot(*plot, em.spec(), full_theory, response, op ? op->channels.at(channel) : 0.0, measured);
-  if (!r.completed) {
+  if (!r.completed && !r.stopped_by_signal) {
     std::fprintf(stderr, "hybridsim: error: %s\n", r.error.c_str());
+    run_exit_code(losses, r, 0, forever, 1);
     return 1;
   }
   if (!diverged.empty()) {
     std::fprintf(stderr, "hybridsim: error: %s\n", diverged.c_str());
+    run_exit_code(losses, r, 0, forever, 1);
     return 1;
   }
-  return 0;
+  return run_exit_code(losses, r, signals.signal(), forever, 0);
 }
 
 }  // namespace hybridsim::cli
