@@ -163,6 +163,7 @@ def _call(command, flags, run_frames=False):
         json_path = flags.get("json") or os.path.join(tmp, "result.json")
         flags["json"] = json_path
         csv_path = None
+        flags_csv_given = bool(flags.get("csv"))
         if run_frames:
             csv_path = flags.get("csv") or os.path.join(tmp, "frames.csv")
             flags["csv"] = csv_path
@@ -187,6 +188,10 @@ def _call(command, flags, run_frames=False):
         result = _read_json(json_path)
         if result is not None and run_frames and os.path.exists(csv_path):
             result["frames"] = read_frames(csv_path)
+        # The CSV behind `frames` is this module's, not the caller's: the result says what
+        # the command says without one (its rows are len(frames[...])).
+        if result is not None and run_frames and not flags_csv_given and "outputs" in result:
+            result["outputs"]["csv"] = None
         if code != 0:
             raise RunError(message, result)
         if result is None:
