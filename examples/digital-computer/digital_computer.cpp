@@ -106,8 +106,20 @@ int main(int argc, char** argv) {
   }
   c.lcm = &lcm;
   c.dac_channel = prefix + "_DAC";
-  lcm.subscribe(prefix + "_ADC", &Computer::on_adc, &c);
-  lcm.subscribe(prefix + "_HIL", &Computer::on_hil, &c);
+  // subscribeFunction with a plain function, rather than subscribe(channel, &Computer::on_adc,
+  // &c): the same, but a build with GCC 12's -fsanitize=undefined crashes in LCM's call
+  // through a pointer to member function (its vptr check is miscompiled).
+  lcm.subscribeFunction(
+      prefix + "_ADC",
+      +[](const lcm::ReceiveBuffer* rb, const std::string& ch, const hybridsim::adc_t* m, Computer* self) {
+        self->on_adc(rb, ch, m);
+      },
+      &c);
+  lcm.subscribeFunction(
+      prefix + "_HIL",
+      +[](const lcm::ReceiveBuffer* rb, const std::string& ch, const hybridsim::hil_run_t* m,
+          Computer* self) { self->on_hil(rb, ch, m); },
+      &c);
   signal(SIGINT, on_signal);
   signal(SIGTERM, on_signal);
 

@@ -32,13 +32,16 @@ std::string seconds(double s) {
 }
 
 /// Receives the plant's messages; the computation happens in the loop, not here, so that
-/// a handler never throws through LCM's C code.
+/// a handler never throws through LCM's C code. Static handlers for subscribeFunction (not
+/// LCM's pointer-to-member subscribe, which GCC 12's -fsanitize=vptr miscompiles).
 struct Inbox {
   std::deque<adc_t> adcs;
   std::deque<HilPeer> peers;
-  void on_adc(const lcm::ReceiveBuffer*, const std::string&, const adc_t* m) { adcs.push_back(*m); }
-  void on_hil(const lcm::ReceiveBuffer*, const std::string&, const hil_run_t* m) {
-    if (m->role == "plant") peers.push_back(peer_of(*m));
+  static void on_adc(const lcm::ReceiveBuffer*, const std::string&, const adc_t* m, Inbox* in) {
+    in->adcs.push_back(*m);
+  }
+  static void on_hil(const lcm::ReceiveBuffer*, const std::string&, const hil_run_t* m, Inbox* in) {
+    if (m->role == "plant") in->peers.push_back(peer_of(*m));
   }
 };
 
@@ -52,8 +55,8 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
   const HilChannels ch = HilChannels::of(o.prefix);
   const std::string digest = loop_digest_hex(spec);
   Inbox in;
-  lcm->subscribe(ch.adc, &Inbox::on_adc, &in);
-  lcm->subscribe(ch.hil, &Inbox::on_hil, &in);
+  lcm->subscribeFunction(ch.adc, &Inbox::on_adc, &in);
+  lcm->subscribeFunction(ch.hil, &Inbox::on_hil, &in);
   DigitalComputer dig(spec);
   const std::size_t nch = spec.channels.size(), m = spec.functions.size();
 

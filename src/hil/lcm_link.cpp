@@ -90,7 +90,10 @@ std::string digest_mismatch(const std::string& mine, const std::string& my_loop,
 struct LcmPlantLink::Handlers {
   std::deque<DacMessage> dacs;
   std::deque<HilPeer> peers;
-  void on_dac(const lcm::ReceiveBuffer*, const std::string&, const dac_t* m) {
+  // Static, for subscribeFunction: LCM's subscribe(channel, &Class::method, object) calls
+  // through a pointer to member function, which GCC 12's -fsanitize=vptr miscompiles
+  // (a crash in lcm-cpp-impl.hpp's cb_func; tests/test_lcm_publisher.cpp has the story).
+  static void on_dac(const lcm::ReceiveBuffer*, const std::string&, const dac_t* m, Handlers* h) {
     DacMessage d;
     d.frame = m->frame;
     d.sample_ns = m->sample_ns;
@@ -99,10 +102,10 @@ struct LcmPlantLink::Handlers {
     d.values = m->values;
     d.updated = m->updated;
     d.function = m->function_value;
-    dacs.push_back(std::move(d));
+    h->dacs.push_back(std::move(d));
   }
-  void on_hil(const lcm::ReceiveBuffer*, const std::string&, const hil_run_t* m) {
-    if (m->role != "plant") peers.push_back(peer_of(*m));
+  static void on_hil(const lcm::ReceiveBuffer*, const std::string&, const hil_run_t* m, Handlers* h) {
+    if (m->role != "plant") h->peers.push_back(peer_of(*m));
   }
 };
 
@@ -112,8 +115,8 @@ LcmPlantLink::LcmPlantLink(const std::string& url, const std::string& prefix, co
       ch_(HilChannels::of(prefix)),
       spec_(spec),
       digest_(loop_digest_hex(spec)) {
-  lcm_->subscribe(ch_.dac, &Handlers::on_dac, h_.get());
-  lcm_->subscribe(ch_.hil, &Handlers::on_hil, h_.get());
+  lcm_->subscribeFunction(ch_.dac, &Handlers::on_dac, h_.get());
+  lcm_->subscribeFunction(ch_.hil, &Handlers::on_hil, h_.get());
 }
 
 LcmPlantLink::~LcmPlantLink() = default;

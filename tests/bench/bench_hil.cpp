@@ -82,7 +82,10 @@ Stats ping_pong(int n) {
         l->publish("PONG", pong->data(), static_cast<unsigned>(pong->size()));
       }
     } e{&l, &pong};
-    l.subscribe("PING", &Echo::on, &e);
+    // subscribeFunction: LCM's pointer-to-member subscribe trips GCC 12's -fsanitize=vptr.
+    l.subscribeFunction(
+        "PING", +[](const lcm::ReceiveBuffer* rb, const std::string& ch, Echo* self) { self->on(rb, ch); },
+        &e);
     while (!e.done)
       if (wait_readable(l, 1000)) l.handle();
     _exit(0);
@@ -93,7 +96,9 @@ Stats ping_pong(int n) {
     bool* got;
     void on(const lcm::ReceiveBuffer*, const std::string&) { *got = true; }
   } c{&got};
-  l.subscribe("PONG", &Catch::on, &c);
+  l.subscribeFunction(
+      "PONG", +[](const lcm::ReceiveBuffer* rb, const std::string& ch, Catch* self) { self->on(rb, ch); },
+      &c);
   std::vector<char> ping(static_cast<std::size_t>(adc_size()));
   std::vector<double> rtt;
   for (int i = -200; i < n; ++i) {  // the first 200: the peer subscribing, warm-up
