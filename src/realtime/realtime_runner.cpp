@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -158,27 +159,31 @@ RunStats rt::run_threads(Shared& sh, const std::function<void()>& digital_run) {
   sh.go.store(true, release);
   sh.start_futex.bump();
 
-  // The calling thread: the live status line.
-  std::int64_t next_status = sh.t0 + static_cast<std::int64_t>(opt.status_interval_s * 1e9);
+  // The calling thread: the live status line; rewritten in place (\r) on a terminal, a
+  // plain line every 5 s at least to a pipe or file (a log must not fill with \r).
+  const bool tty = isatty(fileno(stderr)) == 1;
+  const double status_every_s = tty ? opt.status_interval_s : std::max(opt.status_interval_s, 5.0);
+  std::int64_t next_status = sh.t0 + static_cast<std::int64_t>(status_every_s * 1e9);
   bool printed_status = false;
   while (!sh.digital_done.load(acquire)) {
     const auto seen = sh.done_futex.read();
     if (sh.digital_done.load(acquire)) break;
     sh.done_futex.wait(seen, mono_ns() + 100000000);
     if (opt.status_line && mono_ns() >= next_status) {
-      next_status += static_cast<std::int64_t>(opt.status_interval_s * 1e9);
+      next_status += static_cast<std::int64_t>(status_every_s * 1e9);
       const auto f = sh.frames_done.load(relaxed);
-      std::fprintf(
-          stderr, "\rhybridsim: frame %lld  t = %.3f s  wake p99 %.1f us  overruns %lld  slips %lld   ",
-          static_cast<long long>(f), static_cast<double>(f) * spec.frame(), sh.wake.percentile(0.99),
-          static_cast<long long>(sh.overruns.load(relaxed)), static_cast<long long>(sh.slips.load(relaxed)));
+      std::fprintf(stderr,
+                   "%shybridsim: frame %lld  t = %.3f s  wake p99 %.1f us  overruns %lld  slips %lld%s",
+                   tty ? "\r" : "", static_cast<long long>(f), static_cast<double>(f) * spec.frame(),
+                   sh.wake.percentile(0.99), static_cast<long long>(sh.overruns.load(relaxed)),
+                   static_cast<long long>(sh.slips.load(relaxed)), tty ? "   " : "\n");
       std::fflush(stderr);
       printed_status = true;
     }
   }
   td.join();
   ta.join();
-  if (printed_status) std::fputc('\n', stderr);
+  if (printed_status && tty) std::fputc('\n', stderr);
   if (locked) munlockall();
 
   RunStats s = em.stats();
