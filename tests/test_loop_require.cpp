@@ -278,3 +278,49 @@ TEST(LoopRequire, RealModeAgainstItsHandDerivedRoot) {
   EXPECT_NEAR(a.freq_error, 0.0, 1e-12);  // a real root stays real
   EXPECT_NEAR(a.stability_limit_frame_s, 1 / k, 1e-9 / k);
 }
+
+namespace {
+
+// --op: require and sweep --loop answer for the linearisation at the point given, the one
+// theory --loop --op shows (its continuous modes are the ones the bound is against).
+TEST(LoopRequireOperatingPoint, RequireAndSweepLineariseAtOp) {
+  const std::string f16 = std::string(HYBRIDSIM_TEST_DATA) + "/../../docs/examples/f16-pitch.json";
+  const std::string op = " --op alpha=6deg";
+  const CliResult th = run_cli("theory --loop " + f16 + op + " --frame 10ms --json -");
+  ASSERT_EQ(th.code, 0) << th.err;
+  const CliResult rq = run_cli("require --loop " + f16 + op + " --mode 2 --mechanisms none --json -");
+  ASSERT_EQ(rq.code, 0) << rq.err;
+  const CliResult rq0 = run_cli("require --loop " + f16 + " --mode 2 --mechanisms none --json -");
+  ASSERT_EQ(rq0.code, 0) << rq0.err;
+  const auto t = nlohmann::json::parse(th.out), r = nlohmann::json::parse(rq.out),
+             r0 = nlohmann::json::parse(rq0.out);
+  // The mode of the requirement (mode 2, the short period: the pair) is theory's pair at
+  // that point, not the trim's.
+  nlohmann::json pair;
+  for (const auto& m : t["modes"])
+    if (m["continuous"]["omega"].get<double>() > 0) pair = m["continuous"];
+  ASSERT_FALSE(pair.is_null()) << t["modes"].dump();
+  const auto& s = r["modes"][0]["s"];
+  const double re = pair["sigma"], im = pair["omega"];
+  EXPECT_NEAR(s["re"].get<double>(), re, 1e-9 * std::abs(re)) << r["modes"][0].dump();
+  EXPECT_NEAR(std::abs(s["im"].get<double>()), im, 1e-9 * im);
+  EXPECT_GT(std::abs(s["re"].get<double>() - r0["modes"][0]["s"]["re"].get<double>()), 1e-3)
+      << "alpha = 6 deg is not the trim point";
+  const CliResult sw =
+      run_cli("sweep --loop " + f16 + op + " --mode 2 --frame 5ms,10ms --mechanisms none --json -");
+  ASSERT_EQ(sw.code, 0) << sw.err;
+  // Refused: a linear loop has no operating point; the built-in loop neither; a bad name.
+  const std::string linear = std::string(HYBRIDSIM_TEST_DATA) + "/../../docs/examples/two-modes.json";
+  const CliResult a = run_cli("require --loop " + linear + " --op x=1");
+  EXPECT_EQ(a.code, 2);
+  EXPECT_NE(a.err.find("--op: " + linear + " is a linear loop"), std::string::npos) << a.err;
+  const CliResult b = run_cli("require --op x=1");
+  EXPECT_EQ(b.code, 2);
+  EXPECT_NE(b.err.find("--op: needs --loop"), std::string::npos) << b.err;
+  const CliResult c = run_cli("sweep --loop " + f16 + " --op alfa=2deg --frame 5ms");
+  EXPECT_EQ(c.code, 2);
+  EXPECT_NE(c.err.find("--op"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("alfa"), std::string::npos) << c.err;
+}
+
+}  // namespace

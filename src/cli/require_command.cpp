@@ -48,6 +48,7 @@ CLI::App* add_require_command(CLI::App& app, RequireCommandOptions& o) {
        "Loop file (docs/loop-file.md): the answer for each mode of its continuous loop instead of one "
        "(a, zeta)")
       ->type_name(kFile);
+  add_operating_point_option(*r, o.op);
   r->add_option("--mode", o.mode, "With --loop: the mode number to answer for, or all (default all)")
       ->type_name("N|all");
   r->add_option("--max-error", o.max_error, "Bound on both errors: 1% or 0.01 (default 1%)")
@@ -82,6 +83,8 @@ CLI::App* add_require_command(CLI::App& app, RequireCommandOptions& o) {
 int require_command(const RequireCommandOptions& o) {
   if (!o.loop_file.empty()) return require_loop_command(o);
   if (!o.mode.empty()) throw InputError("--mode: needs --loop (the built-in loop has one mode)");
+  if (!o.op.empty())
+    throw InputError("--op: needs --loop of a loop with equations (the built-in loop is linear)");
   FrameRateQuery q;
   q.a = parse_loop_frequency(o.freq, o.a);
   q.zeta = parse_number(o.zeta.empty() ? "0.2" : o.zeta, "--zeta");

@@ -10,6 +10,7 @@
 #include "hybridsim/spec/loop_file.hpp"
 #include "hybridsim/spec/units.hpp"
 #include "json_output.hpp"
+#include "loop_options.hpp"
 #include "sweep_options.hpp"
 
 namespace hybridsim::cli {
@@ -33,13 +34,31 @@ void refuse_with_loop(const std::vector<std::pair<std::string, std::string>>& gi
                        " for each mode of the loop (--mode N picks one)");
 }
 
+LoopSpec linear_loop_for(const std::string& loop_file, const std::string& op) {
+  LoopSpec spec;
+  load_loop_file(loop_file, spec);
+  if (!spec.patch.equations) {
+    if (!op.empty())
+      throw InputError("--op: " + loop_file +
+                       " is a linear loop (no \"equations\"): it has no operating point to choose");
+    return spec;
+  }
+  // The requirement is that of the linearisation at the operating point, as theory --loop
+  // shows it: --op, or the file's trim, or a trim solve.
+  return linearise(spec, op.empty() ? default_operating_point(spec)
+                                    : operating_point_at(spec, parse_named_values(op, "--op"), "--op"));
+}
+
+void add_operating_point_option(CLI::App& app, std::string& op) {
+  app.add_option("--op", op,
+                 "With --loop of a loop with equations: the operating point to linearise at, e.g. "
+                 "alpha=2deg,q=0 (default the file's trim, or a trim solve)")
+      ->type_name("NAME=VALUE,...");
+}
+
 int require_loop_command(const RequireCommandOptions& o) {
   refuse_with_loop({{"--freq", o.freq}, {"--a", o.a}, {"--zeta", o.zeta}}, "require answers");
-  LoopSpec spec;
-  load_loop_file(o.loop_file, spec);
-  // A loop with equations: the requirement is that of its linearisation at the file's
-  // operating point (its trim, or a trim solve), as theory --loop shows it.
-  if (spec.patch.equations) spec = linearise(spec, default_operating_point(spec));
+  LoopSpec spec = linear_loop_for(o.loop_file, o.op);
   LoopFrameRateQuery q;
   q.max_error = parse_fraction(o.max_error, "--max-error");
   q.damping = o.damping_error;

@@ -126,6 +126,7 @@ CLI::App* add_sweep_command(CLI::App& app, SweepCommandOptions& o) {
                 "With --loop: frame times, same forms with a unit, e.g. 1ms:20ms:x1.5 or 2ms,5ms")
       ->group(sw)
       ->type_name("VALUES");
+  add_operating_point_option(*s, o.op);
   s->add_option("--mode", o.mode, "With --loop: the mode number to sweep, or all (default all)")
       ->group(sw)
       ->type_name("N|all");
@@ -175,6 +176,8 @@ int sweep_command(const SweepCommandOptions& o) {
   if (!o.loop_file.empty()) return sweep_loop_command(o);
   if (!o.frame.empty()) throw InputError("--frame: needs --loop (the built-in loop sweeps --aT)");
   if (!o.mode.empty()) throw InputError("--mode: needs --loop (the built-in loop has one mode)");
+  if (!o.op.empty())
+    throw InputError("--op: needs --loop of a loop with equations (the built-in loop is linear)");
   SweepOptions so;
   so.zetas = parse_sweep_values(o.zeta.empty() ? "0.05:0.95:0.05" : o.zeta, "--zeta");
   so.aTs = parse_sweep_values(o.aT.empty() ? "0.1" : o.aT, "--aT");

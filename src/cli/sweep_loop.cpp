@@ -59,11 +59,7 @@ int sweep_loop_command(const SweepCommandOptions& o) {
   if (o.csv == "-" && o.json == "-")
     throw InputError("--csv: --csv - and --json - cannot both write to stdout");
   check_distinct_files({{"--csv", o.csv}, {"--json", o.json}}, {{"--loop", o.loop_file}});
-  LoopSpec spec;
-  load_loop_file(o.loop_file, spec);
-  // A loop with equations: the requirement is that of its linearisation at the file's
-  // operating point (its trim, or a trim solve), as theory --loop shows it.
-  if (spec.patch.equations) spec = linearise(spec, default_operating_point(spec));
+  LoopSpec spec = linear_loop_for(o.loop_file, o.op);
   LoopSweepOptions lo;
   lo.frames_s = parse_frame_values(o.frame);
   lo.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");

@@ -15,6 +15,7 @@ namespace hybridsim::cli {
 struct SweepCommandOptions {
   std::string zeta, aT;                ///< defaults 0.05:0.95:0.05 and 0.1 (built-in loop only)
   std::string loop_file, frame, mode;  ///< --loop: frame times and modes instead of zeta and aT
+  std::string op;                      ///< --op: a loop with equations linearised there
   std::string mechanisms = "all", tf_ratio = "0.5";
   std::string freq, a;
   SolverSpec::Integrator integrator = SolverSpec::Integrator::Exact;
@@ -28,6 +29,7 @@ struct SweepCommandOptions {
 struct RequireCommandOptions {
   std::string freq, a, zeta;    ///< zeta default 0.2 (built-in loop only)
   std::string loop_file, mode;  ///< --loop FILE and --mode N|all
+  std::string op;               ///< --op: a loop with equations linearised there
   std::string max_error = "1%";
   DampingErrorKind damping_error = DampingErrorKind::Relative;
   std::string mechanisms = "all", tf_ratio = "0.5";
@@ -50,6 +52,14 @@ void refuse_with_loop(const std::vector<std::pair<std::string, std::string>>& gi
 
 /// `require --loop`: the per-mode answer, printed and/or written as JSON.
 int require_loop_command(const RequireCommandOptions& o);
+
+/// The loop file of require/sweep --loop as a linear loop: a loop with equations
+/// linearised at `op` ("alpha=2deg,..."; empty: the file's trim or a trim solve), as
+/// theory --loop does; `op` with a linear loop file is refused.
+LoopSpec linear_loop_for(const std::string& loop_file, const std::string& op);
+
+/// Registers --op on require and sweep (with --loop; loops with equations).
+void add_operating_point_option(CLI::App& app, std::string& op);
 
 /// "1%" -> 0.01, "0.01" -> 0.01; throws InputError "FLAG: ..." unless 0 < value < 1.
 double parse_fraction(const std::string& text, const std::string& flag);
