@@ -70,6 +70,12 @@ std::vector<Case> cases() {
   c.push_back({"run --clock virtual --no-lcm -q --frame 1e-300s", "--duration"});
   c.push_back({"run --clock virtual --no-lcm -q --duration 1e300s", "--duration"});
   c.push_back({"theory --frame 1e-300s", "--duration"});
+  // Past aT 1e4 the frame map loses its precision (aT 1e50 used to print "stable").
+  c.push_back({"theory --aT 1e50", "--frame"});
+  c.push_back({"theory --aT 2e4 --update", "--frame"});
+  c.push_back({"sweep --aT 0.1,1e5", "--aT"});
+  // Saturated to 2^64 - 1 by the parser before.
+  c.push_back({run + "--seed 99999999999999999999", "--seed"});
   // Real-time flags.
   const std::string rt = "run --no-lcm -q --duration 0.05s ";
   c.push_back({rt + "--frame 100ns", "--frame"});

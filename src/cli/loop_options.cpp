@@ -1,7 +1,9 @@
 #include "loop_options.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 
 #include "choice.hpp"
 #include "frequency_options.hpp"
@@ -111,11 +113,19 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
   app.add_option("--noise", o.noise, "RMS of Gaussian noise at the ADC input (default 0)")
       ->group(conv)
       ->type_name(kNumber);
-  // CLI11 reads "-1" into an unsigned as 2^64 - 1; a negative seed is a mistake, not a seed.
-  app.add_option("--seed", o.seed, "Noise seed (default 1)")
+  // CLI11 reads "-1" into an unsigned as 2^64 - 1, and saturates a number past 2^64 - 1:
+  // a negative or too large seed is a mistake, not a seed.
+  app.add_option("--seed", o.seed, "Noise seed, 0 to 2^64 - 1 (default 1)")
       ->group(conv)
       ->check(CLI::Validator(
-          [](std::string& v) { return v.rfind('-', 0) == 0 ? "must be >= 0, got " + v : std::string(); },
+          [](std::string& v) {
+            if (v.rfind('-', 0) == 0) return "must be >= 0, got " + v;
+            errno = 0;
+            char* end = nullptr;
+            (void)std::strtoull(v.c_str(), &end, 10);
+            if (errno == ERANGE) return "must be at most 2^64 - 1 = 18446744073709551615, got " + v;
+            return std::string();
+          },
           ""));
 
   const char* sol = "Analog integration";

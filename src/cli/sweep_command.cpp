@@ -19,6 +19,7 @@
 #include "output_file.hpp"
 #include "plotting.hpp"
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/frame_bounds.hpp"
 #include "hybridsim/analysis/sweep.hpp"
 #include "hybridsim/spec/units.hpp"
 #include "sweep_options.hpp"
@@ -181,6 +182,10 @@ int sweep_command(const SweepCommandOptions& o) {
   SweepOptions so;
   so.zetas = parse_sweep_values(o.zeta.empty() ? "0.05:0.95:0.05" : o.zeta, "--zeta");
   so.aTs = parse_sweep_values(o.aT.empty() ? "0.1" : o.aT, "--aT");
+  for (const double aT : so.aTs)
+    if (aT > kMaxAT)
+      throw InputError("--aT: " + format_short(aT) + " is beyond " + format_short(kMaxAT) +
+                       " (a frame of more than 1600 cycles of the loop)");
   so.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
   so.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
   so.a = parse_loop_frequency(o.freq, o.a);

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/frame_bounds.hpp"
 
 namespace hybridsim {
 
@@ -115,6 +116,10 @@ void validate(const LoopSpec& s) {
   if (s.frames() > (std::int64_t{1} << 40))
     fail("--duration: too many frames (" + num(s.timing.duration_s / T) + " frames of " + num(T) +
          " s; at most 2^40 = " + std::to_string(std::int64_t{1} << 40) + ")");
+  // kMaxAT (frame_bounds.hpp): the theory's precision, and no sampled-data loop past it.
+  if (std::isfinite(s.a) && s.a * T > kMaxAT)
+    fail("--frame: aT = " + num(s.a * T) + " is beyond " + num(kMaxAT) + " (the frame spans " +
+         num(s.a * T / (2 * M_PI)) + " cycles of the loop)");
   const double D = s.dac_delay();
   if (!std::isnan(s.timing.dac_delay_s)) positive_finite(s.timing.dac_delay_s, "--dac-delay");
   if (D > T * (1 + 1e-12)) fail("--dac-delay: " + num(D) + " s is longer than the frame (" + num(T) + " s)");
