@@ -13,7 +13,7 @@ add_dependencies(hybridsim_tests hybridsim)
 # network namespace and name their URL).
 # Real-time runs (and the lcm-logger that must keep up with one at 10 kHz) measure this
 # machine's scheduling: they run alone, not beside another test using the second core.
-set(HYBRIDSIM_REALTIME_TESTS "Realtime.*:RealtimeCli.*:LcmUdpm.*:Hil*.*")
+set(HYBRIDSIM_REALTIME_TESTS "Realtime.*:RealtimeCli.*:LcmUdpm.*:Hil*.*:StopSignals.*")
 gtest_discover_tests(hybridsim_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${HYBRIDSIM_REALTIME_TESTS}"
   PROPERTIES ENVIRONMENT "LCM_DEFAULT_URL=memq://")
 gtest_discover_tests(hybridsim_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${HYBRIDSIM_REALTIME_TESTS}"

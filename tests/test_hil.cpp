@@ -194,7 +194,14 @@ TEST(HilHandshake, NoPeerIsAClearErrorAndTheWaitDoesNotSpin) {
       << s.file("plant.err");
   // The two waits (about 2 s of wall time) blocked in poll: well under 10% of a CPU.
   // (Start-up included: loading the program and its libraries, building the loop.)
-  EXPECT_LT(children_cpu_s() - cpu0, 0.5) << "CPU seconds of the two runs";
+  // Under a sanitizer the start-up alone (shadow memory, interceptors) takes more; a spin
+  // would still take about 2 s.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  constexpr double kCpuBound = 1.2;
+#else
+  constexpr double kCpuBound = 0.5;
+#endif
+  EXPECT_LT(children_cpu_s() - cpu0, kCpuBound) << "CPU seconds of the two runs";
 }
 
 TEST(HilFaults, DigitalComputerKilledMidRunIsReportedWithEveryFrameWritten) {

@@ -149,8 +149,10 @@ TEST(StopSignals, RealTimeRunsStopWithinAFrameBoundaryEvenMidComputeLoad) {
     double ready_s;
   };
   const std::vector<Case> cases{
-      {"rt-hup", {"--frame", "1ms", "--duration", "60s"}, SIGHUP, 0.3},
-      {"rt-inf-term", {"--frame", "1ms", "--duration", "inf"}, SIGTERM, 0.3},
+      // 1 s: the run is past its start-up (under a sanitizer on a loaded machine 0.3 s was
+      // not always enough for the first frame).
+      {"rt-hup", {"--frame", "1ms", "--duration", "60s"}, SIGHUP, 1.0},
+      {"rt-inf-term", {"--frame", "1ms", "--duration", "inf"}, SIGTERM, 1.0},
       // 5 s of busy work in every 10 ms frame: the signal lands inside the load.
       {"rt-load", {"--frame", "10ms", "--duration", "60s", "--compute-load", "5s"}, SIGINT, 1.0},
       // A 3 s frame: the signal lands while the digital thread sleeps for its next frame.
