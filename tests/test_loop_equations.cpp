@@ -323,3 +323,24 @@ TEST(LoopEquations, ThePaperLoopAsEquationsAgreesWithTheLinearPatchFrameByFrame)
     }
   }
 }
+
+namespace {
+
+// Found by fuzz_loop_file: a 120-character parameter name passed the name check and made
+// muparser throw (uncaught) when the equations were bound.
+TEST(LoopEquations, ANameTooLongForTheParserIsAnInputError) {
+  json j = pendulum();
+  const std::string longname(120, 'Z');
+  j["parameters"][longname] = 1.0;
+  const std::string e = load_error(j);
+  EXPECT_NE(e.find("loop.json: parameters." + longname + ": '" + std::string(20, 'Z') + "...'"),
+            std::string::npos)
+      << e;
+  EXPECT_NE(e.find("120 characters long; names in equations have at most 64"), std::string::npos) << e;
+  // 64 is accepted.
+  json k = pendulum();
+  k["parameters"][std::string(64, 'Z')] = 1.0;
+  EXPECT_EQ(load_error(k), "(no error)");
+}
+
+}  // namespace

@@ -27,6 +27,9 @@ void add_functions(mu::Parser& p) {
 }
 
 // Variable order in an evaluator's storage: states, DAC outputs, t, f, parameters.
+// Below muparser's own limit on an identifier's length (100 in muparser 2.3).
+constexpr std::size_t kMaxNameLength = 64;
+
 struct Layout {
   std::size_t n, m, np;
   std::size_t t() const { return n + m; }
@@ -66,6 +69,11 @@ void check_names(const std::string& origin, const std::vector<std::pair<std::str
     if (!ident)
       throw InputError(origin + ": " + where + ": '" + name +
                        "' cannot be used in equations (letters, digits and _, not starting with a digit)");
+    // muparser refuses longer identifiers (found by fuzz_loop_file: an uncaught ParserError).
+    if (name.size() > kMaxNameLength)
+      throw InputError(origin + ": " + where + ": '" + name.substr(0, 20) + "...' is " +
+                       std::to_string(name.size()) + " characters long; names in equations have at most " +
+                       std::to_string(kMaxNameLength));
     if (funs.count(name) || consts.count(name))
       throw InputError(origin + ": " + where + ": '" + name + "' is a built-in function or constant");
     if (name == "t" || name == "f")
@@ -81,8 +89,8 @@ void check_expression(const EquationModel& m, const std::string& expr, const std
   std::vector<double> vars(layout_of(m).size(), 0.0);
   mu::Parser p;
   add_functions(p);
-  bind(p, m, vars, channel);
   try {
+    bind(p, m, vars, channel);
     p.SetExpr(expr);
     int results = 0;
     p.Eval(results);
