@@ -17,6 +17,18 @@
 
 namespace hybridsim::cli {
 
+namespace {
+
+// The names of the enum flags, shared by their registration and a loop file's settings.
+const Choices<Derivative> kDerivatives = {
+    {"analog", Derivative::Analog}, {"filtered", Derivative::Filtered}, {"digital", Derivative::Digital}};
+const Choices<SolverSpec::Integrator> kIntegrators = {{"cvode", SolverSpec::Integrator::Cvode},
+                                                      {"exact", SolverSpec::Integrator::Exact}};
+const Choices<SolverSpec::Method> kMethods = {{"adams", SolverSpec::Method::Adams},
+                                              {"bdf", SolverSpec::Method::Bdf}};
+
+}  // namespace
+
 void add_loop_options(CLI::App& app, LoopOptions& o) {
   o.app = &app;
   const char* loop = "Loop";
@@ -82,10 +94,7 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
 
   const char* upd = "Rate updating";
   app.add_flag("--update", o.update, "Feed each ADC channel v + h v' (rate updating)")->group(upd);
-  add_choice<Derivative>(
-      app, "--derivative", o.derivative,
-      {{"analog", Derivative::Analog}, {"filtered", Derivative::Filtered}, {"digital", Derivative::Digital}},
-      "Source of v' (default analog)")
+  add_choice<Derivative>(app, "--derivative", o.derivative, kDerivatives, "Source of v' (default analog)")
       ->group(upd);
   // These need updating on: checked in make_spec, where a loop file's "update" may turn it on.
   app.add_option("--tf", o.tf, "Differentiator lag T_f of --derivative filtered, with unit")
@@ -129,14 +138,10 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
           ""));
 
   const char* sol = "Analog integration";
-  add_choice<SolverSpec::Integrator>(
-      app, "--integrator", o.integrator,
-      {{"cvode", SolverSpec::Integrator::Cvode}, {"exact", SolverSpec::Integrator::Exact}},
-      "cvode, or exact (matrix exponential, linear patches) (default cvode)")
+  add_choice<SolverSpec::Integrator>(app, "--integrator", o.integrator, kIntegrators,
+                                     "cvode, or exact (matrix exponential, linear patches) (default cvode)")
       ->group(sol);
-  add_choice<SolverSpec::Method>(app, "--solver", o.solver,
-                                 {{"adams", SolverSpec::Method::Adams}, {"bdf", SolverSpec::Method::Bdf}},
-                                 "CVODE method (default adams)")
+  add_choice<SolverSpec::Method>(app, "--solver", o.solver, kMethods, "CVODE method (default adams)")
       ->group(sol);
   app.add_option("--rtol", o.rtol, "CVODE relative tolerance (default 1e-10 adams, 1e-12 bdf)")
       ->group(sol)
@@ -153,8 +158,8 @@ bool on_command_line(const LoopOptions& o, const std::string& flag) {
 }
 
 template <class Enum>
-Enum choice_of(const std::string& v, std::initializer_list<std::pair<const char*, Enum>> map) {
-  for (const auto& [name, e] : map)
+Enum choice_of(const std::string& v, const Choices<Enum>& choices) {
+  for (const auto& [name, e] : choices)
     if (v == name) return e;
   throw InputError("'" + v + "': not a known choice");  // loop_file_settings checked it
 }
@@ -195,15 +200,11 @@ std::vector<std::pair<std::string, std::string>> apply_file_settings(
     } else if (f == "--no-sample-hold") {
       o.no_sample_hold = v == "true";
     } else if (f == "--derivative") {
-      o.derivative = choice_of<Derivative>(v, {{"analog", Derivative::Analog},
-                                               {"filtered", Derivative::Filtered},
-                                               {"digital", Derivative::Digital}});
+      o.derivative = choice_of(v, kDerivatives);
     } else if (f == "--integrator") {
-      o.integrator = choice_of<SolverSpec::Integrator>(
-          v, {{"cvode", SolverSpec::Integrator::Cvode}, {"exact", SolverSpec::Integrator::Exact}});
+      o.integrator = choice_of(v, kIntegrators);
     } else if (f == "--solver") {
-      o.solver = choice_of<SolverSpec::Method>(
-          v, {{"adams", SolverSpec::Method::Adams}, {"bdf", SolverSpec::Method::Bdf}});
+      o.solver = choice_of(v, kMethods);
     } else if (f == "--adc-bits") {
       o.adc_bits = bits_of(s);
     } else if (f == "--dac-bits") {
