@@ -19,6 +19,7 @@
 #include "handoff.hpp"
 #include "hybridsim/realtime/rt_thread_mark.hpp"
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/units.hpp"
 #include "rt_clock.hpp"
 #include "thread_runner.hpp"
 #include "thread_setup.hpp"
@@ -44,12 +45,6 @@ namespace {
 
 [[maybe_unused]] std::string errno_text() { return std::strerror(errno); }
 
-std::string fmt_g(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.6g", v);
-  return b;
-}
-
 }  // namespace
 
 void rt::prepare_shared(Shared& sh) {
@@ -59,11 +54,11 @@ void rt::prepare_shared(Shared& sh) {
   const auto& sched = em.schedule();
   if (!(opt.compute_load_s >= 0)) throw InputError("--compute-load: must be >= 0");
   if (opt.compute_load_s > kMaxComputeLoadS)
-    throw InputError("--compute-load: " + fmt_g(opt.compute_load_s) + " s is over the limit of " +
-                     fmt_g(kMaxComputeLoadS) + " s of busy work per frame");
+    throw InputError("--compute-load: " + format_short(opt.compute_load_s) + " s is over the limit of " +
+                     format_short(kMaxComputeLoadS) + " s of busy work per frame");
   if (!sh.lockstep && spec.frame() < kMinRealtimeFrameS)
-    throw InputError("--frame: " + fmt_g(spec.frame() * 1e6) + " us is below the real-time floor of " +
-                     fmt_g(kMinRealtimeFrameS * 1e6) +
+    throw InputError("--frame: " + format_short(spec.frame() * 1e6) + " us is below the real-time floor of " +
+                     format_short(kMinRealtimeFrameS * 1e6) +
                      " us: a wake-up of the digital thread takes longer than that, so nearly every frame "
                      "would slip (--clock virtual has no floor)");
   if (opt.startup_grace < 0) throw InputError("--startup-grace: must be >= 0");
