@@ -176,8 +176,17 @@ double children_cpu_s() {
   return ru.ru_utime.tv_sec + ru.ru_utime.tv_usec * 1e-6 + ru.ru_stime.tv_sec + ru.ru_stime.tv_usec * 1e-6;
 }
 
-TEST(HilHandshake, NoPeerIsAClearErrorAndTheWaitDoesNotSpin) {
+/// CPU seconds of `side` (digital or plant) waiting --connect-timeout for a peer that never comes.
+double no_peer_cpu_s(const std::string& side, const std::string& timeout) {
   const double cpu0 = children_cpu_s();
+  const auto s = in_netns("$B " + side + " --frame 5ms --duration 1s --lcm $U --connect-timeout " + timeout +
+                          " -q 2>$D/err; echo $? > $D/rc\n");
+  if (!s.ns.permitted) return -1;  // the caller has skipped already
+  EXPECT_EQ(s.file("rc"), "1\n") << s.file("err");
+  return children_cpu_s() - cpu0;
+}
+
+TEST(HilHandshake, NoPeerIsAClearErrorAndTheWaitDoesNotSpin) {
   const auto s = in_netns(
       "$B digital --frame 5ms --duration 1s --lcm $U --connect-timeout 1s -q 2>$D/dig.err; echo $? > "
       "$D/dig.rc\n"
@@ -192,23 +201,21 @@ TEST(HilHandshake, NoPeerIsAClearErrorAndTheWaitDoesNotSpin) {
   EXPECT_NE(s.file("plant.err").find("no digital computer answered on HYBRIDSIM_HIL within 1 s"),
             std::string::npos)
       << s.file("plant.err");
-  // The two waits (about 2 s of wall time) blocked in poll: well under 10% of a CPU.
-  // (Start-up included: loading the program and its libraries, building the loop.)
-  // Under a sanitizer the start-up alone (shadow memory, interceptors) takes more; a spin
-  // would still take about 2 s.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-  constexpr double kCpuBound = 1.2;
-#else
-  constexpr double kCpuBound = 0.5;
-#endif
-  EXPECT_LT(children_cpu_s() - cpu0, kCpuBound) << "CPU seconds of the two runs";
+  // The wait blocks in poll: 3 s more of it costs well under a tenth of a CPU second, where a
+  // spin would cost 3. Measured as the difference between a 0.5 s and a 3.5 s wait, so that
+  // the start-up (loading, building the loop; several times longer under a sanitizer) cancels.
+  for (const std::string side : {"digital", "plant"}) {
+    const double brief = no_peer_cpu_s(side, "0.5s"), longer = no_peer_cpu_s(side, "3.5s");
+    EXPECT_LT(longer - brief, 0.3) << side << ": CPU seconds of a 3.5 s wait " << longer
+                                   << ", of a 0.5 s wait " << brief;
+  }
 }
 
 TEST(HilFaults, DigitalComputerKilledMidRunIsReportedWithEveryFrameWritten) {
   for (const char* clock : {"realtime", "virtual"}) {
     SCOPED_TRACE(clock);
     // The lock-step plant runs as fast as the digital side answers: a long run, so that
-    // the kill at 1 s falls inside it.
+    // the kill falls inside it.
     const bool rt = std::string(clock) == "realtime";
     const std::string loop = rt ? "--frame 10ms --duration 4s" : "--frame 10ms --duration 2000s";
     const auto s =
@@ -217,7 +224,10 @@ TEST(HilFaults, DigitalComputerKilledMidRunIsReportedWithEveryFrameWritten) {
                  "$B plant " +
                  loop + " --lcm $U --clock " + clock +
                  " --link-timeout 0.5s --csv $D/plant.csv --json $D/plant.json -q 2>$D/plant.err & PLANT=$!\n"
-                 "handles_term $DIG; handles_term $PLANT; sleep 1; kill -9 $DIG\n"
+                 // Killed once the plant has written about 60 frames (8 kB of CSV: the
+                 // file's buffer is flushed in pieces), however slow its start-up was.
+                 "i=0; while [ $(stat -c %s $D/plant.csv.partial 2>/dev/null || echo 0) -lt 8000 ] && "
+                 "[ $i -lt 1500 ]; do sleep 0.02; i=$((i+1)); done; kill -9 $DIG\n"
                  "wait $PLANT; echo $? > $D/plant.rc\n");
     SKIP_WITHOUT_NETNS(s);
     EXPECT_EQ(s.file("plant.rc"), "1\n") << s.file("plant.err");
@@ -234,7 +244,7 @@ TEST(HilFaults, DigitalComputerKilledMidRunIsReportedWithEveryFrameWritten) {
     EXPECT_LT(n, rt ? 400 : 200000);  // before the end of the run
     EXPECT_GT(n, 0);
     if (rt) {
-      EXPECT_GT(n, 50);  // about 100 frames ran before the kill at 1 s
+      EXPECT_GT(n, 50);  // about 60 frames were written before the kill
       // The frames between the loss and the timeout ran on with the DAC held.
       EXPECT_LE(written, n + 80);
     }
@@ -349,21 +359,36 @@ TEST(HilFaults, LostMessagesAreCountedAsSlipsAndOverruns) {
   EXPECT_GE(j["timing"]["overruns"].get<long long>(), missing);
   EXPECT_GE(j["timing"]["dac_holds"].get<long long>(), missing - 1);  // the last frame's has no DAC event
   // Held in the frame records: result k is due at frame k+1's DAC event, so without it
-  // frame k+1's DAC value is frame k's (unless a late result k-1 came in between).
+  // frame k+1's DAC value is frame k's, unless a late result came in since the last result
+  // that was in time: a DAC that misses takes the newest late result it has not applied
+  // (frames 0 late, 1 and 2 missing: frame 3 applies result 0, when the machine is loaded
+  // enough for result 0 to come after frame 2's DAC event).
+  const auto is_late = [&](long long k) { return std::find(late.begin(), late.end(), k) != late.end(); };
+  const auto late_since_in_time = [&](long long k) {
+    for (long long i = k - 1; i >= 0 && (listed.count(i) || is_late(i)); --i)
+      if (is_late(i)) return true;
+    return false;
+  };
   const auto rows = lines_of(s.file("plant.csv"));
   int checked = 0;
   std::vector<long long> not_held;
   for (long long k : listed) {
-    if (k + 1 >= frames || std::find(late.begin(), late.end(), k - 1) != late.end()) continue;
+    if (k + 1 >= frames || late_since_in_time(k)) continue;
     const std::string& next = rows[static_cast<std::size_t>(k + 2)];
     const std::string& here = rows[static_cast<std::size_t>(k + 1)];
     if (next.substr(next.rfind(',')) != here.substr(here.rfind(','))) not_held.push_back(k + 1);
     ++checked;
   }
-  // OPEN (issue 13): about one run in six on this machine shows one frame after a missing
-  // result whose DAC value is not the previous frame's; not understood yet (a result that
-  // came between the frame's record and the next DAC event?). More than one is a failure.
-  EXPECT_LE(not_held.size(), 1u) << "frames that did not hold: " << ::testing::PrintToString(not_held);
+  std::string context;  // each frame that did not hold, with the three before it
+  for (const long long f : not_held)
+    for (long long k = std::max(0LL, f - 3); k <= f; ++k) {
+      const std::string& row = rows[static_cast<std::size_t>(k + 1)];
+      context += "\n  frame " + std::to_string(k) + " dac " + row.substr(row.rfind(',') + 1) +
+                 (listed.count(k) ? " missing" : "") + (is_late(k) ? " late" : "") +
+                 (adc_dropped.count(k) ? " adc-dropped" : "") + (dac_dropped.count(k) ? " dac-dropped" : "");
+    }
+  EXPECT_TRUE(not_held.empty()) << "frames that did not hold: " << ::testing::PrintToString(not_held)
+                                << context << "\n  files in " << s.dir;
   EXPECT_GT(checked, 5);
 }
 
