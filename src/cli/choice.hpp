@@ -9,13 +9,14 @@
 
 #include <CLI/CLI.hpp>
 
+#include "hybridsim/spec/choice_names.hpp"
 #include "hybridsim/spec/errors.hpp"
 
 namespace hybridsim::cli {
 
 /// The names of an enum flag's values, in the order help and errors list them.
 template <class E>
-using Choices = std::vector<std::pair<std::string, E>>;
+using Choices = NamedValues<E>;
 
 /// A CLI11 transformer from a name among `choices` to E. CLI11's CheckedTransformer would
 /// do the mapping, but its error lists the enum's numbers and it accepts them as input

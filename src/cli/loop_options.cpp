@@ -19,13 +19,11 @@ namespace hybridsim::cli {
 
 namespace {
 
-// The names of the enum flags, shared by their registration and a loop file's settings.
-const Choices<Derivative> kDerivatives = {
-    {"analog", Derivative::Analog}, {"filtered", Derivative::Filtered}, {"digital", Derivative::Digital}};
-const Choices<SolverSpec::Integrator> kIntegrators = {{"cvode", SolverSpec::Integrator::Cvode},
-                                                      {"exact", SolverSpec::Integrator::Exact}};
-const Choices<SolverSpec::Method> kMethods = {{"adams", SolverSpec::Method::Adams},
-                                              {"bdf", SolverSpec::Method::Bdf}};
+// The names of the enum flags: the spec's tables (choice_names.hpp), which a loop file's
+// settings check against too.
+const Choices<Derivative>& kDerivatives = derivative_names();
+const Choices<SolverSpec::Integrator>& kIntegrators = integrator_names();
+const Choices<SolverSpec::Method>& kMethods = method_names();
 
 }  // namespace
 

@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "hybridsim/spec/choice_names.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/json_keys.hpp"
 #include "hybridsim/spec/loop_file.hpp"
@@ -46,7 +47,7 @@ const std::vector<Section>& sections() {
         {"dac_delay", "--dac-delay", Kind::Duration}}},
       {"update",
        {{"enabled", "--update", Kind::Flag},
-        {"derivative", "--derivative", Kind::Choice, {"analog", "filtered", "digital"}},
+        {"derivative", "--derivative", Kind::Choice, names_of(derivative_names())},
         {"tf", "--tf", Kind::Duration},
         {"horizon", "--horizon", Kind::Duration}}},
       {"adc",
@@ -58,8 +59,8 @@ const std::vector<Section>& sections() {
         {"seed", "--seed", Kind::Count}}},
       {"dac", {{"bits", "--dac-bits", Kind::Count}, {"range", "--dac-range", Kind::Number}}},
       {"solver",
-       {{"integrator", "--integrator", Kind::Choice, {"cvode", "exact"}},
-        {"method", "--solver", Kind::Choice, {"adams", "bdf"}},
+       {{"integrator", "--integrator", Kind::Choice, names_of(integrator_names())},
+        {"method", "--solver", Kind::Choice, names_of(method_names())},
         {"rtol", "--rtol", Kind::Number},
         {"atol", "--atol", Kind::Number}}},
   };
