@@ -49,6 +49,15 @@ add_test(NAME Package.InstalledPrefixBuildsAndRunsTheExamples
           --python-module ${HYBRIDSIM_PYTHON_MODULE})
 set_tests_properties(Package.InstalledPrefixBuildsAndRunsTheExamples PROPERTIES TIMEOUT 300)
 
+# An independent reference for the theory and the mode fit (tests/reference: mpmath at 60
+# digits, derived from the paper, not from hybridsim's code) on a seeded random sample.
+# Exit 77 (skipped) when mpmath or scipy is missing.
+add_test(NAME Reference.TheoryAndFitAgainstIndependentFrameMap
+  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/reference/check.py
+          --hybridsim $<TARGET_FILE:hybridsim> --theory 150 --run 30 --seed 20261217)
+set_tests_properties(Reference.TheoryAndFitAgainstIndependentFrameMap PROPERTIES
+  TIMEOUT 200 SKIP_RETURN_CODE 77)
+
 # The Python module (tests/python, pytest), against the build tree's package and executable.
 if(HYBRIDSIM_PYTHON_MODULE)
   execute_process(COMMAND ${Python3_EXECUTABLE} -c "import pytest, numpy"

@@ -137,6 +137,52 @@ class Checker:
             if e > TOL:
                 self.fail("%s %r vs reference %.17g (rel %.2g)" % (k, ex[k], float(ref[k]), e))
 
+    def check_invariance(self, c, ref):
+        # The same loop at a 1e-2 and 1e5 rad/s: every figure equal to 1e-10 (and to the reference).
+        base = None
+        for a in (1e-2, 1.0, 1e5):
+            self.count("theory invariance (x3 a)")
+            ex = self.theory(c, a)
+            if ex is None:
+                return
+            if base is None:
+                base = ex
+                continue
+            for k in ("freq_ratio", "zeta_hat", "a_hat_ratio", "zeta_std", "max_abs_root"):
+                if (ex[k] is None) != (base[k] is None):
+                    self.fail("%s null at one a only" % k)
+                elif ex[k] is not None:
+                    e = rel(ex[k], base[k])
+                    self.err("a-invariance", e)
+                    if e > TOL:
+                        self.fail("%s %r at a = %g vs %r at a = 1e-2" % (k, ex[k], a, base[k]))
+
+    def check_sweep(self, rng):
+        # sweep's help says the errors do not depend on --freq: 1 Hz, 50 Hz and 1 kHz equal.
+        zetas = ",".join("%.4f" % rng.uniform(0.02, 0.95) for _ in range(3))
+        aTs = ",".join("%.4f" % rng.uniform(0.001, 0.6) for _ in range(3))
+        out = {}
+        for f in ("1Hz", "50Hz", "1kHz"):
+            self.count("sweep --freq (9 points x 4 mechanisms)")
+            args = [self.exe, "sweep", "--zeta", zetas, "--aT", aTs, "--freq", f, "--no-measure", "--json", "-", "-q"]
+            self.current = " ".join(args)
+            pr = subprocess.run(args, capture_output=True, text=True)
+            if pr.returncode != 0:
+                self.fail("sweep exit %d: %s" % (pr.returncode, pr.stderr.strip()))
+                return
+            out[f] = json.loads(pr.stdout)["points"]
+        for f in ("50Hz", "1kHz"):
+            for p0, p1 in zip(out["1Hz"], out[f]):
+                for k in ("freq_ratio", "zeta_hat"):
+                    v0, v1 = p0["exact"].get(k), p1["exact"].get(k)
+                    if (v0 is None) != (v1 is None) or p0["stability"] != p1["stability"]:
+                        self.fail("sweep point %s %s: %s differs at %s" % (p0["zeta"], p0["aT"], k, f))
+                    elif v0 is not None:
+                        e = rel(v1, v0)
+                        self.err("sweep freq", e)
+                        if e > TOL:
+                            self.fail("sweep %s at zeta %s aT %s %s: %r vs %r at 1Hz" % (k, p0["zeta"], p0["aT"], f, v1, v0))
+
     def check_verdict(self, c, a, limit):
         # Just inside and outside the band around the reference's limit: the verdict must be
         # right wherever the reference's max|z| is outside 1 +- 1e-9.
@@ -229,6 +275,17 @@ def main():
     ndiv = o.run // 3 if o.divergent is None else o.divergent
     plan = ["theory"] * o.theory + ["run"] * o.run + ["div"] * ndiv
     rng.shuffle(plan)
+    # The reference itself against the paper's closed polynomials, at the paper's timing.
+    for _ in range(4):
+        zeta, aT = rng.uniform(0.02, 0.95), rng.uniform(0.001, 0.5)
+        for mech, poly in (("none", fm.poly_roots_A1), ("analog", fm.poly_roots_B1)):
+            mine = sorted(fm.roots(fm.Case(zeta, aT, mech), fm.Mp), key=lambda z: (float(abs(z)), float(mp.im(z))))
+            paper = sorted(poly(zeta, aT), key=lambda z: (float(abs(z)), float(mp.im(z))))
+            ck.count("reference vs A.1/B.1")
+            if len(mine) != len(paper) or max(abs(x - y) for x, y in zip(mine, paper)) > 1e-40:
+                ck.current = "zeta %r aT %r %s" % (zeta, aT, mech)
+                ck.fail("reference frame map differs from the paper's polynomial")
+    ck.check_sweep(rng)
     done = 0
     for kind in plan:
         if time.time() - t0 > o.time_limit:
@@ -249,7 +306,19 @@ def main():
             continue
         top = 0.99 * limit if limit else 5.0
         u = rng.random()
-        aT = top * (rng.uniform(0.5, 1.0) if u < 0.6 else math.exp(rng.uniform(math.log(1e-3), 0)))
+        if u < 0.1 and kind == "theory":
+            # where a pair splits: no updating or analog, zeta near 1, large frames
+            c = fm.Case(rng.uniform(0.8, 0.95), 0.1, rng.choice(("none", "analog")))
+            limit = fm.stability_limit(c)
+            top = 0.99 * limit
+            aT = top * rng.uniform(0.3, 1.0)
+        elif u < 0.55:
+            aT = top * rng.uniform(0.5, 1.0)
+        elif u < 0.8:
+            aT = top * math.exp(rng.uniform(math.log(1e-3), 0))
+        else:
+            # small frames (a 1 Hz loop at 10 us is aT 6e-5): |z| - 1 ~ zeta aT
+            aT = math.exp(rng.uniform(math.log(1e-6), math.log(1e-3)))
         c = c.scaled(aT)
         try:
             ref = fm.figures(c)
@@ -258,6 +327,8 @@ def main():
             continue
         if kind == "theory":
             ck.check_theory(c, a, ref)
+            if rng.random() < 0.1:
+                ck.check_invariance(c, ref)
             if limit and rng.random() < 0.2:
                 ck.check_verdict(c, a, limit)
         else:
