@@ -207,10 +207,59 @@ namespace {
 // The frame map, its roots, the stability verdict and the ideal loop: everything but the
 // choice of the principal root (principal, oscillatory, split, real_roots, extraneous,
 // figures), which may need this at other frame times.
+// What one frame's map is built from, in balanced coordinates (kept so that the map can
+// be rebuilt in extended precision).
+struct MapParts {
+  FrameSchedule schedule;
+  Eigen::MatrixXd Ms, feeds, Js;
+  long N = 0, m = 0, nch = 0, dim = 0;
+  bool digital = false;
+  double g = 0;
+};
+
+// Psi~: the frame's events replayed in the emulator's order on the balanced state; rows
+// are replaced as the events happen. Scalar is double, or long double for refine_root.
+template <class Scalar>
+Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> build_map(const MapParts& mp) {
+  using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+  const long N = mp.N, m = mp.m, nch = mp.nch, iu = N, ip = N + m, iq = N + 2 * m;
+  const Mat Ms = mp.Ms.cast<Scalar>(), feeds = mp.feeds.cast<Scalar>(), Js = mp.Js.cast<Scalar>();
+  const Scalar g = static_cast<Scalar>(mp.g);
+  Mat Psi = Mat::Identity(mp.dim, mp.dim);
+  Mat W = Mat::Zero(nch, mp.dim);  // each channel's converted word
+  const auto& instants = mp.schedule.instants();
+  for (std::size_t i = 0; i < instants.size(); ++i) {
+    for (const FrameEvent& ev : instants[i].events) {
+      if (ev.kind == FrameEvent::Kind::Sample) {
+        const long k = static_cast<long>(ev.channel);
+        W.row(k) = feeds.row(k) * Psi.topRows(N + m);
+      } else {
+        Psi.middleRows(iu, m) = Psi.middleRows(ip, m);
+      }
+    }
+    if (instants[i].compute_after) {
+      if (mp.digital) {
+        const Mat upd = (1 + g) * W - g * Psi.middleRows(iq, nch);
+        Psi.middleRows(iq, nch) = W;
+        Psi.middleRows(ip, m).noalias() = Js * upd;
+      } else {
+        Psi.middleRows(ip, m).noalias() = Js * W;
+      }
+    }
+    const double seg = mp.schedule.segment(i);
+    if (seg > 0) {
+      const Mat P = (Ms * static_cast<Scalar>(seg)).exp();
+      Psi.topRows(N + m) = (P * Psi.topRows(N + m)).eval();
+    }
+  }
+  return Psi;
+}
+
 struct FrameAnalysis {
   TheoryResult R;
   std::complex<double> s_ideal;  ///< the dominant ideal root (Im >= 0)
   bool ideal_pair = false;       ///< it is complex
+  MapParts parts;
 };
 
 FrameAnalysis analyse_frame(const LoopSpec& spec, const TheoryOptions& opt) {
@@ -227,7 +276,7 @@ FrameAnalysis analyse_frame(const LoopSpec& spec, const TheoryOptions& opt) {
   const double g = digital ? spec.horizon() / T : 0.0;  // backward-difference gain
 
   // xi = [x (N) ; u held DAC (m) ; p computed, not yet applied (m) ; q last words (digital)]
-  const long iu = N, ip = N + m, iq = N + 2 * m;
+  const long ip = N + m, iq = N + 2 * m;
   const long dim = iq + (digital ? nch : 0);
   TheoryResult R;
   for (const auto& s : spec.patch.states) R.state_names.push_back(s.name);
@@ -259,35 +308,8 @@ FrameAnalysis analyse_frame(const LoopSpec& spec, const TheoryOptions& opt) {
   const Eigen::MatrixXd feeds = S.channel.cwiseInverse().asDiagonal() * feed * sxu.asDiagonal();
   const Eigen::MatrixXd Js = S.xu.tail(m).cwiseInverse().asDiagonal() * J * S.channel.asDiagonal();
 
-  // Psi maps the state at the frame's start to the current state; rows are replaced as
-  // the frame's events happen, in the emulator's order.
-  Eigen::MatrixXd Psi = Eigen::MatrixXd::Identity(dim, dim);
-  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(nch, dim);  // each channel's converted word
-  const auto& instants = schedule.instants();
-  for (std::size_t i = 0; i < instants.size(); ++i) {
-    for (const FrameEvent& ev : instants[i].events) {
-      if (ev.kind == FrameEvent::Kind::Sample) {
-        const long k = static_cast<long>(ev.channel);
-        W.row(k) = feeds.row(k) * Psi.topRows(N + m);
-      } else {
-        Psi.middleRows(iu, m) = Psi.middleRows(ip, m);
-      }
-    }
-    if (instants[i].compute_after) {
-      if (digital) {
-        const Eigen::MatrixXd upd = (1 + g) * W - g * Psi.middleRows(iq, nch);
-        Psi.middleRows(iq, nch) = W;
-        Psi.middleRows(ip, m).noalias() = Js * upd;
-      } else {
-        Psi.middleRows(ip, m).noalias() = Js * W;
-      }
-    }
-    const double seg = schedule.segment(i);
-    if (seg > 0) {
-      const Eigen::MatrixXd P = (Ms * seg).exp();
-      Psi.topRows(N + m) = (P * Psi.topRows(N + m)).eval();
-    }
-  }
+  MapParts parts{schedule, Ms, feeds, Js, N, m, nch, dim, digital, g};
+  Eigen::MatrixXd Psi = build_map<double>(parts);
 
   // The full state scaling: x and u from the balance, p like u, q like the words.
   Eigen::VectorXd sfull(dim);
@@ -386,7 +408,61 @@ FrameAnalysis analyse_frame(const LoopSpec& spec, const TheoryOptions& opt) {
   } else if (!ideal_pair) {
     R.message = "zeta >= 1: the ideal loop has no oscillatory pair (overdamped); the dominant root is real";
   }
-  return {std::move(R), s_ideal, ideal_pair};
+  return {std::move(R), s_ideal, ideal_pair, std::move(parts)};
+}
+
+// Where ln z of a root is small (a short frame: |z| - 1 ~ -zeta aT), a double z gives sigma
+// and omega only to about eps / |ln z| relative: 4e-9 at aT 1e-6. Such a root is refined
+// on the map rebuilt in long double (x87, eps 5e-20) by two-sided Rayleigh quotient
+// iteration from the double root, and its s taken from the refined z without cancelling.
+constexpr double kRefineBelow = 1e-3;  // |ln|z|| or |arg z| under this: refine
+
+bool needs_refining(std::complex<double> z) {
+  const double lnabs = std::abs(std::log(std::abs(z)));
+  const double arg = std::abs(std::arg(z));
+  return lnabs < kRefineBelow || (arg > 0 && arg < kRefineBelow);
+}
+
+std::complex<long double> refine_root(const Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>& B,
+                                      std::complex<double> z0) {
+  using C = std::complex<long double>;
+  using MatC = Eigen::Matrix<C, Eigen::Dynamic, Eigen::Dynamic>;
+  using VecC = Eigen::Matrix<C, Eigen::Dynamic, 1>;
+  const long n = B.rows();
+  const MatC Bc = B.cast<C>();
+  const long double norm = B.cwiseAbs().maxCoeff();
+  C z(z0.real(), z0.imag());
+  const bool real = z0.imag() == 0;
+  VecC x = VecC::Constant(n, C(1.0L, 0.5L)), y = x;
+  for (int it = 0; it < 3; ++it) {
+    // The shift keeps the LU's last pivot off an exact zero once z has converged.
+    const C shift = z + C(1, 1) * (1e-17L * (norm + std::abs(z)));
+    const Eigen::PartialPivLU<MatC> lu(Bc - shift * MatC::Identity(n, n));
+    x = lu.solve(x);
+    y = lu.transpose().solve(y);
+    x /= x.norm();
+    y /= y.norm();
+    const C den = (y.transpose() * x).value();
+    if (std::abs(den) == 0) break;
+    const C next = (y.transpose() * (Bc * x)).value() / den;
+    if (!std::isfinite(next.real()) || !std::isfinite(next.imag())) break;
+    z = real ? C(next.real(), 0) : next;
+  }
+  // Only a refinement: a step that went to another root (clustered roots) is not taken.
+  const C back(z0.real(), z0.imag());
+  if (std::abs(z - back) > 1e-10L * std::max<long double>(1, std::abs(back))) return back;
+  return z;
+}
+
+void set_refined(ZRoot& r, std::complex<long double> z, double T) {
+  const long double re = z.real(), im = z.imag();
+  // ln|z| = log1p(|z|^2 - 1) / 2 with |z|^2 - 1 = (re - 1)(re + 1) + im^2 formed without
+  // cancelling against 1.
+  const long double lnabs = 0.5L * std::log1p((re - 1) * (re + 1) + im * im);
+  r.z = std::complex<double>(static_cast<double>(re), static_cast<double>(im));
+  r.abs = static_cast<double>(std::exp(lnabs));
+  r.sigma = static_cast<double>(lnabs / static_cast<long double>(T));
+  r.omega = static_cast<double>(std::atan2(im, re) / static_cast<long double>(T));
 }
 
 // The same loop with every time of the frame scaled by lambda (frame, DAC delay, update
@@ -579,6 +655,24 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
     R.extraneous.push_back(static_cast<int>(i));
   }
   if (R.principal >= 0) {
+    // The principal root(s) and the conjugate, refined where a short frame needs it.
+    std::vector<std::size_t> mine(in_set.begin(), in_set.end());
+    if (R.oscillatory)
+      for (std::size_t i = 0; i < R.roots.size(); ++i)
+        if (static_cast<int>(i) != R.principal &&
+            std::abs(R.roots[i].z - std::conj(R.roots[R.principal].z)) <= 1e-12 * R.roots[i].abs)
+          mine.push_back(i);
+    bool refine = false;
+    for (std::size_t i : mine) refine = refine || needs_refining(R.roots[i].z);
+    if (refine) {
+      const auto B = build_map<long double>(fa.parts);
+      const double T = spec.frame();
+      for (std::size_t i : mine) {
+        const std::complex<double> z = R.roots[i].z;
+        set_refined(R.roots[i], z.imag() < 0 ? std::conj(refine_root(B, std::conj(z))) : refine_root(B, z),
+                    T);
+      }
+    }
     const auto& p = R.roots[static_cast<std::size_t>(R.principal)];
     R.figures = figures_of(p.sigma, p.omega, R.a, R.zeta);
   }

@@ -93,6 +93,10 @@ class Checker:
         args = [self.exe, "theory"] + cli_args(c, a) + ["--json", "-", "-q"]
         self.current = " ".join(args)
         p = subprocess.run(args, capture_output=True, text=True)
+        if p.returncode == 2 and "too many frames" in p.stderr:
+            # theory checks the default 10 s run's frame count (2^40) although it runs nothing
+            self.count("theory refused: default --duration > 2^40 frames")
+            return None
         if p.returncode != 0:
             self.fail("theory exit %d: %s" % (p.returncode, p.stderr.strip()))
             return None
@@ -318,7 +322,7 @@ def main():
             aT = top * math.exp(rng.uniform(math.log(1e-3), 0))
         else:
             # small frames (a 1 Hz loop at 10 us is aT 6e-5): |z| - 1 ~ zeta aT
-            aT = math.exp(rng.uniform(math.log(1e-6), math.log(1e-3)))
+            aT = math.exp(rng.uniform(math.log(1e-7), math.log(1e-3)))
         c = c.scaled(aT)
         try:
             ref = fm.figures(c)
