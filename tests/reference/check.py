@@ -141,6 +141,46 @@ class Checker:
             if e > TOL:
                 self.fail("%s %r vs reference %.17g (rel %.2g)" % (k, ex[k], float(ref[k]), e))
 
+    def check_loop_file(self, c, a, ref):
+        # The same loop as a loop file (no single a: the theory scales by the frame time).
+        self.count("theory --loop (built-in loop as a file)")
+        zeta = c.zeta
+        loop = {
+            "name": "ref-loop",
+            "states": [{"name": "x", "initial": 1.0}, {"name": "xdot", "initial": 0.0}],
+            "A": [[0, 1], [0, 0]],
+            "input": {"xdot": 1},
+            "channels": [{"name": "x", "state": "x"}, {"name": "xdot", "state": "xdot"}],
+            "functions": [{"dac": {"xdot": -1}, "table": {
+                "name": "F", "inputs": ["x", "xdot"],
+                "breakpoints": [[-1, 0, 1], [-a, 0, a]],
+                "values": [[a * a * x + 2 * zeta * a * v for v in (-a, 0, a)] for x in (-1, 0, 1)],
+                "extrapolation": "linear"}}],
+        }
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "loop.json")
+            with open(path, "w") as f:
+                json.dump(loop, f)
+            args = [self.exe, "theory", "--loop", path] + cli_args(c, a, extra_frame=True)[4:] + ["--json", "-", "-q"]
+            self.current = " ".join(args)
+            p = subprocess.run(args, capture_output=True, text=True)
+        if p.returncode == 2 and "too many frames" in p.stderr:
+            return
+        if p.returncode != 0:
+            self.fail("theory --loop exit %d: %s" % (p.returncode, p.stderr.strip()))
+            return
+        ex = json.loads(p.stdout)["theory"]["exact"]
+        # the loop's own a and zeta come from an eigen solve: compare the roots' figures
+        keys = ["max_abs_root", "zeta_hat"] + (["freq_ratio", "a_hat_ratio", "zeta_std"] if ref["oscillatory"] else [])
+        for k in keys:
+            if ex.get(k) is None:
+                self.fail("loop file: %s null" % k)
+                continue
+            e = rel(ex[k], ref[k])
+            self.err("loop-file " + k, e)
+            if e > TOL:
+                self.fail("loop file %s %r vs reference %.17g (rel %.2g)" % (k, ex[k], float(ref[k]), e))
+
     def check_invariance(self, c, ref):
         # The same loop at a 1e-2 and 1e5 rad/s: every figure equal to 1e-10 (and to the reference).
         base = None
@@ -333,6 +373,8 @@ def main():
             ck.check_theory(c, a, ref)
             if rng.random() < 0.1:
                 ck.check_invariance(c, ref)
+            if rng.random() < 0.15:
+                ck.check_loop_file(c, a, ref)
             if limit and rng.random() < 0.2:
                 ck.check_verdict(c, a, limit)
         else:
