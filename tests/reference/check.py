@@ -257,7 +257,7 @@ class Checker:
         # long enough for the mode to be seen (40 periods or 12 time constants), bounded
         per = 2 * math.pi / max(1e-9, math.sqrt(1 - c.zeta**2))
         tau = 12 / max(zeta_hat, 1e-3)
-        frames = int(min(max(40 * per, tau) / c.aT, 400000)) + 50
+        frames = int(max(min(max(40 * per, tau) / c.aT, 400000), 1.5 * per / c.aT)) + 50
         p, d = self.run(c, a, frames)
         if p.returncode != 0 or d is None:
             self.fail("run exit %d: %s" % (p.returncode, p.stderr.strip()[-300:]))
@@ -362,7 +362,8 @@ def main():
             aT = top * math.exp(rng.uniform(math.log(1e-3), 0))
         else:
             # small frames (a 1 Hz loop at 10 us is aT 6e-5): |z| - 1 ~ zeta aT
-            aT = math.exp(rng.uniform(math.log(1e-7), math.log(1e-3)))
+            # (runs from 1e-5: a record must span a good part of a period, 6e5 frames at 1e-5)
+            aT = math.exp(rng.uniform(math.log(1e-7 if kind == "theory" else 1e-5), math.log(1e-3)))
         c = c.scaled(aT)
         try:
             ref = fm.figures(c)
