@@ -217,13 +217,24 @@ struct MapParts {
   double g = 0;
 };
 
+template <class Scalar>
+decltype(auto) cast_if(const Eigen::MatrixXd& A) {
+  if constexpr (std::is_same_v<Scalar, double>)
+    return (A);
+  else
+    return Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>(A.cast<Scalar>());
+}
+
 // Psi~: the frame's events replayed in the emulator's order on the balanced state; rows
 // are replaced as the events happen. Scalar is double, or long double for refine_root.
 template <class Scalar>
 Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> build_map(const MapParts& mp) {
   using Mat = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   const long N = mp.N, m = mp.m, nch = mp.nch, iu = N, ip = N + m, iq = N + 2 * m;
-  const Mat Ms = mp.Ms.cast<Scalar>(), feeds = mp.feeds.cast<Scalar>(), Js = mp.Js.cast<Scalar>();
+  // No copies for double (the common path, run several times by principal_set).
+  const auto& Ms = cast_if<Scalar>(mp.Ms);
+  const auto& feeds = cast_if<Scalar>(mp.feeds);
+  const auto& Js = cast_if<Scalar>(mp.Js);
   const Scalar g = static_cast<Scalar>(mp.g);
   Mat Psi = Mat::Identity(mp.dim, mp.dim);
   Mat W = Mat::Zero(nch, mp.dim);  // each channel's converted word
@@ -267,7 +278,7 @@ FrameAnalysis analyse_frame(const LoopSpec& spec, const TheoryOptions& opt) {
   if (!opt.operating_point.empty() && opt.operating_point.size() != spec.channels.size())
     throw InputError("--op: needs one value per channel (" + std::to_string(spec.channels.size()) + ")");
   const AnalogModel model(spec);
-  const FrameSchedule schedule(spec);
+  FrameSchedule schedule(spec);
   const double T = spec.frame();
   const long N = static_cast<long>(model.states()), m = static_cast<long>(model.dacs());
   const long nch = static_cast<long>(model.channels());
@@ -304,11 +315,12 @@ FrameAnalysis analyse_frame(const LoopSpec& spec, const TheoryOptions& opt) {
   // eigenvalues are only accurate relative to the largest entry.
   const Scaling S = loop_scaling(M, feed, J, T, digital ? 1 + 2 * g : 1.0);
   const Eigen::VectorXd& sxu = S.xu;
-  const Eigen::MatrixXd Ms = sxu.cwiseInverse().asDiagonal() * M * sxu.asDiagonal();
-  const Eigen::MatrixXd feeds = S.channel.cwiseInverse().asDiagonal() * feed * sxu.asDiagonal();
-  const Eigen::MatrixXd Js = S.xu.tail(m).cwiseInverse().asDiagonal() * J * S.channel.asDiagonal();
+  Eigen::MatrixXd Ms = sxu.cwiseInverse().asDiagonal() * M * sxu.asDiagonal();
+  Eigen::MatrixXd feeds = S.channel.cwiseInverse().asDiagonal() * feed * sxu.asDiagonal();
+  Eigen::MatrixXd Js = S.xu.tail(m).cwiseInverse().asDiagonal() * J * S.channel.asDiagonal();
 
-  MapParts parts{schedule, Ms, feeds, Js, N, m, nch, dim, digital, g};
+  MapParts parts{
+      std::move(schedule), std::move(Ms), std::move(feeds), std::move(Js), N, m, nch, dim, digital, g};
   Eigen::MatrixXd Psi = build_map<double>(parts);
 
   // The full state scaling: x and u from the balance, p like u, q like the words.
