@@ -230,7 +230,7 @@ class Checker:
     def check_verdict(self, c, a, limit):
         # Just inside and outside the band around the reference's limit: the verdict must be
         # right wherever the reference's max|z| is outside 1 +- 1e-9.
-        for f in (1 - 1e-6, 1 + 1e-6):
+        for f in (1 - 1e-6, 1 - 1e-8, 1 + 1e-8, 1 + 1e-6):
             cc = c.scaled(limit * f)
             m = fm.max_abs(cc, fm.Mp)
             self.count("verdict")
