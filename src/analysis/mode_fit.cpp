@@ -312,6 +312,19 @@ Pick select_by_ideal(const Pencil& p, double kT, double dt, cd s_ideal, double e
     if (c[next].d <= kAmbiguity * c[0].d) pick.alt = c[next].i;
     break;
   }
+  if (pick.alt < 0 && pick.partner >= 0 && s_ideal.imag() > 0) {
+    // A split pair's principal is its slower member. When the partner decays more slowly
+    // than the nearest real mode and is not much farther (analog updating with a DAC delay
+    // and no sample-hold at aT ~1.5: the pair split into z = 0.19 and -0.46, the nearer
+    // 0.19 by 1.35x), one record cannot tell the slower member from an extraneous real root
+    // either: the partner is named as the other candidate.
+    const auto& w = p.w;
+    for (const Cand& k : c)
+      if (k.i == pick.partner &&
+          std::abs(w[static_cast<std::size_t>(k.i)]) > std::abs(w[static_cast<std::size_t>(pick.idx)]) &&
+          k.d <= kLoneRealAmbiguity * c[0].d)
+        pick.alt = k.i;
+  }
   return pick;
 }
 
@@ -667,7 +680,10 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt, const
     for (int i : {an.pick.idx, an.pick.partner}) {
       if (i < 0) continue;
       const double sr = root_to_s(an.p.w[static_cast<std::size_t>(i)], kTr).real();
-      res.real_roots.push_back({std::exp(sr * dt), sr});
+      // A negative real root (s at the Nyquist frequency) keeps its sign when the record
+      // is not subsampled, as the theory's real_roots do.
+      const double zr = an.p.w[static_cast<std::size_t>(i)].real();
+      res.real_roots.push_back({lay.k == 1 && zr < 0 ? -std::exp(sr * dt) : std::exp(sr * dt), sr});
     }
   }
   if (an.pick.alt >= 0) {

@@ -584,10 +584,20 @@ RootSet principal_set(const LoopSpec& spec, const TheoryOptions& opt, const Fram
   for (int i : tracked) z_now.push_back(levels.back().roots[static_cast<std::size_t>(i)].z);
   levels.pop_back();
   double lambda_prev = -1;
+  // The step grows by doubling from the last accepted one, not back to the next kept
+  // level: a pair that splits and whose faster member meets an extraneous root a moment
+  // later (no updating, zeta ~0.82, a window of 2e-4 in aT) must not be stepped over.
+  // Where a tracked root meets another no step resolves them; the nearest assignment is
+  // taken once the step is down to 1e-10 of the frame (at a meeting of two real roots
+  // either choice gives the same set), and the climb is bounded in frames analysed.
+  double delta = levels.back().lambda - lambda;
+  int budget = 4000;
   while (lambda < 1.0) {
-    double step = levels.back().lambda;
-    for (int tries = 0;; ++tries) {
-      const bool kept = step == levels.back().lambda;
+    const double target = levels.back().lambda;
+    double step = std::min(target, lambda + delta);
+    for (;;) {
+      const bool kept = step == target;
+      if (!kept && --budget < 0) return set;
       const std::vector<ZRoot> fresh =
           kept ? std::vector<ZRoot>{} : analyse_frame(scaled_frame(spec, step), opt).R.roots;
       const std::vector<ZRoot>& roots = kept ? levels.back().roots : fresh;
@@ -609,12 +619,11 @@ RootSet principal_set(const LoopSpec& spec, const TheoryOptions& opt, const Fram
       }
       const Match m = match_roots(roots, predicted);
       if (m.best.empty()) return set;
-      // At a meeting of a tracked root with another no step resolves them: past a few
-      // halvings the nearest assignment is taken as it is.
-      if (m.runner_up >= kUnambiguous * m.cost || tries >= 12) {
+      if (m.runner_up >= kUnambiguous * m.cost || step - lambda <= 1e-10 * step) {
         z_prev = z_now;
         z_now.clear();
         for (int i : m.best) z_now.push_back(roots[static_cast<std::size_t>(i)].z);
+        delta = 2 * (step - lambda);
         lambda_prev = lambda;
         lambda = step;
         if (kept) levels.pop_back();
