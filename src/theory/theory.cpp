@@ -446,7 +446,7 @@ std::complex<long double> refine_root(const Eigen::Matrix<long double, Eigen::Dy
   C z(z0.real(), z0.imag());
   const bool real = z0.imag() == 0;
   VecC x = VecC::Constant(n, C(1.0L, 0.5L)), y = x;
-  for (int it = 0; it < 3; ++it) {
+  for (int it = 0; it < 2; ++it) {
     // The shift keeps the LU's last pivot off an exact zero once z has converged.
     const C shift = z + C(1, 1) * (1e-17L * (norm + std::abs(z)));
     const Eigen::PartialPivLU<MatC> lu(Bc - shift * MatC::Identity(n, n));
@@ -688,10 +688,14 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
     if (refine) {
       const auto B = build_map<long double>(fa.parts);
       const double T = spec.frame();
+      // The principal's conjugate (oscillatory: mine = {principal, conjugate}) is not
+      // refined again.
+      std::complex<long double> zp(0, 0);
       for (std::size_t i : mine) {
-        const std::complex<double> z = R.roots[i].z;
-        set_refined(R.roots[i], z.imag() < 0 ? std::conj(refine_root(B, std::conj(z))) : refine_root(B, z),
-                    T);
+        const bool conjugate = R.oscillatory && static_cast<int>(i) != R.principal;
+        const std::complex<long double> zr = conjugate ? std::conj(zp) : refine_root(B, R.roots[i].z);
+        if (static_cast<int>(i) == R.principal) zp = zr;
+        set_refined(R.roots[i], zr, T);
       }
     }
     const auto& p = R.roots[static_cast<std::size_t>(R.principal)];
