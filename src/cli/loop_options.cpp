@@ -1,6 +1,7 @@
 #include "loop_options.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -303,9 +304,12 @@ LoopSpec build_spec(const LoopOptions& o, LoopSpec spec, bool runs) {
                        "); give a unit, e.g. " + o.frame + "ms");
   }
   spec.timing.duration_s = parse_duration(o.duration, "--duration");
-  // Nothing is run (theory): the duration is only the spec's nominal one, and a frame
-  // longer than it (a slow loop at a large aT) is still a loop to analyse.
-  if (!runs) spec.timing.duration_s = std::max(spec.timing.duration_s, spec.timing.frame_s);
+  // Nothing is run (theory): the duration is only the spec's nominal one, so neither a frame
+  // longer than it (a slow loop at a large aT) nor one so short that the nominal run would
+  // pass the frame-count bound (a 1e5 rad/s loop at aT 1e-7) stops the analysis.
+  if (!runs)
+    spec.timing.duration_s = std::clamp(spec.timing.duration_s, spec.timing.frame_s,
+                                        spec.timing.frame_s * static_cast<double>(std::int64_t{1} << 39));
   if (!o.dac_delay.empty()) spec.timing.dac_delay_s = parse_duration(o.dac_delay, "--dac-delay");
 
   spec.update.enabled = o.update;
