@@ -69,7 +69,12 @@ std::vector<Case> cases() {
   c.push_back({run + "--zeta -1e308", "--zeta"});
   c.push_back({"run --clock virtual --no-lcm -q --frame 1e-300s", "--duration"});
   c.push_back({"run --clock virtual --no-lcm -q --duration 1e300s", "--duration"});
-  c.push_back({"theory --frame 1e-300s", "--duration"});
+  // theory runs nothing, so no frame count bounds it; the aT bound does (below 1e-7 a 1e-15
+  // frame gave a split pair with zeta_hat 1.49).
+  c.push_back({"theory --frame 1e-300s", "--frame"});
+  c.push_back({"theory --aT 5e-8", "--frame"});
+  c.push_back({"run --clock virtual --no-lcm -q --frame 1e-8s --duration 1ms", "--frame"});
+  c.push_back({"sweep --aT 1e-8,0.1", "--aT"});
   // Past aT 1e4 the frame map loses its precision (aT 1e50 used to print "stable").
   c.push_back({"theory --aT 1e50", "--frame"});
   c.push_back({"theory --aT 2e4 --update", "--frame"});

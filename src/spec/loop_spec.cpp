@@ -120,6 +120,9 @@ void validate(const LoopSpec& s) {
   if (std::isfinite(s.a) && s.a * T > kMaxAT)
     fail("--frame: aT = " + num(s.a * T) + " is beyond " + num(kMaxAT) + " (the frame spans " +
          num(s.a * T / (2 * M_PI)) + " cycles of the loop)");
+  if (std::isfinite(s.a) && s.a > 0 && s.a * T < kMinAT)
+    fail("--frame: aT = " + num(s.a * T) + " is below " + num(kMinAT) +
+         " (a frame that short is the continuous loop; the theory cannot resolve its roots there)");
   const double D = s.dac_delay();
   if (!std::isnan(s.timing.dac_delay_s)) positive_finite(s.timing.dac_delay_s, "--dac-delay");
   if (D > T * (1 + 1e-12)) fail("--dac-delay: " + num(D) + " s is longer than the frame (" + num(T) + " s)");

@@ -8,4 +8,10 @@ namespace hybridsim {
 /// (powers of aT) lose their precision from about aT 1e6 on.
 inline constexpr double kMaxAT = 1e4;
 
+/// The smallest aT accepted for a loop with a single a: below it the frame map's principal
+/// root is 1 - O(aT) in double precision and even its long double refinement cannot give
+/// the figures to 1e-10 (checked against a 60-digit reference down to 1e-7; at aT 6e-16 the
+/// pair came out split with zeta_hat 1.49). A frame that short is the continuous loop.
+inline constexpr double kMinAT = 1e-7;
+
 }  // namespace hybridsim
