@@ -75,6 +75,11 @@ std::vector<Case> cases() {
   c.push_back({"theory --aT 5e-8", "--frame"});
   c.push_back({"run --clock virtual --no-lcm -q --frame 1e-8s --duration 1ms", "--frame"});
   c.push_back({"sweep --aT 1e-8,0.1", "--aT"});
+  // A loop file has no single a: bounded by its dominant ideal root (6.28 rad/s here).
+  const std::string paper_loop = std::string(HYBRIDSIM_TEST_DATA) + "/../../docs/examples/paper-loop.json";
+  c.push_back({"theory --loop " + paper_loop + " --frame 1e-9s", "--frame"});
+  c.push_back({"run --clock virtual --no-lcm -q --loop " + paper_loop + " --frame 1e-9s --duration 1e-5s",
+               "--frame"});
   // Past aT 1e4 the frame map loses its precision (aT 1e50 used to print "stable").
   c.push_back({"theory --aT 1e50", "--frame"});
   c.push_back({"theory --aT 2e4 --update", "--frame"});
