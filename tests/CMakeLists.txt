@@ -51,12 +51,16 @@ set_tests_properties(Package.InstalledPrefixBuildsAndRunsTheExamples PROPERTIES 
 
 # An independent reference for the theory and the mode fit (tests/reference: mpmath at 60
 # digits, derived from the paper, not from hybridsim's code) on a seeded random sample.
-# Exit 77 (skipped) when mpmath or scipy is missing.
-add_test(NAME Reference.TheoryAndFitAgainstIndependentFrameMap
-  COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/reference/check.py
-          --hybridsim $<TARGET_FILE:hybridsim> --theory 150 --run 30 --seed 20261217)
-set_tests_properties(Reference.TheoryAndFitAgainstIndependentFrameMap PROPERTIES
-  TIMEOUT 200 SKIP_RETURN_CODE 77)
+# Exit 77 (skipped) when mpmath or scipy is missing. A check of the numbers, so the release
+# build's: under ASan it took 123 s alone (22 s in release), too near its timeout beside the
+# other tests, and the sanitizers run the C++ reference tests (TheoryScaling) anyway.
+if(NOT "${CMAKE_CXX_FLAGS}" MATCHES "-fsanitize")
+  add_test(NAME Reference.TheoryAndFitAgainstIndependentFrameMap
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/reference/check.py
+            --hybridsim $<TARGET_FILE:hybridsim> --theory 150 --run 30 --seed 20261217)
+  set_tests_properties(Reference.TheoryAndFitAgainstIndependentFrameMap PROPERTIES
+    TIMEOUT 200 SKIP_RETURN_CODE 77)
+endif()
 
 # The Python module (tests/python, pytest), against the build tree's package and executable.
 if(HYBRIDSIM_PYTHON_MODULE)
