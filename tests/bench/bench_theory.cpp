@@ -16,9 +16,10 @@ using namespace hybridsim;
 
 namespace {
 
-void BM_Analyse(benchmark::State& state) {
+// analyse() of the built-in loop at aT, the mechanism state.range(0).
+void analyse_at(benchmark::State& state, double aT) {
   const auto m = static_cast<Mechanism>(state.range(0));
-  const LoopSpec spec = make_mechanism_loop(2 * M_PI, 0.2, 0.1, m, 0.5);
+  const LoopSpec spec = make_mechanism_loop(2 * M_PI, 0.2, aT, m, 0.5);
   double sink = 0;
   for (auto _ : state) {
     const TheoryResult t = analyse(spec);
@@ -29,22 +30,12 @@ void BM_Analyse(benchmark::State& state) {
   state.counters["evals_per_s"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
+
+void BM_Analyse(benchmark::State& state) { analyse_at(state, 0.1); }
 BENCHMARK(BM_Analyse)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 
 // A short frame (aT 1e-4): the principal root is refined on the map rebuilt in long double.
-void BM_AnalyseShortFrame(benchmark::State& state) {
-  const auto m = static_cast<Mechanism>(state.range(0));
-  const LoopSpec spec = make_mechanism_loop(2 * M_PI, 0.2, 1e-4, m, 0.5);
-  double sink = 0;
-  for (auto _ : state) {
-    const TheoryResult t = analyse(spec);
-    sink += t.max_abs_root;
-  }
-  benchmark::DoNotOptimize(sink);
-  state.SetLabel(to_string(m));
-  state.counters["evals_per_s"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
-}
+void BM_AnalyseShortFrame(benchmark::State& state) { analyse_at(state, 1e-4); }
 BENCHMARK(BM_AnalyseShortFrame)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 
 // The whole require search (4 mechanisms, 1 %, zeta 0.2).
