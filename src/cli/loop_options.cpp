@@ -1,7 +1,6 @@
 #include "loop_options.hpp"
 
 #include <algorithm>
-#include <cstdint>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -13,6 +12,7 @@
 #include "hybridsim/spec/builtin_loop.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/loop_file.hpp"
+#include "hybridsim/spec/frame_bounds.hpp"
 #include "hybridsim/spec/table_io.hpp"
 #include "hybridsim/spec/units.hpp"
 
@@ -306,10 +306,11 @@ LoopSpec build_spec(const LoopOptions& o, LoopSpec spec, bool runs) {
   spec.timing.duration_s = parse_duration(o.duration, "--duration");
   // Nothing is run (theory): the duration is only the spec's nominal one, so neither a frame
   // longer than it (a slow loop at a large aT) nor one so short that the nominal run would
-  // pass the frame-count bound (a 1e5 rad/s loop at aT 1e-7) stops the analysis.
+  // pass the frame-count bound (a 1e5 rad/s loop at aT 1e-7) stops the analysis. Half the bound,
+  // so that rounding in duration / frame cannot reach it.
   if (!runs)
     spec.timing.duration_s = std::clamp(spec.timing.duration_s, spec.timing.frame_s,
-                                        spec.timing.frame_s * static_cast<double>(std::int64_t{1} << 39));
+                                        spec.timing.frame_s * static_cast<double>(kMaxFrames / 2));
   if (!o.dac_delay.empty()) spec.timing.dac_delay_s = parse_duration(o.dac_delay, "--dac-delay");
 
   spec.update.enabled = o.update;

@@ -187,9 +187,8 @@ int sweep_command(const SweepCommandOptions& o) {
       throw InputError("--aT: " + format_short(aT) + " is beyond " + format_short(kMaxAT) +
                        " (a frame of more than 1600 cycles of the loop)");
     else if (aT < kMinAT)
-      throw InputError(
-          "--aT: " + format_short(aT) + " is below " + format_short(kMinAT) +
-          " (a frame that short is the continuous loop; the theory cannot resolve its roots there)");
+      throw InputError("--aT: " + format_short(aT) + " is below " + format_short(kMinAT) + " (" + kMinATWhy +
+                       ")");
   so.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
   so.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
   so.a = parse_loop_frequency(o.freq, o.a);

@@ -113,16 +113,15 @@ void validate(const LoopSpec& s) {
   if (T > s.timing.duration_s)
     fail("--frame: the frame (" + num(T) + " s) is longer than the run (--duration " +
          num(s.timing.duration_s) + " s)");
-  if (s.frames() > (std::int64_t{1} << 40))
+  if (s.frames() > kMaxFrames)
     fail("--duration: too many frames (" + num(s.timing.duration_s / T) + " frames of " + num(T) +
-         " s; at most 2^40 = " + std::to_string(std::int64_t{1} << 40) + ")");
+         " s; at most 2^40 = " + std::to_string(kMaxFrames) + ")");
   // kMaxAT (frame_bounds.hpp): the theory's precision, and no sampled-data loop past it.
   if (std::isfinite(s.a) && s.a * T > kMaxAT)
     fail("--frame: aT = " + num(s.a * T) + " is beyond " + num(kMaxAT) + " (the frame spans " +
          num(s.a * T / (2 * M_PI)) + " cycles of the loop)");
   if (std::isfinite(s.a) && s.a > 0 && s.a * T < kMinAT)
-    fail("--frame: aT = " + num(s.a * T) + " is below " + num(kMinAT) +
-         " (a frame that short is the continuous loop; the theory cannot resolve its roots there)");
+    fail("--frame: aT = " + num(s.a * T) + " is below " + num(kMinAT) + " (" + kMinATWhy + ")");
   const double D = s.dac_delay();
   if (!std::isnan(s.timing.dac_delay_s)) positive_finite(s.timing.dac_delay_s, "--dac-delay");
   if (D > T * (1 + 1e-12)) fail("--dac-delay: " + num(D) + " s is longer than the frame (" + num(T) + " s)");

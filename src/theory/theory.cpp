@@ -643,11 +643,10 @@ TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
   FrameAnalysis fa = analyse_frame(spec, opt);
   // A loop with a single a was bounded by validate(); a loop file by its dominant ideal root.
   if (!std::isfinite(spec.a) && std::abs(fa.s_ideal) * spec.frame() < kMinAT)
-    throw InputError(
-        "--frame: " + format_short(spec.frame()) + " s is " +
-        format_short(std::abs(fa.s_ideal) * spec.frame()) + " of the time constant of the loop's mode (" +
-        format_short(std::abs(fa.s_ideal)) + " rad/s), below " + format_short(kMinAT) +
-        ": a frame that short is the continuous loop; the theory cannot resolve its roots there");
+    throw InputError("--frame: " + format_short(spec.frame()) + " s is " +
+                     format_short(std::abs(fa.s_ideal) * spec.frame()) +
+                     " of the time constant of the loop's mode (" + format_short(std::abs(fa.s_ideal)) +
+                     " rad/s), below " + format_short(kMinAT) + ": " + kMinATWhy);
   TheoryResult& R = fa.R;
   const bool ideal_pair = fa.ideal_pair;
   RootSet set = principal_set(spec, opt, fa);
