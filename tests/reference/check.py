@@ -93,10 +93,6 @@ class Checker:
         args = [self.exe, "theory"] + cli_args(c, a) + ["--json", "-", "-q"]
         self.current = " ".join(args)
         p = subprocess.run(args, capture_output=True, text=True)
-        if p.returncode == 2 and "too many frames" in p.stderr:
-            # theory checks the default 10 s run's frame count (2^40) although it runs nothing
-            self.count("theory refused: default --duration > 2^40 frames")
-            return None
         if p.returncode != 0:
             self.fail("theory exit %d: %s" % (p.returncode, p.stderr.strip()))
             return None
@@ -164,8 +160,6 @@ class Checker:
             args = [self.exe, "theory", "--loop", path] + cli_args(c, a, extra_frame=True)[4:] + ["--json", "-", "-q"]
             self.current = " ".join(args)
             p = subprocess.run(args, capture_output=True, text=True)
-        if p.returncode == 2 and "too many frames" in p.stderr:
-            return
         if p.returncode != 0:
             self.fail("theory --loop exit %d: %s" % (p.returncode, p.stderr.strip()))
             return
