@@ -76,7 +76,7 @@ class LinkThread {
     return sh_.lockstep ? kNever : sh_.wall_of(sh_.sched.time(n + sh_.lag, sh_.dac_instant));
   }
   /// Where a frame's sample-to-DAC delay starts: the sample instant on the wall clock; in
-  /// lock-step (no wall clock) the moment its words were sent.
+  /// lock-step (no wall clock) the moment its words went to the link (before the send).
   std::int64_t delay_origin(std::int64_t n) const {
     return sh_.lockstep ? sent_ns_[static_cast<std::size_t>(n) % kRing] : sample_wall(n);
   }
@@ -103,7 +103,9 @@ class LinkThread {
       m.channels = nch_;
       link_.send(m);
       const std::int64_t sent = mono_ns();
-      sent_ns_[static_cast<std::size_t>(n) % kRing] = sent;
+      // The lock-step round trip starts before the send (encoding and publishing count, as
+      // they do in a bare ping-pong); the loss timeout from when the words are out.
+      sent_ns_[static_cast<std::size_t>(n) % kRing] = sh_.lockstep ? m.sample_ns : sent;
       if (n == 0) last_heard_ = std::max(last_heard_, sent);  // the loss timeout runs from here
       ++counts_.adc_sent;
       published_ = n;
@@ -116,9 +118,9 @@ class LinkThread {
     }
   }
 
-  /// Receives DAC messages until until_ns. false: the digital computer is lost (or the
-  /// analog thread failed).
-  bool pump(std::int64_t until_ns) {
+  /// Receives DAC messages until until_ns, or until the first one when first_only.
+  /// false: the digital computer is lost (or the analog thread failed).
+  bool pump(std::int64_t until_ns, bool first_only = false) {
     for (;;) {
       if (sh_.analog_failed.load(acquire)) return false;
       const std::int64_t now = mono_ns();
@@ -133,7 +135,10 @@ class LinkThread {
         return false;
       }
       if (now >= until_ns) return true;
-      if (link_.receive(std::min(until_ns, std::max(lost_at, now + 1000)), msg_)) on_dac(msg_, mono_ns());
+      if (link_.receive(std::min(until_ns, std::max(lost_at, now + 1000)), msg_)) {
+        on_dac(msg_, mono_ns());
+        if (first_only) return true;
+      }
     }
   }
 
@@ -211,7 +216,10 @@ class LinkThread {
       }
       if (e1 > k)
         throw RunError("real time: the DAC report of frame " + std::to_string(k) + " was overwritten");
-      if (!pump(mono_ns() + 100000)) return false;  // keeps receiving while the analog catches up
+      // Keeps receiving while the analog catches up; back at the first message, so that
+      // lock-step sends the next frame as soon as its result is in, not at the end of a
+      // fixed window (which set the lock-step frame period).
+      if (!pump(mono_ns() + 100000, true)) return false;
     }
     const Pending& P = pending_[static_cast<std::size_t>(k) % kRing];
     const bool got = P.frame == k;

@@ -184,13 +184,28 @@ int main(int argc, char** argv) {
   std::printf("ratio plant / bare, medians over %d rounds: p50 %.2f, p99 %.2f\n", rounds,
               median(plant50) / median(bare50), median(plant99) / median(bare99));
 
-  // The shortest frame of the real-time split loop with < 0.1% overruns (3 s each).
+  // The shortest frame of the real-time split loop with < 0.1% overruns (3 s each), beside
+  // the same loop in one process (`run`), which shows what the split itself costs.
+  auto line = [](const char* what, const char* frame, const nlohmann::json& t, const nlohmann::json& d) {
+    const double frames = t["frames"], over = t["overruns"];
+    std::printf(
+        "%-10s frame %-6s %5.0f frames, %4.0f overruns (%.3f%%), sample->DAC p50 %4.0f p99 %4.0f max %5.0f "
+        "us%s\n",
+        what, frame, frames, over, 100 * over / frames, d["p50"].get<double>(), d["p99"].get<double>(),
+        d["max"].get<double>(), over / frames < 1e-3 ? "  < 0.1%" : "");
+  };
+  std::printf(
+      "real time, 3 s a run (split: plant + digital over LCM; in-process: hybridsim run --no-lcm):\n");
   for (const char* frame : {"20ms", "10ms", "4ms", "2ms", "1ms", "500us"}) {
-    const auto j = split_run(std::string("--frame ") + frame + " --duration 3s", "");
+    const std::string loop = std::string("--frame ") + frame + " --duration 3s";
+    const auto j = split_run(loop, "");
     if (j.is_null()) break;
-    const double frames = j["run"]["frames"], over = j["timing"]["overruns"];
-    std::printf("real time, frame %-6s %7.0f frames, %5.0f overruns (%.3f%%)%s\n", frame, frames, over,
-                100 * over / frames, over / frames < 1e-3 ? "  < 0.1%" : "");
+    line("split", frame, j["timing"], j["link"]["sample_to_dac_us"]);
+    const std::string jr = "/tmp/bench_hil_run.json";
+    if (std::system((std::string(HYBRIDSIM_CLI) + " run " + loop + " --no-lcm -q --json " + jr).c_str()) != 0)
+      break;
+    const auto r = nlohmann::json::parse(slurp(jr));
+    line("in-process", frame, r["timing"], r["timing"]["sample_to_dac_us"]);
   }
   return 0;
 }
