@@ -4,9 +4,12 @@
 //  - `hybridsim plant --clock virtual` (lock-step: each frame's adc_t out, its dac_t back,
 //    as a ping-pong does) against `hybridsim digital`: the plant's ADC-sent-to-DAC-in times;
 // then the shortest frame at which the real-time split loop keeps overruns under 0.1%.
-// udpm only inside a private network namespace: run it under /work/shared/tools/netns-run.
-//   netns-run build/release/bench_hil [ROUNDS]
+// udpm only inside a private network namespace: run it under tools/netns-run.
+//   tools/netns-run build/release/tests/bench/bench_hil [ROUNDS] [--pin]
+// --pin: each side on its own CPU (ping: CPU 0, pong: CPU 1; plant: CPU 0, digital: CPU 1),
+// as two machines would be; without it the scheduler places all of them.
 #include <poll.h>
+#include <sched.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -30,6 +33,19 @@ namespace {
 const std::string kUrl = "udpm://239.255.76.78:7678?ttl=0";
 const std::string kLoop = "--frame 1ms --duration 3s";
 constexpr int kFrames = 3000;
+bool g_pin = false;
+
+/// Pins the calling process to `cpu`, or lets it run anywhere (cpu < 0).
+void pin(int cpu) {
+  cpu_set_t cs;
+  CPU_ZERO(&cs);
+  if (cpu >= 0) {
+    CPU_SET(static_cast<unsigned>(cpu), &cs);
+  } else {
+    for (int c = 0; c < CPU_SETSIZE; ++c) CPU_SET(static_cast<unsigned>(c), &cs);
+  }
+  sched_setaffinity(0, sizeof cs, &cs);
+}
 
 std::int64_t now_ns() {
   timespec ts;
@@ -71,6 +87,7 @@ bool wait_readable(lcm::LCM& l, int ms) {
 Stats ping_pong(int n) {
   const pid_t child = fork();
   if (child == 0) {
+    if (g_pin) pin(1);
     lcm::LCM l(kUrl);
     std::vector<char> pong(static_cast<std::size_t>(dac_size()));
     struct Echo {
@@ -90,6 +107,7 @@ Stats ping_pong(int n) {
       if (wait_readable(l, 1000)) l.handle();
     _exit(0);
   }
+  if (g_pin) pin(0);
   lcm::LCM l(kUrl);
   bool got = false;
   struct Catch {
@@ -111,6 +129,7 @@ Stats ping_pong(int n) {
   char end = 0;
   for (int i = 0; i < 5; ++i) l.publish("PING", &end, 1);
   waitpid(child, nullptr, 0);
+  if (g_pin) pin(-1);  // the split runs' processes inherit this process's affinity
   return stats_of(rtt);
 }
 
@@ -124,9 +143,10 @@ std::string slurp(const std::string& p) {
 /// hybridsim digital + hybridsim plant with `plant_flags`; the plant's summary JSON.
 nlohmann::json split_run(const std::string& loop, const std::string& plant_flags) {
   const std::string j = "/tmp/bench_hil_plant.json";
-  const std::string cmd = std::string(HYBRIDSIM_CLI) + " digital " + loop + " --lcm '" + kUrl + "' -q & " +
-                          HYBRIDSIM_CLI + " plant " + loop + " --lcm '" + kUrl + "' " + plant_flags +
-                          " --json " + j + " -q; wait";
+  const std::string digital = std::string(g_pin ? "taskset -c 1 " : "") + HYBRIDSIM_CLI;
+  const std::string plant = std::string(g_pin ? "taskset -c 0 " : "") + HYBRIDSIM_CLI;
+  const std::string cmd = digital + " digital " + loop + " --lcm '" + kUrl + "' -q & " + plant + " plant " +
+                          loop + " --lcm '" + kUrl + "' " + plant_flags + " --json " + j + " -q; wait";
   if (std::system(cmd.c_str()) != 0) return nullptr;
   return nlohmann::json::parse(slurp(j));
 }
@@ -158,9 +178,15 @@ int main(int argc, char** argv) {
                  "run it in a private namespace: netns-run build/release/tests/bench/bench_hil\n");
     return 2;
   }
-  const int rounds = argc > 1 ? std::atoi(argv[1]) : 3;
-  std::printf("bench_hil: adc_t %d bytes, dac_t %d bytes, %s, %d round trips per run\n", adc_size(),
-              dac_size(), kUrl.c_str(), kFrames);
+  int rounds = 3;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--pin")
+      g_pin = true;
+    else
+      rounds = std::max(1, std::atoi(argv[i]));
+  }
+  std::printf("bench_hil: adc_t %d bytes, dac_t %d bytes, %s, %d round trips per run, %s\n", adc_size(),
+              dac_size(), kUrl.c_str(), kFrames, g_pin ? "each side pinned to its own CPU" : "unpinned");
   std::printf("%-34s %10s %10s %10s   (us)\n", "", "p50", "p99", "max");
   std::vector<double> bare50, plant50, bare99, plant99;
   for (int r = 0; r < rounds; ++r) {
