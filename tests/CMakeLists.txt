@@ -8,6 +8,14 @@ target_compile_definitions(hybridsim_tests PRIVATE
   HYBRIDSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   HYBRIDSIM_CLI="$<TARGET_FILE:hybridsim>")
 add_dependencies(hybridsim_tests hybridsim)
+# The headers most test files parse, parsed once per build: the test files are over half of
+# each build's compile time, and CI builds them three times (release, ASan, TSan).
+target_precompile_headers(hybridsim_tests PRIVATE <gtest/gtest.h> <nlohmann/json.hpp> <Eigen/Dense> <algorithm>
+  <cmath> <string> <vector>)
+# Through a precompiled header GCC 12 no longer treats libstdc++ as a system header for
+# -Wstringop-overflow, and reports its known false positive on `"s" + std::to_string(i)`
+# (test_frame_plan.cpp, test_table_io.cpp) from inside char_traits.h.
+target_compile_options(hybridsim_tests PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-stringop-overflow>)
 # LCM's default transport is UDP multicast on the host network, which no test may use:
 # every test defaults to the in-process memq:// provider (udpm tests make their own
 # network namespace and name their URL).
