@@ -117,10 +117,13 @@ TEST(Progress, APipeGetsPlainLinesAndNoCarriageReturn) {
 }
 
 TEST(Progress, APipeGetsNothingBeforeTheFirstFewSeconds) {
-  // The default delay to a pipe is 5 s: a run of ~1 s leaves stderr empty.
-  const CliResult r = run_cli(kLongRun);
+  // The default delay to a pipe is 5 s: a 2 s run leaves no status line (a terminal has its
+  // first after 1 s). Real time, so that it lasts 2 s in every build: the virtual kLongRun
+  // took 7 s under TSan and printed one. A sanitizer build may add its mlock warning.
+  const CliResult r = run_cli("run --clock realtime --no-lcm --frame 10ms --duration 2s");
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_EQ(r.err, "");
+  EXPECT_EQ(r.err.find(": frame "), std::string::npos) << r.err;
+  for (const std::string& l : lines_of(r.err)) EXPECT_EQ(l.rfind("hybridsim: warning: ", 0), 0u) << l;
 }
 
 TEST(Progress, QuietPrintsNoStatusLine) {
