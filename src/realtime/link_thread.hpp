@@ -103,9 +103,10 @@ class LinkThread {
       m.channels = nch_;
       link_.send(m);
       const std::int64_t sent = mono_ns();
-      // The lock-step round trip starts before the send (encoding and publishing count, as
-      // they do in a bare ping-pong); the loss timeout from when the words are out.
-      sent_ns_[static_cast<std::size_t>(n) % kRing] = sh_.lockstep ? m.sample_ns : sent;
+      // The lock-step round trip starts at the message's own stamp, before the send (encoding
+      // and publishing count, as in a bare ping-pong; delay_origin reads it only in
+      // lock-step); the loss timeout from when the words are out.
+      sent_ns_[static_cast<std::size_t>(n) % kRing] = m.sample_ns;
       if (n == 0) last_heard_ = std::max(last_heard_, sent);  // the loss timeout runs from here
       ++counts_.adc_sent;
       published_ = n;
@@ -297,7 +298,7 @@ class LinkThread {
   std::size_t nch_;
   std::vector<double> raw_, feed_, x_, u_, raws_, words_;
   std::vector<Pending> pending_;
-  std::vector<std::int64_t> sent_ns_;  // when each frame's words were sent (ring)
+  std::vector<std::int64_t> sent_ns_;  // each frame's adc_t stamp: in lock-step, just before its send (ring)
   DacMessage msg_;
   LinkReport counts_;
   LatencyHistogram s2d_, remote_compute_;
