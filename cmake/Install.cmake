@@ -69,7 +69,7 @@ foreach(tool paper-table rt-bench netns-run)
 endforeach()
 
 # Docs (their examples: the loop files) and the example programs.
-install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/examples/ DESTINATION ${HYBRIDSIM_INSTALL_DATADIR}/examples
         PATTERN "__pycache__" EXCLUDE)

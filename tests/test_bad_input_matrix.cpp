@@ -13,7 +13,7 @@
 
 namespace {
 
-struct Case {
+struct BadInputCase {
   std::string args;   ///< after `hybridsim`; DIR/ is a scratch directory
   std::string names;  ///< what the error line must name (a flag or a file)
   int code = 2;
@@ -49,8 +49,8 @@ std::string expand(std::string s) {
   return s;
 }
 
-std::vector<Case> cases() {
-  std::vector<Case> c;
+std::vector<BadInputCase> cases() {
+  std::vector<BadInputCase> c;
   const std::string run = "run --clock virtual --no-lcm -q --duration 0.1s ";
   // Numbers that are not numbers, or out of their range, on every numeric flag of run.
   for (const char* flag : {"--zeta", "--x0", "--xdot0", "--amplitude", "--adc-range", "--dac-range",
@@ -182,7 +182,7 @@ TEST(BadInputMatrix, EveryCaseExitsNonZeroWithOneLineNamingTheFlagOrFile) {
                        "what()",       "terminate",    "Traceback", "_M_",           "bad_alloc",
                        "length_error", "out_of_range", "nlohmann",  "json.exception"};
   int failures = 0;
-  for (const Case& k : all) {
+  for (const BadInputCase& k : all) {
     const std::string args = expand(k.args);
     const CliResult r = run_cli(args + " </dev/null");
     std::vector<std::string> errors;

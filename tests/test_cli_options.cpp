@@ -70,6 +70,36 @@ INSTANTIATE_TEST_SUITE_P(Ranges, CliRefuses,
                                                    {"--freq", "too large"}},
                                            Refused{"require --a 1e200", {"--a", "too large"}}));
 
+// What a user typed wrong, said in one line with what was probably meant.
+INSTANTIATE_TEST_SUITE_P(
+    Typos, CliRefuses,
+    ::testing::Values(
+        Refused{"--frmae 1.6ms", {"--frmae: no such flag for hybridsim run", "did you mean --frame?"}},
+        Refused{"theory --updaet", {"--updaet: no such flag for hybridsim theory", "--update?"}},
+        Refused{"--frame 1ms --durtaion=2s", {"--durtaion", "did you mean --duration?"}},
+        Refused{"--zzzzzzzz", {"--zzzzzzzz: no such flag", "hybridsim run --help lists them"}},
+        Refused{"thoery --aT 0.1", {"unknown subcommand 'thoery'", "did you mean 'theory'?"}},
+        Refused{"sweeep", {"unknown subcommand 'sweeep'", "'sweep'"}},
+        Refused{"--frame 1.6 ms",
+                {"'ms': not expected after --frame 1.6", "--frame 1.6ms", "--frame '1.6 ms'"}},
+        Refused{"--update yes", {"'yes': --update is a switch and takes no value"}},
+        Refused{"banana", {"'banana': not expected", "hybridsim run --help"}}));
+
+TEST(CliOptions, APlainNumberIsNotAskedForAUnit) {
+  const auto z = run_cli("--zeta abc");
+  EXPECT_EQ(z.code, 2);
+  EXPECT_EQ(z.err, "hybridsim: error: --zeta: 'abc' is not a number\n");
+  const auto f = run_cli("--frame abc");
+  EXPECT_EQ(f.code, 2);
+  EXPECT_EQ(f.err, "hybridsim: error: --frame: 'abc' is not a number with a unit\n");
+}
+
+TEST(CliOptions, VersionHasAShortFlag) {
+  const auto r = run_cli("-V");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, run_cli("--version").out);
+}
+
 TEST(CliOptions, EnumNamesReachTheRun) {
   const auto r = run_cli(
       "--clock virtual --duration 0.2s --solver bdf --input step --update --derivative digital --json - -q");

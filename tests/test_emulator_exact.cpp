@@ -47,17 +47,17 @@ void reference(double a, double zeta, double T, bool update, int frames, std::ve
   }
 }
 
-struct Case {
+struct ExactCase {
   SolverSpec::Integrator integrator;
   SolverSpec::Method method;
   bool update;
   double aT;
 };
 
-class EmulatorExact : public ::testing::TestWithParam<Case> {};
+class EmulatorExact : public ::testing::TestWithParam<ExactCase> {};
 
 TEST_P(EmulatorExact, MatchesIndependentDiscretization) {
-  const Case c = GetParam();
+  const ExactCase c = GetParam();
   BuiltinLoopParams p;
   p.a = 2 * M_PI;
   p.zeta = 0.2;
@@ -94,17 +94,17 @@ TEST_P(EmulatorExact, MatchesIndependentDiscretization) {
 
 INSTANTIATE_TEST_SUITE_P(
     Paths, EmulatorExact,
-    ::testing::Values(Case{SolverSpec::Integrator::Exact, SolverSpec::Method::Adams, false, 0.01},
-                      Case{SolverSpec::Integrator::Exact, SolverSpec::Method::Adams, true, 0.01},
-                      Case{SolverSpec::Integrator::Exact, SolverSpec::Method::Adams, true, 0.1},
-                      Case{SolverSpec::Integrator::Cvode, SolverSpec::Method::Adams, false, 0.01},
-                      Case{SolverSpec::Integrator::Cvode, SolverSpec::Method::Adams, true, 0.01},
-                      Case{SolverSpec::Integrator::Cvode, SolverSpec::Method::Adams, false, 0.1},
-                      Case{SolverSpec::Integrator::Cvode, SolverSpec::Method::Adams, true, 0.1},
-                      Case{SolverSpec::Integrator::Cvode, SolverSpec::Method::Bdf, false, 0.01},
-                      Case{SolverSpec::Integrator::Cvode, SolverSpec::Method::Bdf, true, 0.1}),
+    ::testing::Values(ExactCase{SolverSpec::Integrator::Exact, SolverSpec::Method::Adams, false, 0.01},
+                      ExactCase{SolverSpec::Integrator::Exact, SolverSpec::Method::Adams, true, 0.01},
+                      ExactCase{SolverSpec::Integrator::Exact, SolverSpec::Method::Adams, true, 0.1},
+                      ExactCase{SolverSpec::Integrator::Cvode, SolverSpec::Method::Adams, false, 0.01},
+                      ExactCase{SolverSpec::Integrator::Cvode, SolverSpec::Method::Adams, true, 0.01},
+                      ExactCase{SolverSpec::Integrator::Cvode, SolverSpec::Method::Adams, false, 0.1},
+                      ExactCase{SolverSpec::Integrator::Cvode, SolverSpec::Method::Adams, true, 0.1},
+                      ExactCase{SolverSpec::Integrator::Cvode, SolverSpec::Method::Bdf, false, 0.01},
+                      ExactCase{SolverSpec::Integrator::Cvode, SolverSpec::Method::Bdf, true, 0.1}),
     [](const auto& info) {
-      const Case& c = info.param;
+      const ExactCase& c = info.param;
       return std::string(to_string(c.integrator)) + "_" + to_string(c.method) +
              (c.update ? "_update" : "_plain") + "_aT" +
              std::to_string(static_cast<int>(std::round(c.aT * 1000)));

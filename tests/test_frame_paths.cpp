@@ -33,11 +33,11 @@ struct Frames final : FrameSink {
   }
 };
 
-struct Case {
+struct FramePathCase {
   std::string name;
   void (*adjust)(LoopSpec&);
 };
-void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+void PrintTo(const FramePathCase& c, std::ostream* os) { *os << c.name; }
 
 LoopSpec base() {
   LoopSpec s = make_builtin_loop({});
@@ -47,7 +47,7 @@ LoopSpec base() {
   return s;
 }
 
-class FramePaths : public ::testing::TestWithParam<Case> {};
+class FramePaths : public ::testing::TestWithParam<FramePathCase> {};
 
 TEST_P(FramePaths, RunIsBitIdenticalToStepByStep) {
   LoopSpec s = base();
@@ -100,7 +100,7 @@ void two_dacs(LoopSpec& s) {
 
 // Each case changes the size of z = [x ; generator ; u], the digital computer's shape or
 // the schedule's.
-const Case kCases[] = {
+const FramePathCase kCases[] = {
     {"paper_no_update", [](LoopSpec&) {}},
     {"analog_update", [](LoopSpec& s) { s.update.enabled = true; }},
     {"filtered_update",

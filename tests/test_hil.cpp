@@ -21,7 +21,7 @@
 namespace {
 
 // Never the host's default group: a test-only group and port, and only in the namespace.
-const std::string kUrl = "udpm://239.255.76.71:7671?ttl=0";
+const std::string kHilUrl = "udpm://239.255.76.71:7671?ttl=0";
 const std::string kBin = HYBRIDSIM_CLI;
 
 /// Runs the shell script `script` inside a fresh namespace; ${B} is hybridsim, ${U} the
@@ -40,7 +40,7 @@ Scripted in_netns(const std::string& script, const hiltest::Relay::Settings* rel
   s.dir = lcmtest::temp_dir();
   const std::string sh = s.dir + "/script.sh";
   std::ofstream(sh)
-      << "B='" << kBin << "'\nU='" << kUrl << "'\nD='" << s.dir << "'\nUA='" << (relay ? relay->url_a : "")
+      << "B='" << kBin << "'\nU='" << kHilUrl << "'\nD='" << s.dir << "'\nUA='" << (relay ? relay->url_a : "")
       << "'\nUB='" << (relay ? relay->url_b : "") << "'\n"
       << "relay_up() { touch $D/relay.wanted; while [ ! -f $D/relay.up ]; do sleep 0.02; done; }\n"
       // Until PID catches SIGTERM (bit 15 of SigCgt): its handlers are in place, start-up

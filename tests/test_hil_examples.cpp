@@ -19,17 +19,18 @@
 
 namespace {
 
-const std::string kUrl = "udpm://239.255.76.72:7672?ttl=0";
+const std::string kExamplesUrl = "udpm://239.255.76.72:7672?ttl=0";
 const std::string kLoop = "--freq 1Hz --zeta 0.2 --frame 10ms --duration 3s";
 
 /// Runs `digital` (shell text) against a lock-step plant in a fresh namespace; returns
 /// the plant's summary JSON, and its CSV's rows against the in-process virtual run's.
 void close_the_loop(const std::string& digital, const std::string& dir) {
   const std::string sh = dir + "/script.sh";
-  std::ofstream(sh) << digital << " --lcm '" << kUrl << "' > " << dir << "/dig.out 2>" << dir
+  std::ofstream(sh) << digital << " --lcm '" << kExamplesUrl << "' > " << dir << "/dig.out 2>" << dir
                     << "/dig.err & DIG=$!\n"
-                    << HYBRIDSIM_CLI << " plant " << kLoop << " --lcm '" << kUrl << "' --clock virtual --csv "
-                    << dir << "/plant.csv --json " << dir << "/plant.json -q 2>" << dir << "/plant.err\n"
+                    << HYBRIDSIM_CLI << " plant " << kLoop << " --lcm '" << kExamplesUrl
+                    << "' --clock virtual --csv " << dir << "/plant.csv --json " << dir << "/plant.json -q 2>"
+                    << dir << "/plant.err\n"
                     << "echo $? > " << dir << "/plant.rc; wait $DIG; echo $? > " << dir << "/dig.rc\n"
                     << HYBRIDSIM_CLI << " run " << kLoop << " --clock virtual --no-lcm --csv " << dir
                     << "/virtual.csv -q\n";

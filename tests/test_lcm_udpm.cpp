@@ -18,7 +18,7 @@
 namespace {
 
 // Never the host's default group: a test-only group and port, and only in the namespace.
-const std::string kUrl = "udpm://239.255.76.70:7670?ttl=0";
+const std::string kUdpmUrl = "udpm://239.255.76.70:7670?ttl=0";
 
 struct LoggedRun {
   lcmtest::NetnsResult ns;
@@ -26,7 +26,7 @@ struct LoggedRun {
   int code = -1;
 };
 
-/// In a fresh namespace: lcm-logger on kUrl, then `hybridsim ARGS --lcm-url kUrl`, then
+/// In a fresh namespace: lcm-logger on kUdpmUrl, then `hybridsim ARGS --lcm-url kUdpmUrl`, then
 /// the logger stopped.
 LoggedRun logged_run(const std::string& args) {
   LoggedRun r;
@@ -35,10 +35,10 @@ LoggedRun logged_run(const std::string& args) {
   r.json = dir + "/summary.json";
   const std::string err = dir + "/err";
   r.ns = lcmtest::run_in_netns([&] {
-    const pid_t logger = lcmtest::spawn({HYBRIDSIM_LCM_LOGGER, "-q", "-f", "--lcm-url=" + kUrl, r.log});
+    const pid_t logger = lcmtest::spawn({HYBRIDSIM_LCM_LOGGER, "-q", "-f", "--lcm-url=" + kUdpmUrl, r.log});
     if (logger < 0) return 3;
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // subscribed before the run starts
-    const auto c = run_cli(args + " --lcm-url '" + kUrl + "' --json " + r.json + " -q");
+    const auto c = run_cli(args + " --lcm-url '" + kUdpmUrl + "' --json " + r.json + " -q");
     std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the last messages reach the logger
     lcmtest::stop(logger);
     std::ofstream(err) << c.err;
@@ -123,7 +123,7 @@ TEST(LcmUdpm, AnUnreachableMulticastRouteIsAClearError) {
   const std::string dir = lcmtest::temp_dir();
   const auto ns = lcmtest::run_in_netns([&] {
     if (std::system("ip route del 224.0.0.0/4 dev lo") != 0) return 3;
-    const auto c = run_cli("--clock virtual --duration 0.1s --lcm-url '" + kUrl + "'");
+    const auto c = run_cli("--clock virtual --duration 0.1s --lcm-url '" + kUdpmUrl + "'");
     std::ofstream(dir + "/err") << c.err;
     const auto n = run_cli("--clock virtual --duration 0.1s --no-lcm");
     return c.code * 10 + n.code;

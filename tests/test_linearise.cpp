@@ -18,6 +18,7 @@
 #include "hybridsim/spec/linearise.hpp"
 #include "hybridsim/spec/loop_file.hpp"
 #include "hybridsim/theory/theory.hpp"
+#include "error_of.hpp"
 
 using namespace hybridsim;
 using nlohmann::json;
@@ -52,7 +53,7 @@ json loop() {
           {"functions", {{{"name", "K"}, {"table", t}}}}};
 }
 
-LoopSpec load(const json& j) {
+LoopSpec load_loop(const json& j) {
   LoopSpec s = make_builtin_loop({});
   s.timing.frame_s = 0.01;
   s.timing.duration_s = 3;
@@ -70,19 +71,10 @@ double equilibrium(double lo, double hi) {
   return (lo + hi) / 2;
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 }  // namespace
 
 TEST(Linearise, TheJacobianMatchesTheAnalyticOneAcrossOperatingPoints) {
-  const LoopSpec s = load(loop());
+  const LoopSpec s = load_loop(loop());
   for (double th0 : {-1.2, -0.4, 0.05, 0.3, 1.1}) {
     for (double w0 : {-2.0, 0.0, 1.5}) {
       const OperatingPoint op = operating_point_at(s, {{"th", th0}, {"w", w0}, {"d", 0.25}}, "--op");
@@ -122,7 +114,7 @@ TEST(Linearise, AKinkIsWarnedAbout) {
   // A kink 1e-5 from the point: inside 2h but not h, so the two estimates disagree
   // (a kink exactly at the point is symmetric and fools both alike).
   j["equations"]["th"] = "max(w - 1e-5, 0)";
-  const LoopSpec s = load(j);
+  const LoopSpec s = load_loop(j);
   LinearisationReport rep;
   linearise(s, operating_point_at(s, {{"w", 0.0}}, "--op"), &rep);
   ASSERT_FALSE(rep.warnings.empty());
@@ -131,7 +123,7 @@ TEST(Linearise, AKinkIsWarnedAbout) {
 
 TEST(Linearise, TheTrimFindsTheHandSolvedEquilibrium) {
   // Every state held still, solved for by every state: w = 0, g sin th = K(th) cos th.
-  LoopSpec s = load(loop());
+  LoopSpec s = load_loop(loop());
   const OperatingPoint op = trim(s);
   EXPECT_EQ(op.how, "trim");
   const double th = equilibrium(0.0, 0.5);
@@ -150,7 +142,7 @@ TEST(Linearise, TheTrimSolvesForAParameterAtAGivenState) {
   j["states"][1]["initial"] = 0.2;
   j["trim"] = {
       {"zero", json::array({"th", "w"})}, {"free", json::array({"w", "d"})}, {"perturb", {{"th", 1e-4}}}};
-  const LoopSpec s = load(j);
+  const LoopSpec s = load_loop(j);
   const OperatingPoint op = default_operating_point(s);
   const double d = 9.81 * std::sin(0.3) - table(180 / kPi * 0.3) * std::cos(0.3);
   EXPECT_NEAR(op.params[1], d, 1e-10);  // parameters by name: c, d, g
@@ -166,7 +158,7 @@ TEST(Linearise, TheTrimSolvesForAParameterAtAGivenState) {
 TEST(Linearise, TheLinearLoopRunsLikeTheNonlinearOneAtSmallAmplitude) {
   json j = loop();
   j["trim"] = {{"perturb", {{"th", 1e-5}}}};
-  LoopSpec s = load(j);
+  LoopSpec s = load_loop(j);
   s.update.enabled = true;  // the updating path (v + h v') of an expression channel too
   const OperatingPoint op = trim(s);
   const LoopSpec lin = linearise(s, op);
@@ -196,19 +188,19 @@ TEST(Linearise, TrimFailuresAreClearErrors) {
   json j = loop();
   j["trim"] = {{"zero", json::array({"th", "w"})},
                {"free", json::array({"c", "w"})}};  // c moves nothing at w = 0
-  const LoopSpec singular = load(j);
+  const LoopSpec singular = load_loop(j);
   EXPECT_NE(error_of([&] { trim(singular); }).find("trim: the Jacobian of x' = 0 is singular"),
             std::string::npos)
       << error_of([&] { trim(singular); });
   j = loop();
   j["equations"]["w"] = "exp(th) + 1 + 0*K";  // w' > 0 everywhere: no equilibrium
-  const LoopSpec none = load(j);
+  const LoopSpec none = load_loop(j);
   const std::string e = error_of([&] { trim(none); });
   // Newton runs off to th -> -inf, where exp(th) vanishes and the Jacobian with it.
   EXPECT_EQ(e.rfind("trim: ", 0), 0u) << e;
   EXPECT_NE(e.find("th = "), std::string::npos) << e;
   EXPECT_NE(error_of([&] {
-              operating_point_at(load(loop()), {{"omega", 1}}, "--op");
+              operating_point_at(load_loop(loop()), {{"omega", 1}}, "--op");
             }).find("--op: 'omega' is not a state or parameter of the loop (names: th w c d g)"),
             std::string::npos);
   LoopSpec linear = make_builtin_loop({});

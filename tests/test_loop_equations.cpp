@@ -39,7 +39,7 @@ json pendulum() {
           {"functions", {{{"name", "K"}, {"table", table}}}}};
 }
 
-LoopSpec load(const json& j) {
+LoopSpec load_valid(const json& j) {
   LoopSpec s = make_builtin_loop({});
   s.timing.frame_s = 0.01;
   s.timing.duration_s = 2;
@@ -50,7 +50,7 @@ LoopSpec load(const json& j) {
 
 std::string load_error(const json& j) {
   try {
-    load(j);
+    load_valid(j);
   } catch (const InputError& e) {
     return e.what();
   }
@@ -101,7 +101,7 @@ struct Th final : FrameSink {
 }  // namespace
 
 TEST(LoopEquations, APendulumWithADigitalSpringMatchesABruteForceSimulation) {
-  const LoopSpec s = load(pendulum());
+  const LoopSpec s = load_valid(pendulum());
   ASSERT_TRUE(s.patch.equations);
   Th th;
   Emulator em(s);
@@ -131,7 +131,7 @@ TEST(LoopEquations, EveryDocumentedFunctionEvaluates) {
     j["parameters"]["p"] = 0.5;
     j["equations"]["th"] = expr;
     j["equations"]["w"] = "0*K";
-    LoopSpec s = load(j);
+    LoopSpec s = load_valid(j);
     s.timing.duration_s = 0.1;
     Th th;
     Emulator em(s);
@@ -239,7 +239,7 @@ TEST(LoopEquations, ExpressionErrorsNameTheKeyAndTheCharacter) {
 }
 
 TEST(LoopEquations, TheExactIntegratorIsRefusedForEquations) {
-  LoopSpec s = load(pendulum());
+  LoopSpec s = load_valid(pendulum());
   s.solver.integrator = SolverSpec::Integrator::Exact;
   try {
     validate(s);
@@ -253,7 +253,7 @@ TEST(LoopEquations, ANaNInARunIsARunErrorNamingTheFrameTheEquationAndTheValues) 
   json j = pendulum();
   // th crosses 0 going down near t = 0.4 s: log of a negative number is NaN.
   j["equations"]["th"] = "w + 0*log(th)";
-  LoopSpec s = load(j);
+  LoopSpec s = load_valid(j);
   Th th;
   Emulator em(s);
   const auto r = em.run(&th);
@@ -268,7 +268,7 @@ TEST(LoopEquations, ANaNInARunIsARunErrorNamingTheFrameTheEquationAndTheValues) 
   // Division by zero: inf.
   j = pendulum();
   j["equations"]["th"] = "w + 1/(th - th)";
-  s = load(j);
+  s = load_valid(j);
   Emulator em2(s);
   const auto r2 = em2.run(nullptr);
   EXPECT_FALSE(r2.completed);

@@ -15,6 +15,7 @@
 
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/table.hpp"
+#include "error_of.hpp"
 
 namespace hybridsim {
 namespace {
@@ -94,17 +95,6 @@ std::vector<TableAxis> make_axes(std::size_t d, bool uniform, std::mt19937_64& r
         uniform ? uniform_bp(los[a], los[a] + 3.0, sizes[a]) : random_bp(rng, los[a], sizes[a]);
   }
   return axes;
-}
-
-std::string error_of(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const InputError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    return std::string("wrong exception type: ") + e.what();
-  }
-  return "no error";
 }
 
 // ---------------------------------------------------------------------------------------

@@ -18,6 +18,7 @@
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/table.hpp"
 #include "hybridsim/spec/table_io.hpp"
+#include "error_of.hpp"
 
 namespace hybridsim {
 namespace {
@@ -25,17 +26,6 @@ namespace {
 using json = nlohmann::json;
 
 const std::string kData = std::string(HYBRIDSIM_TEST_DATA) + "/tables";
-
-std::string error_of(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const InputError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    return std::string("wrong exception type: ") + e.what();
-  }
-  return "no error";
-}
 
 std::string file_error(const std::string& path) {
   return error_of([&] { load_table_file(path); });

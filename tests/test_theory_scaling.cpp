@@ -28,7 +28,7 @@ using MatL = Eigen::Matrix<ld, Eigen::Dynamic, Eigen::Dynamic>;
 using VecL = Eigen::Matrix<ld, Eigen::Dynamic, 1>;
 
 // One case, in ratios to the frame T.
-struct Case {
+struct ScalingCase {
   Mechanism mech = Mechanism::None;
   double zeta = 0.2, aT = 0.1;
   double tf_ratio = 0.5;       // T_f / T (filtered)
@@ -43,7 +43,7 @@ struct Case {
   }
 };
 
-LoopSpec spec_at(const Case& c, double a) {
+LoopSpec spec_at(const ScalingCase& c, double a) {
   LoopSpec s = make_mechanism_loop(a, c.zeta, c.aT, c.mech, c.tf_ratio);
   const double T = s.frame();
   if (c.dac_ratio != 1.0) s.timing.dac_delay_s = c.dac_ratio * T;
@@ -79,7 +79,7 @@ struct RefMap {
   MatL Psi;
 };
 
-MatL frame_map(const Case& c) {
+MatL frame_map(const ScalingCase& c) {
   const bool filt = c.mech == Mechanism::Filtered, dig = c.mech == Mechanism::Digital,
              ana = c.mech == Mechanism::Analog;
   const bool upd = c.mech != Mechanism::None;
@@ -217,16 +217,16 @@ std::vector<std::complex<ld>> nonzero_eigenvalues(const MatL& Psi) {
   return out;
 }
 
-double reference_max_abs(const Case& c) {
+double reference_max_abs(const ScalingCase& c) {
   double m = 0;
   for (const auto& z : nonzero_eigenvalues(frame_map(c))) m = std::max(m, static_cast<double>(std::abs(z)));
   return m;
 }
 
-Figures reference(const Case& c) {
+Figures reference(const ScalingCase& c) {
   return tracked_figures(
       [c](double aT) {
-        Case at = c;
+        ScalingCase at = c;
         at.aT = aT;
         return nonzero_eigenvalues(frame_map(at));
       },
@@ -308,7 +308,7 @@ void expect_same(const Figures& got, const Figures& want, const std::string& whe
 
 // The aT at which the reference first reaches max|z| = 1 scanning upward from 0.01
 // (bisection), or 3 when it is stable that far.
-double reference_stability_limit(Case c) {
+double reference_stability_limit(ScalingCase c) {
   double lo = 0.01, hi = lo;
   for (;;) {
     hi = lo * 1.25;
@@ -328,35 +328,35 @@ const std::array<double, 7> kA = {1e-2, 1.0, 2 * M_PI, 1e2, 1e3, 1e4, 1e5};
 
 // Every mechanism, with and without DAC delay, conversion time and horizon override, over
 // zeta 0.02..0.95 and aT from 0.01 up to 0.95 of the mechanism's stability limit.
-std::vector<Case> grid() {
-  std::vector<Case> out;
+std::vector<ScalingCase> grid() {
+  std::vector<ScalingCase> out;
   for (Mechanism m : all_mechanisms())
     for (double zeta : {0.02, 0.2, 0.5, 0.95}) {
-      std::vector<Case> variants;
-      Case base;
+      std::vector<ScalingCase> variants;
+      ScalingCase base;
       base.mech = m;
       base.zeta = zeta;
       variants.push_back(base);
-      Case d = base;
+      ScalingCase d = base;
       d.dac_ratio = 0.6;
       variants.push_back(d);
-      Case tc = base;
+      ScalingCase tc = base;
       tc.conv_ratio = 0.1;
       variants.push_back(tc);
-      Case both = base;
+      ScalingCase both = base;
       both.dac_ratio = 0.7, both.conv_ratio = 0.2;
       variants.push_back(both);
       if (m != Mechanism::None) {
-        Case h = base;
+        ScalingCase h = base;
         h.horizon_ratio = 1.2;
         variants.push_back(h);
       }
       if (m == Mechanism::Filtered) {
-        Case f = base;
+        ScalingCase f = base;
         f.tf_ratio = 0.1;
         variants.push_back(f);
       }
-      for (Case v : variants) {
+      for (ScalingCase v : variants) {
         const double lim = reference_stability_limit(v);
         for (double aT : {0.01, 0.1, 0.5 * lim, 0.9 * lim, 0.95 * lim}) {
           v.aT = aT;
@@ -373,7 +373,7 @@ std::vector<Case> grid() {
 TEST(TheoryScaling, ReferenceMapReproducesA1AndB1) {
   for (double zeta : {0.02, 0.2, 0.7, 0.95})
     for (double aT : {0.01, 0.1, 0.5}) {
-      Case c;
+      ScalingCase c;
       c.zeta = zeta, c.aT = aT;
       c.mech = Mechanism::None;
       expect_same(reference(c), poly_figures(poly_a1, zeta, aT), "A.1 " + c.name());
@@ -385,7 +385,7 @@ TEST(TheoryScaling, ReferenceMapReproducesA1AndB1) {
 // The product at every a, against the hand-derived reference and against A.1/B.1.
 TEST(TheoryScaling, EveryFigureIsInvariantAndMatchesTheReference) {
   int cases = 0;
-  for (const Case& c : grid()) {
+  for (const ScalingCase& c : grid()) {
     const Figures ref = reference(c);
     for (double a : kA) {
       const TheoryResult t = analyse(spec_at(c, a));
@@ -400,7 +400,7 @@ TEST(TheoryScaling, PaperTimingMatchesClosedPolynomialsAtEveryFrequency) {
   for (double zeta : {0.02, 0.2, 0.5, 0.95})
     for (double aT : {0.001, 0.01, 0.1, 0.3, 0.7})
       for (double a : kA) {
-        Case c;
+        ScalingCase c;
         c.zeta = zeta, c.aT = aT, c.mech = Mechanism::None;
         expect_same(figures_of_product(analyse(spec_at(c, a)), zeta), poly_figures(poly_a1, zeta, aT),
                     "A.1 " + c.name() + " a " + std::to_string(a));
@@ -412,7 +412,7 @@ TEST(TheoryScaling, PaperTimingMatchesClosedPolynomialsAtEveryFrequency) {
 
 // The example: a 1.6 kHz loop with a 10 us frame is stable, as at 1 Hz.
 TEST(TheoryScaling, FastFilteredLoopIsStable) {
-  Case c;
+  ScalingCase c;
   c.mech = Mechanism::Filtered, c.zeta = 0.2, c.aT = 0.1;
   const TheoryResult fast = analyse(spec_at(c, 1e4));
   const TheoryResult slow = analyse(spec_at(c, 2 * M_PI));
@@ -427,7 +427,7 @@ TEST(TheoryScaling, FastFilteredLoopIsStable) {
 TEST(TheoryScaling, LoopWithoutANamedFrequencyIsInvariantToo) {
   for (Mechanism m : all_mechanisms())
     for (double zeta : {0.05, 0.5}) {
-      Case c;
+      ScalingCase c;
       c.mech = m, c.zeta = zeta, c.aT = 0.2;
       const Figures ref = reference(c);
       for (double a : kA) {

@@ -14,10 +14,6 @@ namespace hybridsim {
 
 namespace {
 
-constexpr double kTwoPi = 2 * 3.14159265358979323846;
-
-std::string fmt(double v) { return format_short(v); }
-
 using detail::bisect_log;
 using detail::log_grid;
 
@@ -129,11 +125,11 @@ std::vector<FrameRateAnswer> required_frame_rate(const FrameRateQuery& q) {
   if (!(q.a > 0) || !std::isfinite(q.a)) throw InputError("--freq: must be positive");
   if (!(q.zeta >= 0) || !(q.zeta < 1))
     throw InputError("--zeta: must be in [0, 1) (the frequency error needs an oscillatory pair), got " +
-                     fmt(q.zeta));
+                     format_short(q.zeta));
   if (q.damping == DampingErrorKind::Relative && !(q.zeta > 0))
     throw InputError("--zeta: a relative damping error needs zeta > 0 (use --damping-error absolute)");
   if (!(q.max_error > 0) || !(q.max_error < 1))
-    throw InputError("--max-error: must be in (0, 100%), got " + fmt(q.max_error));
+    throw InputError("--max-error: must be in (0, 100%), got " + format_short(q.max_error));
   if (!(q.tf_ratio > 0) || !std::isfinite(q.tf_ratio)) throw InputError("--tf-ratio: must be positive");
   if (!(q.aT_min > 0) || !(q.aT_max > q.aT_min) || q.points_per_decade < 1)
     throw InputError("require: bad aT search range");
@@ -153,9 +149,10 @@ std::vector<FrameRateAnswer> required_frame_rate(const FrameRateQuery& q) {
         stability_limit_aT(q.zeta, m, q.tf_ratio, q.aT_min, q.aT_max, q.points_per_decade, &unstable_at_lo);
     ans.stability_limit_frame_s = ans.stability_limit_aT / q.a;
     if (unstable_at_lo)
-      ans.stability_note = "unstable already at aT = " + fmt(q.aT_min) + " (the smallest aT searched)";
+      ans.stability_note =
+          "unstable already at aT = " + format_short(q.aT_min) + " (the smallest aT searched)";
     else if (std::isnan(ans.stability_limit_aT))
-      ans.stability_note = "stable over the whole scan, up to aT = " + fmt(q.aT_max);
+      ans.stability_note = "stable over the whole scan, up to aT = " + format_short(q.aT_max);
 
     const auto grid = log_grid(q.aT_min, q.aT_max, q.points_per_decade);
     if (within(grid.front())) {

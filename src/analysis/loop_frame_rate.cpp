@@ -12,10 +12,6 @@ namespace hybridsim {
 
 namespace {
 
-constexpr double kTwoPi = 2 * 3.14159265358979323846;
-
-std::string fmt(double v) { return format_short(v); }
-
 // One mechanism's scan of the modes asked for: the same grid, bisection and reading of
 // the crossing as required_frame_rate() of the paper's loop, on the tracked roots.
 struct Scan {
@@ -49,7 +45,7 @@ std::vector<int> parse_mode_choice(const std::string& text, std::size_t n, const
 
 LoopFrameRate required_frame_rate(const LoopSpec& spec, const LoopFrameRateQuery& q) {
   if (!(q.max_error > 0) || !(q.max_error < 1))
-    throw InputError("--max-error: must be in (0, 100%), got " + fmt(q.max_error));
+    throw InputError("--max-error: must be in (0, 100%), got " + format_short(q.max_error));
   if (!(q.tf_ratio > 0) || !std::isfinite(q.tf_ratio)) throw InputError("--tf-ratio: must be positive");
   if (!(q.aT_min > 0) || !(q.aT_max > q.aT_min) || q.points_per_decade < 1)
     throw InputError("require: bad search range");
@@ -135,9 +131,9 @@ LoopFrameRate required_frame_rate(const LoopSpec& spec, const LoopFrameRateQuery
     double limit = std::numeric_limits<double>::quiet_NaN();
     std::string limit_note;
     if (stab_cross == 0)
-      limit_note = "unstable already at T = " + fmt(grid[0]) + " s (the smallest frame searched)";
+      limit_note = "unstable already at T = " + format_short(grid[0]) + " s (the smallest frame searched)";
     else if (stab_cross == grid.size())
-      limit_note = "stable over the whole scan, up to T = " + fmt(grid.back()) + " s";
+      limit_note = "stable over the whole scan, up to T = " + format_short(grid.back()) + " s";
     else
       limit = detail::bisect_log(grid[stab_cross - 1], grid[stab_cross],
                                  [&](double T) { return scan.stable(tracker.step(pts[stab_cross - 1], T)); });

@@ -5,12 +5,12 @@
 #include <cstdio>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/units.hpp"
 
 namespace hybridsim {
 
 namespace {
 
-constexpr double kTwoPi = 2 * 3.14159265358979323846;
 // A root whose |s| is below this fraction of the fastest mode's is s = 0.
 constexpr double kNeutral = 1e-9;
 

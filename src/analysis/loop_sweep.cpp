@@ -13,8 +13,6 @@ namespace hybridsim {
 
 namespace {
 
-std::string fmt(double v) { return format_short(v); }
-
 std::string cell(double v) {
   if (!std::isfinite(v)) return "";
   std::ostringstream os;
@@ -57,7 +55,7 @@ std::vector<LoopSweepPoint> run_loop_sweep(const LoopSpec& spec, const std::vect
   if (o.frames_s.empty()) throw InputError("--frame: no frame time to sweep");
   for (double T : o.frames_s)
     if (!(T > 0) || !std::isfinite(T))
-      throw InputError("--frame: frame times must be positive, got " + fmt(T));
+      throw InputError("--frame: frame times must be positive, got " + format_short(T));
   std::vector<double> frames = o.frames_s;
   std::sort(frames.begin(), frames.end());
   if (std::adjacent_find(frames.begin(), frames.end()) != frames.end())

@@ -7,16 +7,31 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "unknown_argument.hpp"
 #include "hybridsim/spec/errors.hpp"
 
 namespace hybridsim::cli {
 
 namespace {
 
-bool is_subcommand(const CLI::App& app, const std::string& name) {
+std::vector<std::string> subcommand_names(const CLI::App& app) {
+  std::vector<std::string> out;
   for (const CLI::App* s : app.get_subcommands([](const CLI::App*) { return true; }))
-    if (s->get_name() == name) return true;
+    out.push_back(s->get_name());
+  return out;
+}
+
+bool is_subcommand(const CLI::App& app, const std::string& name) {
+  for (const std::string& s : subcommand_names(app))
+    if (s == name) return true;
   return false;
+}
+
+// The parsed subcommand (run when none was named), for explaining what it did not expect.
+const CLI::App* parsed_subcommand(const CLI::App& app) {
+  for (const CLI::App* s : app.get_subcommands())
+    if (s->parsed()) return s;
+  return &app;
 }
 
 }  // namespace
@@ -25,7 +40,7 @@ int run_cli(const std::vector<std::string>& argv, std::string program) {
   CLI::App app{
       "hybridsim: real-time hybrid-loop emulator (analog CVODE plant, fixed-frame digital computer)"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", std::string("hybridsim ") + HYBRIDSIM_VERSION);
+  app.set_version_flag("-V,--version", std::string("hybridsim ") + HYBRIDSIM_VERSION);
   Commands commands(app);
 
   // `hybridsim --frame 1.6ms` means `hybridsim run --frame 1.6ms`; `hybridsim help [NAME]`
@@ -35,7 +50,13 @@ int run_cli(const std::vector<std::string>& argv, std::string program) {
     const bool named = args.size() > 1 && is_subcommand(app, args[1]);
     args = {named ? args[1] : "run", "--help"};
   }
-  if (args.empty() || (!is_subcommand(app, args[0]) && args[0] != "--version"))
+  if (!args.empty() && !is_subcommand(app, args[0])) {
+    if (const std::string typo = explain_unknown_subcommand(args[0], subcommand_names(app)); !typo.empty()) {
+      std::fprintf(stderr, "hybridsim: error: %s (see hybridsim --help)\n", typo.c_str());
+      return 2;
+    }
+  }
+  if (args.empty() || (!is_subcommand(app, args[0]) && args[0] != "--version" && args[0] != "-V"))
     args.insert(args.begin(), "run");
   std::vector<char*> cargs{program.data()};
   for (auto& a : args) cargs.push_back(a.data());
@@ -44,6 +65,13 @@ int run_cli(const std::vector<std::string>& argv, std::string program) {
     app.parse(static_cast<int>(cargs.size()), cargs.data());
   } catch (const CLI::Success& e) {  // --help, --version
     return app.exit(e);
+  } catch (const CLI::ExtrasError& e) {
+    const CLI::App* sub = parsed_subcommand(app);
+    std::vector<std::string> after(args.begin() + (sub == &app ? 0 : 1), args.end());
+    std::string why = explain_unexpected(*sub, after);
+    if (why.empty()) why = e.what();
+    std::fprintf(stderr, "hybridsim: error: %s\n", why.c_str());
+    return 2;
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "hybridsim: error: %s (see hybridsim --help)\n", e.what());
     return 2;

@@ -40,7 +40,7 @@ std::vector<double> parse_frame_values(const std::string& text) {
   return parse_sweep_values(rebuilt, "--frame");
 }
 
-std::string cell(double v, const char* f) {
+std::string loop_cell(double v, const char* f) {
   if (!std::isfinite(v)) return "-";
   char b[32];
   std::snprintf(b, sizeof b, f, v);
@@ -96,12 +96,12 @@ int sweep_loop_command(const SweepCommandOptions& o) {
                "max|z|", "", "freq err %", "zeta err");
   for (const auto& p : pts)
     std::fprintf(out, "  %10s %-9s %4d %9.4g %8.5f %-8s %11s %11s\n",
-                 (cell(p.frame_s * 1e3, "%.4g") + " ms").c_str(), to_string(p.mechanism), p.mode, p.aT,
+                 (loop_cell(p.frame_s * 1e3, "%.4g") + " ms").c_str(), to_string(p.mechanism), p.mode, p.aT,
                  p.max_abs_root,
                  p.marginal ? "MARGINAL"
                  : p.stable ? ""
                             : "UNSTABLE",
-                 cell(p.freq_err_pct, "%.5f").c_str(), cell(p.zeta_err, "%.6f").c_str());
+                 loop_cell(p.freq_err_pct, "%.5f").c_str(), loop_cell(p.zeta_err, "%.6f").c_str());
   if (!o.no_measure)
     std::fprintf(out, "  (no measured points with --loop: measure a mode with run --loop FILE --mode N)\n");
   return 0;

@@ -14,16 +14,13 @@
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/realtime/timing_stats.hpp"
 #include "hybridsim/spec/loop_digest.hpp"
+#include "hil_clock.hpp"
 
 namespace hybridsim {
 
 namespace {
 
-std::int64_t mono_now() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+using hil_clock::mono_now;
 
 std::string seconds(double s) {
   char buf[32];

@@ -15,22 +15,14 @@
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/loop_digest.hpp"
 #include "hybridsim/telemetry/lcm_url.hpp"
+#include "hil_clock.hpp"
 
 namespace hybridsim {
 
 namespace {
 
-std::int64_t mono_now() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
-
-std::int64_t wall_now() {
-  timespec ts;
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
+using hil_clock::mono_now;
+using hil_clock::wall_now;
 
 }  // namespace
 

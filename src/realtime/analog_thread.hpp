@@ -17,7 +17,7 @@ namespace hybridsim::rt {
 class AnalogThread {
  public:
   explicit AnalogThread(Shared& sh)
-      : sh_(sh), em_(sh.em), integ_(sh.em.integrator()), raw_(sh.S), feed_(sh.S), x_(sh.N), u_(sh.M) {}
+      : sh_(sh), integ_(sh.em.integrator()), raw_(sh.S), feed_(sh.S), x_(sh.N), u_(sh.M) {}
 
   void run() {
     try {
@@ -257,7 +257,6 @@ class AnalogThread {
   }
 
   Shared& sh_;
-  Emulator& em_;
   AnalogIntegrator& integ_;
   std::vector<double> raw_, feed_, x_, u_;
   std::vector<double> dac_;

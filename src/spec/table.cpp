@@ -25,8 +25,6 @@ namespace {
 /// Relative tolerance on the cell widths for an axis to count as uniform.
 constexpr double kUniformTol = 1e-12;
 
-std::string fmt(double v) { return format_decimal(v); }
-
 std::string squote(const std::string& s) { return "'" + s + "'"; }
 
 /// Corner-difference recursion for the gradient: like mlerp, but along axis `dax` it
@@ -88,13 +86,14 @@ FunctionTable::FunctionTable(std::string name, std::vector<TableAxis> axes, std:
            " (need at least 2)");
     for (std::size_t i = 0; i < bp.size(); ++i) {
       if (!std::isfinite(bp[i]))
-        fail(an + " breakpoint " + std::to_string(i) + " is not finite (" + fmt(bp[i]) + ")");
+        fail(an + " breakpoint " + std::to_string(i) + " is not finite (" + format_decimal(bp[i]) + ")");
       if (i > 0 && !(bp[i] > bp[i - 1]))
-        fail(an + " breakpoints not strictly increasing at index " + std::to_string(i) + " (" + fmt(bp[i]) +
-             " after " + fmt(bp[i - 1]) + ")");
+        fail(an + " breakpoints not strictly increasing at index " + std::to_string(i) + " (" +
+             format_decimal(bp[i]) + " after " + format_decimal(bp[i - 1]) + ")");
     }
     if (!std::isfinite(bp.back() - bp.front()))
-      fail(an + " breakpoint range is too large (" + fmt(bp.front()) + " to " + fmt(bp.back()) + ")");
+      fail(an + " breakpoint range is too large (" + format_decimal(bp.front()) + " to " +
+           format_decimal(bp.back()) + ")");
     if (__builtin_mul_overflow(count, bp.size(), &count)) overflow = true;
   }
   if (overflow || values_.size() != count) {
@@ -115,10 +114,10 @@ FunctionTable::FunctionTable(std::string name, std::vector<TableAxis> axes, std:
     for (std::size_t a = 0; a < d; ++a) {
       const std::size_t i = rest / strides_[a];
       rest %= strides_[a];
-      at += (a ? ", " : "") + axes_[a].name + " = " + fmt(axes_[a].breakpoints[i]);
+      at += (a ? ", " : "") + axes_[a].name + " = " + format_decimal(axes_[a].breakpoints[i]);
     }
     fail("table " + squote(name_) + " value " + std::to_string(k) + " (at " + at + ") is not finite (" +
-         fmt(values_[k]) + ")");
+         format_decimal(values_[k]) + ")");
   }
 
   info_.resize(d);
@@ -137,8 +136,8 @@ FunctionTable::FunctionTable(std::string name, std::vector<TableAxis> axes, std:
       const double w = bp[i + 1] - bp[i];
       in.inv_width[i] = 1.0 / w;
       if (!std::isfinite(in.inv_width[i]) || !(w > 0.0))
-        fail("axis " + squote(ax.name) + " breakpoints " + fmt(bp[i]) + " and " + fmt(bp[i + 1]) +
-             " are too close");
+        fail("axis " + squote(ax.name) + " breakpoints " + format_decimal(bp[i]) + " and " +
+             format_decimal(bp[i + 1]) + " are too close");
       if (std::fabs(w - h) > kUniformTol * h) uniform = false;
     }
     in.uniform = uniform;

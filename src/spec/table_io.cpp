@@ -29,8 +29,6 @@ namespace {
 
 using json = nlohmann::json;
 
-std::string fmt(double v) { return format_decimal(v); }
-
 std::string squote(std::string_view s) { return "'" + std::string(s) + "'"; }
 
 std::string_view trim(std::string_view s) {
@@ -236,18 +234,18 @@ class CsvParser {
         if (idx_[j] + 1 != bp_[j].size())
           fail(line_no, "row out of grid order: " + squote(names_[ks]) + " changes before " +
                             squote(names_[j]) + " reaches its last breakpoint (expected " + names_[ks] +
-                            " = " + fmt(prev_[ks]) + ", " + names_[j] + " = " + fmt(bp_[j][idx_[j] + 1]) +
-                            ")");
+                            " = " + format_decimal(prev_[ks]) + ", " + names_[j] + " = " +
+                            format_decimal(bp_[j][idx_[j] + 1]) + ")");
       } else {
         if (bp_[j].size() < 2)
-          fail(line_no, axis(j) + " has only 1 breakpoint (" + fmt(bp_[j][0]) + ") before " +
+          fail(line_no, axis(j) + " has only 1 breakpoint (" + format_decimal(bp_[j][0]) + ") before " +
                             squote(names_[ks]) + " advances; need at least 2");
         closed_[j] = true;
       }
       if (cur_[j] != bp_[j][0])
         fail(line_no, "row out of grid order: when " + squote(names_[ks]) + " advances, " +
-                          squote(names_[j]) + " must restart at its first breakpoint " + fmt(bp_[j][0]) +
-                          ", found " + fmt(cur_[j]));
+                          squote(names_[j]) + " must restart at its first breakpoint " +
+                          format_decimal(bp_[j][0]) + ", found " + format_decimal(cur_[j]));
       idx_[j] = 0;
     }
     // Axis ks advances by one breakpoint.
@@ -255,21 +253,21 @@ class CsvParser {
     if (closed_[ks]) {
       if (idx_[ks] + 1 >= bp.size()) {
         std::string msg = "row out of grid order: " + squote(names_[ks]) +
-                          " is already at its last breakpoint " + fmt(bp.back());
+                          " is already at its last breakpoint " + format_decimal(bp.back());
         if (ks > 0)
           msg += "; the next row must advance " + squote(names_[ks - 1]) + " and restart " +
-                 squote(names_[ks]) + " at " + fmt(bp.front());
-        fail(line_no, msg + ", found " + names_[ks] + " = " + fmt(cur_[ks]));
+                 squote(names_[ks]) + " at " + format_decimal(bp.front());
+        fail(line_no, msg + ", found " + names_[ks] + " = " + format_decimal(cur_[ks]));
       }
       if (cur_[ks] != bp[idx_[ks] + 1])
-        fail(line_no, "row out of grid order: expected " + names_[ks] + " = " + fmt(bp[idx_[ks] + 1]) +
-                          " (breakpoint " + std::to_string(idx_[ks] + 1) + " of " +
-                          std::to_string(bp.size()) + "), found " + fmt(cur_[ks]));
+        fail(line_no, "row out of grid order: expected " + names_[ks] + " = " +
+                          format_decimal(bp[idx_[ks] + 1]) + " (breakpoint " + std::to_string(idx_[ks] + 1) +
+                          " of " + std::to_string(bp.size()) + "), found " + format_decimal(cur_[ks]));
     } else {
       if (!(cur_[ks] > bp.back()))
         fail(line_no, axis(ks) + " breakpoints not strictly increasing at index " +
-                          std::to_string(bp.size()) + " (" + fmt(cur_[ks]) + " after " + fmt(bp.back()) +
-                          ")");
+                          std::to_string(bp.size()) + " (" + format_decimal(cur_[ks]) + " after " +
+                          format_decimal(bp.back()) + ")");
       bp.push_back(cur_[ks]);
     }
     ++idx_[ks];
@@ -289,7 +287,8 @@ class CsvParser {
     }
     for (std::size_t k = 0; k < d_; ++k) {
       if (sizes[k] < 2)
-        fail(last_data_line_, axis(k) + " has only 1 breakpoint (" + fmt(bp_[k][0]) + "); need at least 2");
+        fail(last_data_line_,
+             axis(k) + " has only 1 breakpoint (" + format_decimal(bp_[k][0]) + "); need at least 2");
     }
     std::vector<TableAxis> axes(d_);
     for (std::size_t k = 0; k < d_; ++k) {
@@ -388,7 +387,8 @@ class JsonParser {
         const std::string p = path + "[" + std::to_string(i) + "]";
         const double v = number(b[i], p);
         if (i > 0 && !(v > out.back()))
-          fail(p, "not strictly increasing (" + fmt(v) + " after " + fmt(out.back()) + ")");
+          fail(p, "not strictly increasing (" + format_decimal(v) + " after " + format_decimal(out.back()) +
+                      ")");
         out.push_back(v);
       }
       sizes_.push_back(b.size());
@@ -443,7 +443,7 @@ class JsonParser {
   double number(const json& v, const std::string& path) const {
     if (!v.is_number()) fail(path, "expected a number, found " + type_name(v));
     const double d = v.get<double>();
-    if (!std::isfinite(d)) fail(path, "not finite (" + fmt(d) + ")");
+    if (!std::isfinite(d)) fail(path, "not finite (" + format_decimal(d) + ")");
     return d;
   }
 

@@ -13,8 +13,9 @@ namespace hybridsim {
 
 namespace {
 
-// Splits "1.6ms" into 1.6 and "ms"; throws when the number part is missing or bad.
-std::pair<double, std::string> split(const std::string& text, const std::string& flag) {
+// Splits "1.6ms" into 1.6 and "ms"; throws when the number part is missing or bad, saying
+// what was expected (`what`: "a number", or "a number with a unit").
+std::pair<double, std::string> split(const std::string& text, const std::string& flag, const char* what) {
   const std::string t = trim_blanks(text);
   if (t.empty()) throw InputError(flag + ": empty value");
   double v = 0;
@@ -24,8 +25,7 @@ std::pair<double, std::string> split(const std::string& text, const std::string&
   if (r.ec == std::errc::result_out_of_range)
     throw InputError(flag + ": '" + text +
                      "' is out of range (a number's magnitude must be within about 1e-308 to 1e308)");
-  if (r.ec != std::errc() || r.ptr == b)
-    throw InputError(flag + ": '" + text + "' is not a number with a unit");
+  if (r.ec != std::errc() || r.ptr == b) throw InputError(flag + ": '" + text + "' is not " + what);
   if (!std::isfinite(v)) throw InputError(flag + ": '" + text + "' is not finite");
   return {v, trim_blanks(std::string(r.ptr, e))};
 }
@@ -42,7 +42,7 @@ double scaled(double v, double scale, const std::string& text, const std::string
 }  // namespace
 
 double parse_number(const std::string& text, const std::string& flag) {
-  auto [v, unit] = split(text, flag);
+  auto [v, unit] = split(text, flag, "a number");
   if (!unit.empty()) throw InputError(flag + ": '" + text + "' is not a plain number");
   return v;
 }
@@ -50,7 +50,7 @@ double parse_number(const std::string& text, const std::string& flag) {
 double parse_duration(const std::string& text, const std::string& flag, bool allow_inf) {
   const std::string t = trim_blanks(text);
   if (allow_inf && (t == "inf" || t == "infinity")) return std::numeric_limits<double>::infinity();
-  auto [v, unit] = split(text, flag);
+  auto [v, unit] = split(text, flag, "a number with a unit");
   static const std::vector<std::pair<std::string, double>> units = {
       {"", 1.0}, {"s", 1.0}, {"ms", 1e-3}, {"us", 1e-6}, {"\xC2\xB5s", 1e-6}, {"ns", 1e-9}, {"min", 60.0}};
   for (const auto& [name, scale] : units)
@@ -59,10 +59,9 @@ double parse_duration(const std::string& text, const std::string& flag, bool all
 }
 
 double parse_frequency(const std::string& text, const std::string& flag) {
-  auto [v, unit] = split(text, flag);
-  const double two_pi = 2 * 3.14159265358979323846;
+  auto [v, unit] = split(text, flag, "a number with a unit");
   static const std::vector<std::pair<std::string, double>> units = {
-      {"Hz", two_pi}, {"hz", two_pi}, {"kHz", two_pi * 1e3}, {"rad/s", 1.0}};
+      {"Hz", kTwoPi}, {"hz", kTwoPi}, {"kHz", kTwoPi * 1e3}, {"rad/s", 1.0}};
   if (unit.empty()) throw InputError(flag + ": '" + text + "' needs a unit: Hz, kHz or rad/s");
   for (const auto& [name, scale] : units)
     if (unit == name) return scaled(v, scale, text, flag);

@@ -199,8 +199,6 @@ Eigen::MatrixXd table_jacobian(const LoopSpec& spec, const std::vector<double>& 
   return J;
 }
 
-std::string fmt(double v) { return format_short(v); }
-
 }  // namespace
 
 namespace {
@@ -414,10 +412,10 @@ FrameAnalysis analyse_frame(const LoopSpec& spec, const TheoryOptions& opt) {
   }
 
   if (R.marginal) {
-    R.message = "marginal (max|z| = " + fmt(R.max_abs_root) + " is within " + fmt(R.marginal_band) +
-                " of 1: stability cannot be decided)";
+    R.message = "marginal (max|z| = " + format_short(R.max_abs_root) + " is within " +
+                format_short(R.marginal_band) + " of 1: stability cannot be decided)";
   } else if (!R.stable) {
-    R.message = "unstable (max|z| = " + fmt(R.max_abs_root) + ")";
+    R.message = "unstable (max|z| = " + format_short(R.max_abs_root) + ")";
   } else if (!ideal_pair) {
     R.message = "zeta >= 1: the ideal loop has no oscillatory pair (overdamped); the dominant root is real";
   }

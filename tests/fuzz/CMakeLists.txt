@@ -1,4 +1,4 @@
-# libFuzzer targets (HYBRIDSIM_BUILD_FUZZ, the `fuzz` preset: clang, the library built
+# libFuzzer targets (HYBRIDSIM_BUILD_FUZZ, the `asan` preset: clang, the library built
 # with -fsanitize=fuzzer-no-link,address,undefined). tools/run-fuzz builds and runs them
 # over their seed corpora in corpus/<target>/ (docs/robustness.md).
 foreach(target fuzz_table_csv fuzz_table_json fuzz_loop_file fuzz_units fuzz_lcm_log)

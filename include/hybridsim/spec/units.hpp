@@ -1,8 +1,12 @@
 #pragma once
 // Durations and frequencies with units, as the command line and loop files give them.
+#include <numbers>
 #include <string>
 
 namespace hybridsim {
+
+/// 2 pi: the radians in a cycle (Hz to rad/s, frames per cycle).
+inline constexpr double kTwoPi = 2 * std::numbers::pi;
 
 /// "1.6ms", "1.6 ms", "250us", "2s", "0.5" (bare: seconds) -> seconds. Units: s, ms,
 /// us (or µs), ns, min. "inf" -> +infinity when allow_inf. Throws InputError "FLAG: ...".
