@@ -2,6 +2,13 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 file(GLOB HYBRIDSIM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+# test_rt_no_alloc.cpp replaces the global operator new to count allocations on the
+# real-time threads; clang's ThreadSanitizer runtime defines operator new itself (statically
+# linked, not interposable), and counts its own allocations, so that test runs in the
+# release and ASan builds only.
+if("${CMAKE_CXX_FLAGS}" MATCHES "-fsanitize=thread")
+  list(FILTER HYBRIDSIM_TEST_SOURCES EXCLUDE REGEX "/test_rt_no_alloc\\.cpp$")
+endif()
 add_executable(hybridsim_tests ${HYBRIDSIM_TEST_SOURCES})
 target_link_libraries(hybridsim_tests PRIVATE hybridsim_lib GTest::gtest GTest::gtest_main)
 target_compile_definitions(hybridsim_tests PRIVATE

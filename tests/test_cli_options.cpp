@@ -94,6 +94,36 @@ TEST(CliOptions, APlainNumberIsNotAskedForAUnit) {
   EXPECT_EQ(f.err, "hybridsim: error: --frame: 'abc' is not a number with a unit\n");
 }
 
+TEST(CliOptions, TheoryHelpListsOnlyWhatTheoryUses) {
+  const auto h = run_cli("theory --help");
+  ASSERT_EQ(h.code, 0) << h.err;
+  // An option's own line starts "  --NAME " (its description may mention other flags).
+  for (const char* s : {"--frame", "--update", "--loop", "--json"})
+    EXPECT_NE(h.out.find(std::string("\n  ") + s + " "), std::string::npos) << s << " not in theory --help";
+  for (const char* s : {"--duration", "--noise", "--integrator", "--x0", "--adc-bits"})
+    EXPECT_EQ(h.out.find(std::string("\n  ") + s + " "), std::string::npos) << s << " in theory --help:\n"
+                                                                            << h.out;
+  // Still parsed, and refused with the reason.
+  const auto d = run_cli("theory --duration 1s");
+  EXPECT_EQ(d.code, 2);
+  EXPECT_NE(d.err.find("--duration: not used by theory"), std::string::npos) << d.err;
+}
+
+TEST(CliOptions, OneLcmVocabularyInEverySubcommand) {
+  // run's --lcm-url/--lcm-channel and plant/digital's --lcm/--channel name the same things:
+  // each subcommand takes both spellings.
+  const auto r = run_cli("run --clock virtual --duration 0.05s --lcm memq:// --channel VOCAB -q");
+  EXPECT_EQ(r.code, 0) << r.err;
+  for (const char* sub : {"plant", "digital"}) {
+    const auto h = run_cli(std::string(sub) + " --help");
+    ASSERT_EQ(h.code, 0) << h.err;
+    for (const char* s : {"--lcm-url", "--lcm-channel"})
+      EXPECT_NE(h.out.find(s), std::string::npos) << s << " not in " << sub << " --help";
+  }
+  const auto a = run_cli("analyze --help");
+  EXPECT_NE(a.out.find("--channel"), std::string::npos);
+}
+
 TEST(CliOptions, VersionHasAShortFlag) {
   const auto r = run_cli("-V");
   EXPECT_EQ(r.code, 0) << r.err;

@@ -170,6 +170,21 @@ TEST(HilHandshake, DifferentLoopsAreRefusedByBothSides) {
       << s.file("dig.err");
 }
 
+TEST(HilHandshake, TheDurationIsThePlantsOwn) {
+  // The digital side runs until the plant ends the run: it is not given the plant's
+  // --duration, and the hand-shake agrees.
+  const auto s = in_netns(
+      "$B digital --frame 5ms --update --lcm $U --connect-timeout 5s 2>$D/dig.err >$D/dig.out & DIG=$!\n"
+      "$B plant --frame 5ms --update --duration 0.3s --lcm $U --connect-timeout 5s "
+      "--json $D/plant.json -q 2>$D/plant.err\n"
+      "echo $? > $D/plant.rc\n"
+      "wait $DIG; echo $? > $D/dig.rc\n");
+  SKIP_WITHOUT_NETNS(s);
+  EXPECT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
+  EXPECT_EQ(s.file("dig.rc"), "0\n") << s.file("dig.err");
+  EXPECT_NE(s.file("dig.out").find(": 60 frames computed"), std::string::npos) << s.file("dig.out");
+}
+
 double children_cpu_s() {
   rusage ru{};
   getrusage(RUSAGE_CHILDREN, &ru);

@@ -123,7 +123,7 @@ CLI::App* add_analyze_command(CLI::App& app, AnalyzeOptions& o) {
       "analyze",
       "Read back a run recorded in an LCM log (lcm-logger or --lcm-url file://LOG) and measure it");
   a->add_option("LOG", o.log, "The LCM log file")->required()->type_name(kFile);
-  a->add_option("--lcm-channel", o.channel, "Channel prefix of the run (default HYBRIDSIM)")
+  a->add_option("--lcm-channel,--channel", o.channel, "Channel prefix of the run (default HYBRIDSIM)")
       ->type_name("PREFIX");
   a->add_option("--json", o.json, "Write the analysis JSON to FILE ('-' for stdout)")->type_name(kFile);
   a->add_option(

@@ -13,10 +13,20 @@ namespace {
 // The loop flags that `theory` accepts through the shared loop options but that do not
 // enter the prediction (the linearised loop's frame-to-frame map): refused, so that nobody
 // believes the prediction accounts for them.
+constexpr const char* kIgnoredByTheory[] = {"--adc-bits",  "--dac-bits",   "--adc-range", "--dac-range",
+                                            "--noise",     "--seed",       "--duration",  "--integrator",
+                                            "--solver",    "--rtol",       "--atol",      "--input",
+                                            "--amplitude", "--input-freq", "--x0",        "--xdot0"};
+
+// Not in theory's --help (an empty group hides an option), but still parsed, so that
+// giving one gets refuse_ignored_by_theory's reason rather than "no such flag".
+void hide_ignored_by_theory(CLI::App& theory) {
+  for (const char* flag : kIgnoredByTheory)
+    if (CLI::Option* o = theory.get_option_no_throw(flag)) o->group("");
+}
+
 void refuse_ignored_by_theory(const CLI::App& theory) {
-  for (const char* flag : {"--adc-bits", "--dac-bits", "--adc-range", "--dac-range", "--noise", "--seed",
-                           "--duration", "--integrator", "--solver", "--rtol", "--atol", "--input",
-                           "--amplitude", "--input-freq", "--x0", "--xdot0"})
+  for (const char* flag : kIgnoredByTheory)
     if (theory.count(flag))
       throw InputError(
           std::string(flag) +
@@ -60,12 +70,13 @@ Commands::Commands(CLI::App& app) {
       "  hybridsim --update --derivative filtered --tf 0.8ms --json -\n"
       "  hybridsim --no-sample-hold --conversion-time 100us --adc-bits 12 --adc-range 10\n"
       "  hybridsim --loop docs/examples/soft-spring.json --integrator exact\n"
-      "  hybridsim run --clock virtual --loop two-modes.json --mode 2 --measure-channel x2\n"
+      "  hybridsim run --clock virtual --loop docs/examples/two-modes.json --mode 2 --measure-channel x2\n"
       "Exit codes: 0 ok, 1 the run failed (diverged, solver failure), 2 bad input.\n";
 
   theory_ =
       app.add_subcommand("theory", "Predict the loop's damping and frequency (Z-transform theory, no run)");
   add_loop_options(*theory_, theory_opts_.loop);
+  hide_ignored_by_theory(*theory_);
   theory_
       ->add_option("--op", theory_opts_.op,
                    "Operating point for linearising the tables: x=0.5,xdot=0 (default all 0)")

@@ -16,10 +16,11 @@ CLI::App* add_digital_command(CLI::App& app, DigitalCommandOptions& o) {
       "digital", "Run the digital computer for a `hybridsim plant` in another process (LCM)");
   add_loop_options(*c, o.loop);
   const char* g = "Link";
-  c->add_option("--lcm", o.link.url, "LCM URL of the link (default LCM's); the plant gives the same")
+  c->add_option("--lcm,--lcm-url", o.link.url,
+                "LCM URL of the link (default LCM's); the plant gives the same")
       ->group(g)
       ->type_name("URL");
-  c->add_option("--channel", o.link.channel,
+  c->add_option("--channel,--lcm-channel", o.link.channel,
                 "Channel prefix: PREFIX_ADC, PREFIX_DAC, PREFIX_HIL (default HYBRIDSIM)")
       ->group(g)
       ->type_name("PREFIX");

@@ -11,7 +11,7 @@ void add_lcm_options(CLI::App& app, LcmOptions& o) {
   const char* g = "LCM telemetry";
   auto* url =
       app.add_option_function<std::string>(
-             "--lcm-url",
+             "--lcm-url,--lcm",
              [&o](const std::string& v) {
                o.url = v;
                o.url_given = true;
@@ -22,7 +22,7 @@ void add_lcm_options(CLI::App& app, LcmOptions& o) {
           ->group(g)
           ->type_name("URL");
   app.add_flag("--no-lcm", o.no_lcm, "Do not publish over LCM")->group(g)->excludes(url);
-  app.add_option("--lcm-channel", o.channel,
+  app.add_option("--lcm-channel,--channel", o.channel,
                  "Channel prefix: PREFIX_FRAME, PREFIX_FRAMES, PREFIX_RUN (default HYBRIDSIM)")
       ->group(g)
       ->type_name("PREFIX");

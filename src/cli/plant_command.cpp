@@ -31,11 +31,11 @@ namespace {
 void add_link_options(CLI::App& app, HilLinkOptions& o) {
   const char* g = "Link";
   app.add_option(
-         "--lcm", o.url,
+         "--lcm,--lcm-url", o.url,
          "LCM URL of the link (default LCM's, udpm://239.255.76.67:7667?ttl=0); both sides give the same")
       ->group(g)
       ->type_name("URL");
-  app.add_option("--channel", o.channel,
+  app.add_option("--channel,--lcm-channel", o.channel,
                  "Channel prefix: PREFIX_ADC, PREFIX_DAC, PREFIX_HIL (default HYBRIDSIM)")
       ->group(g)
       ->type_name("PREFIX");
@@ -79,7 +79,11 @@ void print_link(std::FILE* out, const LinkReport& l, bool lockstep) {
     std::string s;
     for (std::size_t i = 0; i < v.size() && i < 12; ++i) s += (i ? ", " : "") + std::to_string(v[i]);
     if (total > 12) s += ", ...";
-    std::fprintf(out, "    frames %s: %s\n", what, s.c_str());
+    // The count first, then the frame numbers named as such ("1 frame ...: frame 450"),
+    // so that a lone frame number does not read as a count.
+    const bool one = total == 1;
+    std::fprintf(out, "    %lld frame%s %s: frame%s %s\n", static_cast<long long>(total), one ? "" : "s",
+                 what, v.size() == 1 ? "" : "s", s.c_str());
   };
   list("without a DAC message", l.frames_missing, l.dac_missing);
   list("with a late DAC message", l.frames_late, l.dac_late);

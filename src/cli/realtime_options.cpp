@@ -28,10 +28,12 @@ extern "C" void on_stop_signal(int sig) {
 
 constexpr int kStopSignals[] = {SIGINT, SIGTERM, SIGHUP};
 
+}  // namespace
+
 /// Installs the SIGINT/SIGTERM/SIGHUP handlers for its lifetime (the previous ones come back).
-class StopSignals {
+class StopOnSignal::Impl {
  public:
-  StopSignals() {
+  Impl() {
     g_stop.store(false);
     g_signal.store(0);
     struct sigaction sa {};
@@ -39,20 +41,14 @@ class StopSignals {
     sigemptyset(&sa.sa_mask);
     for (std::size_t k = 0; k < std::size(kStopSignals); ++k) sigaction(kStopSignals[k], &sa, &old_[k]);
   }
-  ~StopSignals() {
+  ~Impl() {
     for (std::size_t k = 0; k < std::size(kStopSignals); ++k) sigaction(kStopSignals[k], &old_[k], nullptr);
   }
-  StopSignals(const StopSignals&) = delete;
-  StopSignals& operator=(const StopSignals&) = delete;
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
 
  private:
   struct sigaction old_[std::size(kStopSignals)]{};
-};
-
-}  // namespace
-
-class StopOnSignal::Impl {
-  StopSignals signals_;
 };
 
 void add_realtime_options(CLI::App& app, RealtimeCliOptions& o) {

@@ -74,7 +74,8 @@ CLI::App* add_require_command(CLI::App& app, RequireCommandOptions& o) {
       "Examples:\n"
       "  hybridsim require --freq 1Hz --zeta 0.2 --max-error 1%          the paper's headline question\n"
       "  hybridsim require --freq 5Hz --zeta 0.5 --max-error 0.5% --damping-error absolute --json -\n"
-      "  hybridsim require --loop two-modes.json --mode 2 --mechanisms none,analog    one mode of a loop "
+      "  hybridsim require --loop docs/examples/two-modes.json --mode 2 --mechanisms none,analog    one mode "
+      "of a loop "
       "file\n"
       "Exit codes: 0 ok, 2 bad input.");
   return r;

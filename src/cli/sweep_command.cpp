@@ -168,7 +168,8 @@ CLI::App* add_sweep_command(CLI::App& app, SweepCommandOptions& o) {
       "  hybridsim sweep --zeta 0.2 --aT 0.001:0.3:x1.25 --plot err-vs-rate.svg  errors against frames per "
       "radian\n"
       "  hybridsim sweep --zeta 0.1,0.2,0.5 --aT 0.01,0.1 --no-measure --csv grid.csv\n"
-      "  hybridsim sweep --loop two-modes.json --frame 1ms:20ms:x2 --mechanisms none,analog   per mode\n"
+      "  hybridsim sweep --loop docs/examples/two-modes.json --frame 1ms:20ms:x2 --mechanisms none,analog   "
+      "per mode\n"
       "Exit codes: 0 ok, 1 the plot could not be made, 2 bad input.");
   return s;
 }

@@ -15,6 +15,7 @@ std::vector<std::string> flag_names(const CLI::App& app) {
   std::vector<std::string> out;
   for (const CLI::App* a = &app; a != nullptr; a = a->get_parent()) {
     for (const CLI::Option* o : a->get_options()) {
+      if (o->get_group().empty()) continue;  // hidden: not one to suggest
       for (const std::string& l : o->get_lnames()) out.push_back("--" + l);
       for (const std::string& s : o->get_snames()) out.push_back("-" + s);
     }
@@ -27,7 +28,9 @@ std::string flag_of(const std::string& arg) {
   return eq == std::string::npos ? arg : arg.substr(0, eq);
 }
 
-bool is_flag(const std::string& arg) { return arg.size() > 1 && arg[0] == '-' && !std::isdigit(static_cast<unsigned char>(arg[1])); }
+bool is_flag(const std::string& arg) {
+  return arg.size() > 1 && arg[0] == '-' && !std::isdigit(static_cast<unsigned char>(arg[1]));
+}
 
 // The option `arg` names in `app` or a parent, nullptr if none.
 const CLI::Option* option_named(const CLI::App& app, const std::string& arg) {
@@ -101,21 +104,21 @@ std::string explain_unexpected(const CLI::App& sub, const std::vector<std::strin
   }
   if (k < args.size() && k > 0) {
     const std::string& prev = args[k - 1];
-    if (const CLI::Option* o = option_named(sub, prev); o && o->get_items_expected_max() == 0 &&
-                                                         prev.find('=') == std::string::npos)
+    if (const CLI::Option* o = option_named(sub, prev);
+        o && o->get_items_expected_max() == 0 && prev.find('=') == std::string::npos)
       return "'" + arg + "': " + flag_of(prev) + " is a switch and takes no value (give " + flag_of(prev) +
              " alone to turn it on, leave it out for off)";
     if (k > 1 && !is_flag(prev) && is_unit(arg)) {
       const std::string& flag = args[k - 2];
       if (const CLI::Option* o = option_named(sub, flag); o && o->get_items_expected_max() == 1)
-        return "'" + arg + "': not expected after " + flag + " " + prev + " (a value is one argument: write " +
-               flag + " " + prev + arg + ", or quote it: " + flag + " '" + prev + " " + arg + "')";
+        return "'" + arg + "': not expected after " + flag + " " + prev +
+               " (a value is one argument: write " + flag + " " + prev + arg + ", or quote it: " + flag +
+               " '" + prev + " " + arg + "')";
     }
   }
   if (k < args.size() && k > 0)
-    return "'" + arg + "': not expected after " + args[k - 1] + " (" + cmd + " takes flags only; " + cmd +
-           " --help lists them)";
-  return "'" + arg + "': not expected (" + cmd + " takes flags only; " + cmd + " --help lists them)";
+    return "'" + arg + "': not expected after " + args[k - 1] + " (" + cmd + " --help lists what it takes)";
+  return "'" + arg + "': not expected (" + cmd + " --help lists what it takes)";
 }
 
 std::string explain_unknown_subcommand(const std::string& word, const std::vector<std::string>& subcommands) {

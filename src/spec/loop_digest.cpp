@@ -45,12 +45,10 @@ class Fnv {
 
 std::uint64_t loop_digest(const LoopSpec& s) {
   Fnv h;
-  h.str("hybridsim loop digest 1");  // the serialisation's version
+  // Version 2: the states' initial values and the duration left out (the plant's own).
+  h.str("hybridsim loop digest 2");  // the serialisation's version
   h.u64(s.patch.states.size());
-  for (const auto& st : s.patch.states) {
-    h.str(st.name);
-    h.f64(st.initial);
-  }
+  for (const auto& st : s.patch.states) h.str(st.name);
   h.matrix(s.patch.A);
   h.matrix(s.patch.B);
   h.matrix(s.patch.E);
@@ -76,7 +74,6 @@ std::uint64_t loop_digest(const LoopSpec& s) {
   }
   h.f64(s.timing.frame_s);
   h.f64(s.dac_delay());
-  h.f64(s.timing.duration_s);
   h.u64(s.update.enabled);
   if (s.update.enabled) {
     h.u64(static_cast<std::uint64_t>(s.update.derivative));
