@@ -60,6 +60,8 @@ install(FILES ${PROJECT_BINARY_DIR}/cmake/hybridsim.pc DESTINATION ${HYBRIDSIM_I
 # Tools: lcm-spy with the types on bin; the plotting scripts where `sweep --plot` (and
 # `run --plot`) look for them, share/hybridsim next to bin/..; the others beside them.
 install(PROGRAMS ${PROJECT_SOURCE_DIR}/tools/hybridsim-spy DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES ${PROJECT_SOURCE_DIR}/tools/hybridsim-completion.bash
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions RENAME hybridsim)
 file(GLOB _plot_tools ${PROJECT_SOURCE_DIR}/tools/plot-*)
 install(PROGRAMS ${_plot_tools} DESTINATION ${HYBRIDSIM_INSTALL_DATADIR})
 foreach(tool paper-table rt-bench netns-run)

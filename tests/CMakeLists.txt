@@ -47,6 +47,17 @@ set_tests_properties(Format.SourcesAreClangFormatted PROPERTIES SKIP_RETURN_CODE
 set_tests_properties(Layers.CheckerRejectsAnUpwardInclude PROPERTIES
   PASS_REGULAR_EXPRESSION "src/low/low.cpp:2: includes hybridsim/high/high.hpp: 'low' does not depend on 'high'")
 
+# The bash completion (installed) offers the subcommands, each one's own flags and file
+# names, against the built tool; the man page (help2man, when installed) has the flags.
+add_test(NAME Completion.BashOffersSubcommandsFlagsAndFiles
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/completion/check-completion
+          ${PROJECT_SOURCE_DIR}/tools/hybridsim-completion.bash $<TARGET_FILE:hybridsim>)
+if(TARGET hybridsim_man)
+  add_dependencies(hybridsim_tests hybridsim_man)
+  add_test(NAME ManPage.NamesTheToolItsVersionAndItsFlags
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/package/check-man ${CMAKE_BINARY_DIR}/hybridsim.1 ${PROJECT_VERSION})
+endif()
+
 # The installed package as a user gets it (tests/package/check-install): cmake --install into
 # a temporary prefix, examples/cpp built there with find_package(hybridsim), a one-file
 # program with pkg-config, their figures checked against the paper's polynomials. The test

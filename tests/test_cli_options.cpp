@@ -85,6 +85,23 @@ INSTANTIATE_TEST_SUITE_P(
         Refused{"--update yes", {"'yes': --update is a switch and takes no value"}},
         Refused{"banana", {"'banana': not expected", "hybridsim run --help"}}));
 
+// An empty value is an error naming the flag, not "not given" (a script's empty variable).
+INSTANTIATE_TEST_SUITE_P(EmptyValues, CliRefuses,
+                         ::testing::Values(Refused{"--loop ''", {"--loop: empty value"}},
+                                           Refused{"--clock virtual --csv ''", {"--csv: empty value"}},
+                                           Refused{"--clock virtual --json ''", {"--json: empty value"}},
+                                           Refused{"--table ''", {"--table: empty value"}},
+                                           Refused{"--frame ''", {"--frame: empty value"}},
+                                           Refused{"--frame=", {"--frame", "missing"}},
+                                           Refused{"--freq ''", {"--freq: empty value"}},
+                                           Refused{"--seed ''", {"--seed: empty value"}},
+                                           Refused{"--adc-bits ''", {"--adc-bits: empty value"}},
+                                           Refused{"--measure-channel ''",
+                                                   {"--measure-channel: empty value"}},
+                                           Refused{"sweep --zeta ''", {"--zeta: empty value"}},
+                                           Refused{"theory --json ''", {"--json: empty value"}},
+                                           Refused{"analyze ''", {"LOG: empty value (give the file)"}}));
+
 TEST(CliOptions, APlainNumberIsNotAskedForAUnit) {
   const auto z = run_cli("--zeta abc");
   EXPECT_EQ(z.code, 2);
@@ -122,6 +139,34 @@ TEST(CliOptions, OneLcmVocabularyInEverySubcommand) {
   }
   const auto a = run_cli("analyze --help");
   EXPECT_NE(a.out.find("--channel"), std::string::npos);
+}
+
+TEST(CliOptions, EverySubcommandsHelpStatesItsExitCodes) {
+  for (const char* sub : {"run", "theory", "analyze", "sweep", "require", "plant", "digital"}) {
+    const auto h = run_cli(std::string(sub) + " --help");
+    ASSERT_EQ(h.code, 0) << sub << ": " << h.err;
+    EXPECT_TRUE(std::regex_search(h.out, std::regex("\nExit codes: 0 [^\n]*2 bad input"))) << sub << ":\n"
+                                                                                           << h.out;
+  }
+}
+
+TEST(CliOptions, AReportThatCannotBeWrittenIsExitOne) {
+  // stdout on a full device: the report is lost, so the command failed, and says so.
+  char tmpl[] = "/tmp/hybridsim-full-XXXXXX";
+  const std::string dir = mkdtemp(tmpl);
+  for (const char* args : {"theory --aT 0.1", "--help", "--version", "sweep --no-measure --zeta 0.2 --aT 0.1",
+                           "require --zeta 0.2"}) {
+    const std::string cmd = std::string("LCM_DEFAULT_URL=memq:// ") + HYBRIDSIM_CLI + " " + args +
+                            " >/dev/full 2>" + dir + "/err";
+    const int st = std::system(cmd.c_str());
+    ASSERT_TRUE(WIFEXITED(st)) << args;
+    EXPECT_EQ(WEXITSTATUS(st), 1) << args;
+    const std::string err = slurp(dir + "/err");
+    EXPECT_EQ(err.rfind("hybridsim: error: writing the standard output failed", 0), 0u)
+        << args << ": " << err;
+  }
+  std::remove((dir + "/err").c_str());
+  rmdir(dir.c_str());
 }
 
 TEST(CliOptions, VersionHasAShortFlag) {

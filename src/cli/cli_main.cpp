@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "empty_value.hpp"
 #include "unknown_argument.hpp"
 #include "hybridsim/spec/errors.hpp"
 
@@ -73,10 +74,17 @@ int run_cli(const std::vector<std::string>& argv, std::string program) {
     std::fprintf(stderr, "hybridsim: error: %s\n", why.c_str());
     return 2;
   } catch (const CLI::ParseError& e) {
+    try {
+      refuse_empty_values(app);
+    } catch (const InputError& empty) {
+      std::fprintf(stderr, "hybridsim: error: %s\n", empty.what());
+      return 2;
+    }
     std::fprintf(stderr, "hybridsim: error: %s (see hybridsim --help)\n", e.what());
     return 2;
   }
   try {
+    refuse_empty_values(app);
     return commands.execute();
   } catch (const InputError& e) {
     std::fprintf(stderr, "hybridsim: error: %s\n", e.what());

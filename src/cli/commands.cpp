@@ -90,7 +90,8 @@ Commands::Commands(CLI::App& app) {
       "Examples:\n"
       "  hybridsim theory --aT 0.1 --zeta 0.2               the paper's example, no updating\n"
       "  hybridsim theory --aT 0.1 --update --json -\n"
-      "  hybridsim theory --loop docs/examples/soft-spring.json --op x=1 --frame 20ms");
+      "  hybridsim theory --loop docs/examples/soft-spring.json --op x=1 --frame 20ms\n"
+      "Exit codes: 0 ok (an unstable loop too: the verdict says so), 2 bad input.");
 
   analyze_ = add_analyze_command(app, analyze_opts_);
   sweep_ = add_sweep_command(app, sweep_opts_);

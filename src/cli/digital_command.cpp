@@ -35,8 +35,10 @@ CLI::App* add_digital_command(CLI::App& app, DigitalCommandOptions& o) {
       ->type_name(kDuration);
   c->add_flag("--quiet,-q", o.quiet, "No summary")->group("Output");
   c->footer(
-      "Ends at the plant's end of run (exit 0), on SIGINT/SIGTERM/SIGHUP (exit 0), or when the plant goes\n"
-      "silent for --link-timeout (exit 1). Exit 2: bad input or a loop that differs from the plant's.");
+      "Ends at the plant's end of run, on SIGINT/SIGTERM/SIGHUP, or when the plant goes silent for\n"
+      "--link-timeout.\n"
+      "Exit codes: 0 the plant's run ended or a signal stopped it, 1 the plant was lost, 2 bad input or a\n"
+      "loop that differs from the plant's.");
   return c;
 }
 
