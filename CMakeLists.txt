@@ -15,11 +15,12 @@ option(HYBRIDSIM_BUILD_FUZZ "Build the libFuzzer targets (clang; the asan preset
 option(HYBRIDSIM_BUILD_PYTHON "Build the Python module (pybind11) when pybind11 and Python 3 are found" ON)
 # Unity batches: each layer's and the tests' files compiled a few to a translation unit, so
 # the heavy headers (Eigen, nlohmann/json, CLI11, gtest) are parsed and their templates
-# instantiated once per batch instead of once per file: a clean build in about half the
-# time on 2 cores. Files keep file-local names unique within their target for this (the
-# debug preset builds file by file, so a missing include still shows there).
+# instantiated once per batch instead of once per file. A clean release build on the 2-core
+# VM: 470 s file by file, 271 s in batches of 8, 192 s in batches of 16. Files keep
+# file-local names unique within their target for this (the debug preset builds file by
+# file, so a missing include still shows there).
 option(HYBRIDSIM_UNITY_BUILD "Compile the library layers and the tests in unity batches" ON)
-set(HYBRIDSIM_UNITY_BATCH 8 CACHE STRING "Files per unity batch (HYBRIDSIM_UNITY_BUILD)")
+set(HYBRIDSIM_UNITY_BATCH 16 CACHE STRING "Files per unity batch (HYBRIDSIM_UNITY_BUILD)")
 if(HYBRIDSIM_UNITY_BUILD)
   set(CMAKE_UNITY_BUILD ON)
   set(CMAKE_UNITY_BUILD_BATCH_SIZE ${HYBRIDSIM_UNITY_BATCH})

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <cstdio>
 #include <functional>
 #include <string>
@@ -25,7 +26,6 @@ using nlohmann::json;
 
 namespace {
 
-const double kPi = std::acos(-1.0);
 const std::vector<double> kBp{-90, -45, 0, 30, 90}, kVals{40, 18, 3, -9, -40};
 
 double table(double deg) {
@@ -63,7 +63,7 @@ LoopSpec load_loop(const json& j) {
 
 // g sin(th) = K(th) cos(th) by bisection on [lo, hi] (a sign change there).
 double equilibrium(double lo, double hi) {
-  auto r = [](double th) { return -9.81 * std::sin(th) + table(180 / kPi * th) * std::cos(th); };
+  auto r = [](double th) { return -9.81 * std::sin(th) + table(180 / std::numbers::pi * th) * std::cos(th); };
   for (int i = 0; i < 200; ++i) {
     const double mid = (lo + hi) / 2;
     (r(lo) * r(mid) <= 0 ? hi : lo) = mid;
@@ -78,7 +78,7 @@ TEST(Linearise, TheJacobianMatchesTheAnalyticOneAcrossOperatingPoints) {
   for (double th0 : {-1.2, -0.4, 0.05, 0.3, 1.1}) {
     for (double w0 : {-2.0, 0.0, 1.5}) {
       const OperatingPoint op = operating_point_at(s, {{"th", th0}, {"w", w0}, {"d", 0.25}}, "--op");
-      const double deg = 180 / kPi * th0, K0 = table(deg);
+      const double deg = 180 / std::numbers::pi * th0, K0 = table(deg);
       ASSERT_NEAR(op.u[0], K0, 1e-10 * std::max(1.0, std::abs(K0)));
       EXPECT_NEAR(op.channels[0], deg, 1e-12);
       EXPECT_NEAR(op.xdot[1], -0.7 * w0 - 9.81 * std::sin(th0) + K0 * std::cos(th0) + 0.25, 1e-12);
@@ -95,7 +95,7 @@ TEST(Linearise, TheJacobianMatchesTheAnalyticOneAcrossOperatingPoints) {
       EXPECT_NEAR(lin.patch.E(0), 0, 1e-9);
       EXPECT_NEAR(lin.patch.E(1), th0, 1e-9);
       // The expression channel's row is its gradient; the state channel keeps its row.
-      EXPECT_NEAR(lin.channels[0].row(0), 180 / kPi, 1e-7);
+      EXPECT_NEAR(lin.channels[0].row(0), 180 / std::numbers::pi, 1e-7);
       EXPECT_NEAR(lin.channels[0].row(1), 0, 1e-9);
       EXPECT_EQ(lin.channels[1].row(1), 1.0);
       // The table becomes its cell's slope, exact along the whole axis.
@@ -144,7 +144,7 @@ TEST(Linearise, TheTrimSolvesForAParameterAtAGivenState) {
       {"zero", json::array({"th", "w"})}, {"free", json::array({"w", "d"})}, {"perturb", {{"th", 1e-4}}}};
   const LoopSpec s = load_loop(j);
   const OperatingPoint op = default_operating_point(s);
-  const double d = 9.81 * std::sin(0.3) - table(180 / kPi * 0.3) * std::cos(0.3);
+  const double d = 9.81 * std::sin(0.3) - table(180 / std::numbers::pi * 0.3) * std::cos(0.3);
   EXPECT_NEAR(op.params[1], d, 1e-10);  // parameters by name: c, d, g
   EXPECT_EQ(op.x[0], 0.3);
   EXPECT_NEAR(op.x[1], 0, 1e-12);
@@ -215,8 +215,8 @@ TEST(Linearise, TheF16PitchExampleTrimsAndRunsLikeItsLinearisation) {
   load_loop_file(std::string(HYBRIDSIM_TEST_DATA) + "/../../docs/examples/f16-pitch.json", s);
   const OperatingPoint op = default_operating_point(s);
   // Level flight's neighbourhood at 500 ft/s: a few degrees of alpha, a small elevator.
-  EXPECT_GT(op.x[0], 1 * kPi / 180);
-  EXPECT_LT(op.x[0], 4 * kPi / 180);
+  EXPECT_GT(op.x[0], 1 * std::numbers::pi / 180);
+  EXPECT_LT(op.x[0], 4 * std::numbers::pi / 180);
   EXPECT_NEAR(op.x[1], 0, 1e-12);
   for (double v : op.xdot) EXPECT_LT(std::abs(v), 1e-9);
   // The trimmed elevator holds the pitching moment at zero: Cm(alpha, el) + ... = 0.

@@ -13,6 +13,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <complex>
 #include <cstddef>
 #include <cstdint>
@@ -28,8 +29,7 @@ using hybridsim::ModeFit;
 using hybridsim::ModeFitOptions;
 using cplx = std::complex<double>;
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kA = 2 * kPi;  // loop natural frequency, rad/s
+constexpr double kA = 2 * std::numbers::pi;  // loop natural frequency, rad/s
 
 struct Mode {
   cplx z;  // z-root (a real root has Im z = 0 and a real amplitude)
@@ -103,7 +103,7 @@ class Gauss {
   double operator()() {
     const double u1 = (static_cast<double>(gen_() >> 11) + 0.5) / 9007199254740992.0;
     const double u2 = static_cast<double>(gen_() >> 11) / 9007199254740992.0;
-    return std::sqrt(-2 * std::log(u1)) * std::cos(2 * kPi * u2);
+    return std::sqrt(-2 * std::log(u1)) * std::cos(2 * std::numbers::pi * u2);
   }
 
  private:
@@ -244,7 +244,7 @@ TEST(ModeFitStride, MillionSamplesTinyFrameChoosesStride) {
   const cplx s(-zeta * kA, kA * std::sqrt(1 - zeta * zeta));
   // Principal pair plus the fast extraneous pair of B.1 (|z| ~ sqrt(3 zeta aT)).
   std::vector<Mode> modes = {{std::exp(s * T), cplx(0.8, 0.6)},
-                             {std::polar(std::sqrt(3 * zeta * aT), kPi / 2), cplx(0.3, 0.1)}};
+                             {std::polar(std::sqrt(3 * zeta * aT), std::numbers::pi / 2), cplx(0.3, 0.1)}};
   std::vector<double> y = synth(modes, 1000000);
   const ModeFit f = fit_dominant_mode(y, T);
   ASSERT_TRUE(f.ok) << describe(f);

@@ -10,13 +10,13 @@
 namespace hybridsim {
 
 namespace {
-const double kNaN = std::numeric_limits<double>::quiet_NaN();
+const double kNoFigure = std::numeric_limits<double>::quiet_NaN();
 }  // namespace
 
 RunOutcome RunOutcome::of(const RunStats& stats, const Measurement& m, const TheoryResult& t) {
   // The same figures, and the same NaN where the summary JSON has null (measured_json,
   // theory_exact_json).
-  auto finite = [](double v) { return std::isfinite(v) ? v : kNaN; };
+  auto finite = [](double v) { return std::isfinite(v) ? v : kNoFigure; };
   RunOutcome o;
   o.completed = stats.completed;
   o.frames = stats.frames;
@@ -48,9 +48,9 @@ void LcmPublisher::publish_run(const char* status, const nlohmann::json* summary
   m.messages = messages_;
   m.publish_errors = errors_;
   m.measured_ok = false;
-  m.zeta_hat = m.freq_ratio = m.theory_zeta_hat = m.theory_freq_ratio = kNaN;
+  m.zeta_hat = m.freq_ratio = m.theory_zeta_hat = m.theory_freq_ratio = kNoFigure;
   auto fig = [](const LatencyHistogram& h, double q) {
-    return h.count() ? (q >= 1 ? h.max() : h.percentile(q)) : kNaN;
+    return h.count() ? (q >= 1 ? h.max() : h.percentile(q)) : kNoFigure;
   };
   m.wake_latency_p50_us = fig(*wake_hist_, 0.5);
   m.wake_latency_p99_us = fig(*wake_hist_, 0.99);
