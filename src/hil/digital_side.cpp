@@ -11,16 +11,16 @@
 #include "hybridsim/digital/digital_computer.hpp"
 #include "hybridsim/hil/lcm_link.hpp"
 #include "hybridsim/hil_run_t.hpp"
+#include "hybridsim/realtime/clock_ns.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/realtime/timing_stats.hpp"
 #include "hybridsim/spec/loop_digest.hpp"
-#include "hil_clock.hpp"
 
 namespace hybridsim {
 
 namespace {
 
-using hil_clock::mono_now;
+using rt::mono_ns;
 
 std::string seconds(double s) {
   char buf[32];
@@ -76,7 +76,7 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
   LatencyHistogram compute;
   const auto silence = static_cast<std::int64_t>(o.silence_timeout_s * 1e9);
   const auto connect = static_cast<std::int64_t>(o.connect_timeout_s * 1e9);
-  std::int64_t last_heard = mono_now();
+  std::int64_t last_heard = mono_ns();
   bool heard = false;  // any message of the plant: from then on the silence timeout applies
   std::int64_t next_hello = 0;
   bool started = false;  // an adc_t or "start" arrived: hello no longer needed
@@ -94,7 +94,7 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
       r.stopped_by_signal = true;
       break;
     }
-    const std::int64_t now = mono_now();
+    const std::int64_t now = mono_ns();
     const std::int64_t limit = heard ? silence : connect;
     if (now - last_heard >= limit) {
       r.error = heard ? "plant lost after frame " + std::to_string(r.last_frame) + ": no message for " +
@@ -116,7 +116,7 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
     while (!in.peers.empty()) {
       const HilPeer p = in.peers.front();
       in.peers.pop_front();
-      last_heard = mono_now();
+      last_heard = mono_ns();
       heard = true;
       if (p.digest != digest) {
         say("refuse", digest_mismatch(digest, spec.name, p));
@@ -132,7 +132,7 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
     while (!in.adcs.empty()) {
       const adc_t a = std::move(in.adcs.front());
       in.adcs.pop_front();
-      const std::int64_t got = mono_now();
+      const std::int64_t got = mono_ns();
       last_heard = got;
       heard = started = true;
       if (a.nchannels != static_cast<std::int16_t>(nch))
@@ -153,7 +153,7 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
       out.frame = a.frame;
       out.sample_ns = a.sample_ns;
       out.slips = r.slips;
-      out.compute_ns = mono_now() - got;
+      out.compute_ns = mono_ns() - got;
       lcm->publish(ch.dac, &out);
       compute.add(static_cast<double>(out.compute_ns) * 1e-3);
       ++r.frames_computed;

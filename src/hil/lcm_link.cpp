@@ -12,17 +12,17 @@
 #include "hybridsim/adc_t.hpp"
 #include "hybridsim/dac_t.hpp"
 #include "hybridsim/hil_run_t.hpp"
+#include "hybridsim/realtime/clock_ns.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/loop_digest.hpp"
 #include "hybridsim/telemetry/lcm_url.hpp"
-#include "hil_clock.hpp"
 
 namespace hybridsim {
 
 namespace {
 
-using hil_clock::mono_now;
-using hil_clock::wall_now;
+using rt::mono_ns;
+using rt::realtime_ns;
 
 }  // namespace
 
@@ -58,7 +58,7 @@ std::shared_ptr<lcm::LCM> open_hil_lcm(const std::string& url) {
 
 bool handle_until(lcm::LCM& lcm, std::int64_t until_ns) {
   for (;;) {
-    const std::int64_t left = until_ns - mono_now();
+    const std::int64_t left = until_ns - mono_ns();
     if (left <= 0) return false;
     pollfd p{lcm.getFileno(), POLLIN, 0};
     const timespec ts{static_cast<time_t>(left / 1000000000), static_cast<long>(left % 1000000000)};
@@ -116,7 +116,7 @@ LcmPlantLink::~LcmPlantLink() = default;
 void LcmPlantLink::say(const std::string& status, const std::string& message, std::int64_t done,
                        bool completed) {
   hil_run_t m;
-  m.wall_time_ns = wall_now();
+  m.wall_time_ns = realtime_ns();
   m.role = "plant";
   m.status = status;
   m.digest = digest_;
@@ -130,10 +130,10 @@ void LcmPlantLink::say(const std::string& status, const std::string& message, st
 }
 
 void LcmPlantLink::connect(double timeout_s) {
-  const std::int64_t give_up = mono_now() + static_cast<std::int64_t>(timeout_s * 1e9);
+  const std::int64_t give_up = mono_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
   std::int64_t next_hello = 0;
   for (;;) {
-    const std::int64_t now = mono_now();
+    const std::int64_t now = mono_ns();
     if (now >= give_up) {
       char buf[32];
       std::snprintf(buf, sizeof buf, "%.3g", timeout_s);
@@ -186,7 +186,7 @@ bool LcmPlantLink::receive(std::int64_t until_ns, DacMessage& out) {
       h_->dacs.pop_front();
       return true;
     }
-    if (!handle_until(*lcm_, until_ns) && mono_now() >= until_ns) return false;
+    if (!handle_until(*lcm_, until_ns) && mono_ns() >= until_ns) return false;
   }
 }
 

@@ -1,5 +1,5 @@
 #pragma once
-// The real-time threads' primitives: CLOCK_MONOTONIC / CLOCK_REALTIME in nanoseconds, an
+// The real-time threads' primitives: the clocks in nanoseconds (clock_ns.hpp), an
 // absolute-deadline sleep, and a futex-backed event counter. Internal to the realtime layer.
 #include <linux/futex.h>
 #include <sys/syscall.h>
@@ -10,23 +10,13 @@
 #include <climits>
 #include <cstdint>
 
+#include "hybridsim/realtime/clock_ns.hpp"
+
 namespace hybridsim::rt {
 
 constexpr std::memory_order relaxed = std::memory_order_relaxed;
 constexpr std::memory_order acquire = std::memory_order_acquire;
 constexpr std::memory_order release = std::memory_order_release;
-
-inline std::int64_t mono_ns() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
-
-inline std::int64_t realtime_ns() {
-  timespec ts;
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
-}
 
 inline timespec to_timespec(std::int64_t ns) {
   timespec ts;
