@@ -95,7 +95,7 @@ void expect_lockstep_identity(const std::string& loop, long long frames) {
                "echo $? > $D/plant.rc\n"
                "wait $DIG; echo $? > $D/dig.rc\n"
                "$B run " +
-               loop + " --clock virtual --no-lcm --csv $D/virtual.csv -q\n");
+               loop + " --clock virtual --no-lcm --csv $D/virtual.csv --json $D/virtual.json -q\n");
   SKIP_WITHOUT_NETNS(s);
   ASSERT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
   ASSERT_EQ(s.file("dig.rc"), "0\n") << s.file("dig.err");
@@ -108,6 +108,10 @@ void expect_lockstep_identity(const std::string& loop, long long frames) {
   EXPECT_EQ(j["link"]["dac_received"], frames);
   EXPECT_EQ(j["link"]["dac_missing"], 0);
   EXPECT_EQ(j["link"]["adc_lost"], 0);
+  // One pipeline (study/): the same operating point, the same theory, the same verdict.
+  const auto v = nlohmann::json::parse(s.file("virtual.json"));
+  EXPECT_EQ(j["theory"], v["theory"]);
+  EXPECT_EQ(j["measured"], v["measured"]);
 }
 
 TEST(HilIdentity, LockStepTwoProcessRunEqualsTheVirtualRunBitForBit) {
@@ -127,21 +131,27 @@ TEST(HilIdentity, LockStepTwoProcessRunEqualsTheVirtualRunBitForBit) {
   expect_lockstep_identity("--loop " + std::string(HYBRIDSIM_TEST_DATA) +
                                "/../../docs/examples/soft-spring.json --frame 20ms --duration 2s",
                            100);
+  // A loop with equations starts at its trim (here the trim solves for a parameter, the
+  // elevator bias) and is judged against its linearisation there, as `run --loop` does.
+  expect_lockstep_identity("--loop " + std::string(HYBRIDSIM_TEST_DATA) +
+                               "/../../docs/examples/f16-pitch.json --frame 10ms --duration 2s",
+                           200);
 }
 
 TEST(HilIdentity, RealTimeRunWithoutOverrunsEqualsTheVirtualRun) {
   // A long frame, so that the link's delay (tens of microseconds) stays far from the
   // deadline even on a loaded machine; the identity holds only for a run without overruns.
   const std::string loop = "--frame 20ms --duration 1s --update";
-  const auto s = in_netns("$B digital " + loop +
-                          " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
-                          "$B plant " +
-                          loop +
-                          " --lcm $U --csv $D/plant.csv --json $D/plant.json -q 2>$D/plant.err\n"
-                          "echo $? > $D/plant.rc\n"
-                          "wait $DIG\n"
-                          "$B run " +
-                          loop + " --clock virtual --no-lcm --csv $D/virtual.csv -q\n");
+  const auto s =
+      in_netns("$B digital " + loop +
+               " --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+               "$B plant " +
+               loop +
+               " --lcm $U --csv $D/plant.csv --json $D/plant.json -q 2>$D/plant.err\n"
+               "echo $? > $D/plant.rc\n"
+               "wait $DIG\n"
+               "$B run " +
+               loop + " --clock virtual --no-lcm --csv $D/virtual.csv --json $D/virtual.json -q\n");
   SKIP_WITHOUT_NETNS(s);
   ASSERT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
   const auto j = nlohmann::json::parse(s.file("plant.json"));

@@ -7,6 +7,7 @@
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/loop_digest.hpp"
 #include "hybridsim/spec/units.hpp"
+#include "hybridsim/study/prepared_loop.hpp"
 #include "value_types.hpp"
 
 namespace hybridsim::cli {
@@ -43,7 +44,11 @@ CLI::App* add_digital_command(CLI::App& app, DigitalCommandOptions& o) {
 }
 
 int digital_command(const DigitalCommandOptions& o) {
-  const LoopSpec spec = make_spec(o.loop);
+  // The plant's loop (study/prepared_loop.hpp): a loop with equations at its operating point,
+  // so that both sides hold the same loop.
+  PrepareOptions popt;
+  popt.loop_origin = loop_origin(o.loop);
+  const LoopSpec spec = prepare(make_spec(o.loop), popt).run;
   DigitalSideOptions d;
   d.url = o.link.url;
   d.prefix = o.link.channel;

@@ -12,6 +12,7 @@
 #include "hybridsim/spec/builtin_loop.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/loop_file.hpp"
+#include "hybridsim/spec/loop_settings.hpp"
 #include "hybridsim/spec/frame_bounds.hpp"
 #include "hybridsim/spec/table_io.hpp"
 #include "hybridsim/spec/units.hpp"
@@ -152,100 +153,54 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
 
 namespace {
 
-bool on_command_line(const LoopOptions& o, const std::string& flag) {
-  return o.app && o.app->count(flag) > 0;
-}
+// A flag counts when the command line gave it (a loop file's settings fill the others);
+// without a parser (a program filling LoopOptions itself) every flag counts.
+bool given(const LoopOptions& o, const char* flag) { return !o.app || o.app->count(flag) > 0; }
 
-template <class Enum>
-Enum choice_of(const std::string& v, const Choices<Enum>& choices) {
-  for (const auto& [name, e] : choices)
-    if (v == name) return e;
-  throw InputError("'" + v + "': not a known choice");  // loop_file_settings checked it
-}
-
-int bits_of(const LoopFileSetting& s) {
-  const unsigned long long v = std::stoull(s.value);
-  if (v > 64) throw InputError(s.where + ": must be 0-64 bits, got " + s.value);
-  return static_cast<int>(v);
-}
-
-/// A loop file's settings into the flags the command line left alone; each value checked
-/// here so that a bad one names the file's key. Returns flag -> key of those it applied.
-std::vector<std::pair<std::string, std::string>> apply_file_settings(
-    LoopOptions& o, const std::vector<LoopFileSetting>& file) {
-  std::vector<std::pair<std::string, std::string>> applied;
-  for (const LoopFileSetting& s : file) {
-    if (on_command_line(o, s.flag)) continue;
-    const std::string& f = s.flag;
-    const std::string& v = s.value;
-    if (f == "--frame" || f == "--duration" || f == "--dac-delay" || f == "--tf" || f == "--horizon" ||
-        f == "--conversion-time") {
-      parse_duration(v, s.where);
-      (f == "--frame"       ? o.frame
-       : f == "--duration"  ? o.duration
-       : f == "--dac-delay" ? o.dac_delay
-       : f == "--tf"        ? o.tf
-       : f == "--horizon"   ? o.horizon
-                            : o.conversion_time) = v;
-    } else if (f == "--adc-range" || f == "--noise" || f == "--dac-range" || f == "--rtol" || f == "--atol") {
-      parse_number(v, s.where);
-      (f == "--adc-range"   ? o.adc_range
-       : f == "--noise"     ? o.noise
-       : f == "--dac-range" ? o.dac_range
-       : f == "--rtol"      ? o.rtol
-                            : o.atol) = v;
-    } else if (f == "--update") {
-      o.update = v == "true";
-    } else if (f == "--no-sample-hold") {
-      o.no_sample_hold = v == "true";
-    } else if (f == "--derivative") {
-      o.derivative = choice_of(v, kDerivatives);
-    } else if (f == "--integrator") {
-      o.integrator = choice_of(v, kIntegrators);
-    } else if (f == "--solver") {
-      o.solver = choice_of(v, kMethods);
-    } else if (f == "--adc-bits") {
-      o.adc_bits = bits_of(s);
-    } else if (f == "--dac-bits") {
-      o.dac_bits = bits_of(s);
-    } else if (f == "--seed") {
-      o.seed = std::stoull(v);
-    } else {
-      throw InputError(s.where + ": no flag " + f);  // a section key without a mapping here
-    }
-    applied.emplace_back(f, s.where);
+/// The flags the command line gave, as settings named by their flags (spec: the loop, for
+/// the check of a frame without a unit).
+LoopSettings command_line_settings(const LoopOptions& o, const LoopSpec& spec) {
+  LoopSettings s;
+  const auto duration = [&](Setting<double>& to, const std::string& text, const char* flag) {
+    if (given(o, flag) && !text.empty()) to.set(parse_duration(text, flag), flag);
+  };
+  const auto number = [&](Setting<double>& to, const std::string& text, const char* flag) {
+    if (given(o, flag) && !text.empty()) to.set(parse_number(text, flag), flag);
+  };
+  if (given(o, "--aT") && !o.aT.empty()) s.aT.set(parse_number(o.aT, "--aT"), "--aT");
+  duration(s.frame_s, o.frame, "--frame");
+  if (s.frame_s) {
+    // A bare number is seconds; "--frame 1.6" for 1.6 ms would run an unstable loop.
+    const bool bare = o.frame.find_first_not_of("0123456789.eE+-") == std::string::npos;
+    if (bare && std::isfinite(spec.a) && spec.a * *s.frame_s > 1)
+      throw InputError("--frame: " + o.frame + " is read as seconds (aT = " +
+                       std::to_string(spec.a * *s.frame_s) + "); give a unit, e.g. " + o.frame + "ms");
   }
-  return applied;
+  duration(s.duration_s, o.duration, "--duration");
+  duration(s.dac_delay_s, o.dac_delay, "--dac-delay");
+  if (given(o, "--update") && o.update) s.update.set(true, "--update");
+  if (given(o, "--derivative") && (o.app || o.derivative != Derivative::Analog))
+    s.derivative.set(o.derivative, "--derivative");
+  duration(s.tf_s, o.tf, "--tf");
+  duration(s.horizon_s, o.horizon, "--horizon");
+  if (given(o, "--no-sample-hold") && o.no_sample_hold) s.sample_hold.set(false, "--no-sample-hold");
+  duration(s.conversion_time_s, o.conversion_time, "--conversion-time");
+  if (given(o, "--adc-bits")) s.adc_bits.set(o.adc_bits, "--adc-bits");
+  number(s.adc_range, o.adc_range, "--adc-range");
+  number(s.noise, o.noise, "--noise");
+  if (given(o, "--seed")) s.seed.set(o.seed, "--seed");
+  if (given(o, "--dac-bits")) s.dac_bits.set(o.dac_bits, "--dac-bits");
+  number(s.dac_range, o.dac_range, "--dac-range");
+  if (given(o, "--integrator")) s.integrator.set(o.integrator, "--integrator");
+  if (given(o, "--solver")) s.solver.set(o.solver, "--solver");
+  number(s.rtol, o.rtol, "--rtol");
+  number(s.atol, o.atol, "--atol");
+  return s;
 }
-
-/// Where the value of `flag` came from, for messages: the file's key or the flag.
-std::string source_of(const std::vector<std::pair<std::string, std::string>>& applied,
-                      const std::string& flag) {
-  for (const auto& [f, where] : applied)
-    if (f == flag) return where + " (" + flag + ")";
-  return flag;
-}
-
-/// The updating flags need updating on, from the command line or the loop file.
-void check_update_needed(const LoopOptions& o,
-                         const std::vector<std::pair<std::string, std::string>>& applied) {
-  if (o.update) return;
-  for (const char* flag : {"--derivative", "--tf", "--horizon"}) {
-    const bool from_file =
-        std::any_of(applied.begin(), applied.end(), [&](const auto& a) { return a.first == flag; });
-    if (on_command_line(o, flag) || from_file)
-      throw InputError(source_of(applied, flag) + ": needs rate updating on (--update" +
-                       (o.loop_file.empty() ? "" : ", or \"update\": {\"enabled\": true} in the loop file") +
-                       ")");
-  }
-}
-
-LoopSpec build_spec(const LoopOptions& o, LoopSpec spec, bool runs);
 
 }  // namespace
 
-LoopSpec make_spec(const LoopOptions& given, bool runs) {
-  LoopOptions o = given;
+LoopSpec make_spec(const LoopOptions& o, bool runs) {
   InputSpec input;
   input.kind = o.input;
   input.amplitude = parse_number(o.amplitude, "--amplitude");
@@ -254,12 +209,12 @@ LoopSpec make_spec(const LoopOptions& given, bool runs) {
     throw InputError("--input-freq: a sine input needs a frequency");
 
   LoopSpec spec;
-  std::vector<std::pair<std::string, std::string>> applied;
+  LoopSettings file;  // the loop file's own settings, which the flags override
   if (!o.loop_file.empty()) {
     spec.input = input;
-    std::vector<LoopFileSetting> file;
-    load_loop_file(o.loop_file, spec, &file);
-    applied = apply_file_settings(o, file);
+    std::vector<LoopFileSetting> settings;
+    load_loop_file(o.loop_file, spec, &settings);
+    file = settings_of(settings);
   } else {
     BuiltinLoopParams p;
     p.a = parse_loop_frequency(o.freq, o.a);
@@ -274,71 +229,17 @@ LoopSpec make_spec(const LoopOptions& given, bool runs) {
     spec = make_builtin_loop(p);
     if (!o.table_file.empty()) use_table(spec, load_table_file(o.table_file));
   }
-  check_update_needed(o, applied);
-  try {
-    return build_spec(o, std::move(spec), runs);
-  } catch (const InputError& e) {
-    // A check below names the flag; a value the loop file gave is named by its key too.
-    const std::string what = e.what();
-    for (const auto& [flag, where] : applied)
-      if (what.rfind(flag + ":", 0) == 0)
-        throw InputError(where + " (" + flag + ")" + what.substr(flag.size()));
-    throw;
-  }
-}
-
-namespace {
-
-LoopSpec build_spec(const LoopOptions& o, LoopSpec spec, bool runs) {
-  if (!o.aT.empty()) {
-    const double aT = parse_number(o.aT, "--aT");
-    if (!(aT > 0)) throw InputError("--aT: must be positive, got " + o.aT);
-    spec.timing.frame_s = aT / spec.a;
-  } else {
-    spec.timing.frame_s = parse_duration(o.frame.empty() ? "1.6ms" : o.frame, "--frame");
-    // A bare number is seconds; "--frame 1.6" for 1.6 ms would run an unstable loop.
-    const bool bare = !o.frame.empty() && o.frame.find_first_not_of("0123456789.eE+-") == std::string::npos;
-    if (bare && std::isfinite(spec.a) && spec.a * spec.timing.frame_s > 1)
-      throw InputError("--frame: " + o.frame +
-                       " is read as seconds (aT = " + std::to_string(spec.a * spec.timing.frame_s) +
-                       "); give a unit, e.g. " + o.frame + "ms");
-  }
-  spec.timing.duration_s = parse_duration(o.duration, "--duration");
-  // Nothing is run (theory): the duration is only the spec's nominal one, so neither a frame
-  // longer than it (a slow loop at a large aT) nor one so short that the nominal run would
-  // pass the frame-count bound (a 1e5 rad/s loop at aT 1e-7) stops the analysis. Half the bound,
-  // so that rounding in duration / frame cannot reach it.
-  if (!runs)
-    spec.timing.duration_s = std::clamp(spec.timing.duration_s, spec.timing.frame_s,
-                                        spec.timing.frame_s * static_cast<double>(kMaxFrames / 2));
-  if (!o.dac_delay.empty()) spec.timing.dac_delay_s = parse_duration(o.dac_delay, "--dac-delay");
-
-  spec.update.enabled = o.update;
-  spec.update.derivative = o.derivative;
-  if (!o.tf.empty()) spec.update.tf_s = parse_duration(o.tf, "--tf");
-  if (!o.horizon.empty()) spec.update.horizon_s = parse_duration(o.horizon, "--horizon");
-  if (!o.tf.empty() && spec.update.derivative != Derivative::Filtered)
-    throw InputError("--tf: only --derivative filtered has a T_f");
-
-  spec.adc.sample_hold = !o.no_sample_hold;
-  spec.adc.conversion_time_s = parse_duration(o.conversion_time, "--conversion-time");
-  spec.adc.bits = o.adc_bits;
-  spec.adc.range = parse_number(o.adc_range, "--adc-range");
-  spec.adc.noise_rms = parse_number(o.noise, "--noise");
-  spec.adc.seed = o.seed;
-  spec.dac.bits = o.dac_bits;
-  spec.dac.range = parse_number(o.dac_range, "--dac-range");
-
-  spec.solver.integrator = o.integrator;
-  spec.solver.method = o.solver;
-  if (!o.rtol.empty()) spec.solver.rtol = parse_number(o.rtol, "--rtol");
-  if (!o.atol.empty()) spec.solver.atol = parse_number(o.atol, "--atol");
-
-  validate(spec);
+  apply_settings(spec, file.overridden_by(command_line_settings(o, spec)),
+                 runs ? SettingsUse::Run : SettingsUse::Analyse);
   return spec;
 }
 
-}  // namespace
+std::string loop_origin(const LoopOptions& o) {
+  std::string from;
+  if (!o.loop_file.empty()) from += "--loop " + o.loop_file;
+  if (!o.table_file.empty()) from += (from.empty() ? "--table " : " --table ") + o.table_file;
+  return from;
+}
 
 std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text,
                                                                const std::string& flag) {

@@ -44,6 +44,10 @@ void add_loop_options(CLI::App& app, LoopOptions& o);
 /// duration, which nothing uses.
 LoopSpec make_spec(const LoopOptions& o, bool runs = true);
 
+/// "--loop F --table G": the files the loop came from, for messages (empty for the
+/// built-in loop without a table).
+std::string loop_origin(const LoopOptions& o);
+
 /// "alpha=2deg,q=0,theta=0.1rad" -> (name, value) pairs, angles in radians ("deg", "rad";
 /// a bare number as it is). Throws InputError naming `flag` and the item.
 std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text,

@@ -10,7 +10,7 @@
 #include "analysis_report.hpp"
 #include "choice.hpp"
 #include "hil_options.hpp"
-#include "hybridsim/analysis/measurement.hpp"
+#include "hybridsim/study/loop_run.hpp"
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/hil/lcm_link.hpp"
 #include "hybridsim/realtime/plant_runner.hpp"
@@ -198,14 +198,20 @@ int plant_command(const PlantCommandOptions& o) {
     throw InputError("--sample-at: the plant samples at the frame clock (wake is not offered)");
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");
-  Emulator em(make_spec(o.loop));
+  // The first step of every run (study/prepared_loop.hpp): a loop with equations starts at
+  // its operating point and is compared with the theory of its linearisation there, as in
+  // `run --loop`.
+  PrepareOptions popt;
+  popt.loop_origin = loop_origin(o.loop);
+  const PreparedLoop prepared = prepare(make_spec(o.loop), popt);
+  LoopRun run(prepared);
+  Emulator& em = run.emulator();
   const LoopSpec& spec = em.spec();
-  const TheoryResult theory = analyse(spec);
+  const TheoryResult& theory = prepared.theory;
   TeeSink sinks;
-  ResponseRecorder response(spec);
   std::unique_ptr<CsvFrameWriter> csv;
   if (!o.csv.empty()) sinks.add((csv = std::make_unique<CsvFrameWriter>(o.csv, em)).get());
-  sinks.add(&response);
+  sinks.add(&run.response());  // last: it stops a diverging run by throwing
 
   LcmPlantLink link(o.link.url, o.link.channel, spec);
   RealtimeOptions rt = make_realtime_options(em, o.rt, o.quiet, false);
@@ -223,12 +229,15 @@ int plant_command(const PlantCommandOptions& o) {
   link.send_end(r.frames, r.completed && r.frames == spec.frames(), r.error);
   const CsvOutcome csv_outcome = csv ? csv->close() : CsvOutcome{};
 
-  Measurement measured = measure(response, spec.frame(), theory.a, theory.zeta);
+  const RunVerdict verdict = run.judge(r);
+  const Measurement& measured = verdict.measured;
   auto summary = summary_json(spec, r);
   summary["link"] = link_json(pr.link);
   summary["link"]["lockstep"] = po.lockstep;
   summary["measured"] = measured_json(measured);
-  summary["theory"] = theory_json(spec, theory);
+  if (!verdict.diverged.empty()) summary["run"]["error"] = verdict.diverged;
+  if (!verdict.note.empty()) summary["measured"]["note"] = verdict.note;
+  summary["theory"] = theory_json(prepared.linear, theory);
   mark_stop(summary, r, signals.signal(), false);
   RunLosses losses;
   summary["outputs"] = outputs_json(csv ? &csv_outcome : nullptr, losses);
@@ -241,11 +250,11 @@ int plant_command(const PlantCommandOptions& o) {
                  r.wall_s, r.frames_per_s);
     if (r.timing && !po.lockstep) std::fputs(timing_text(*r.timing).c_str(), out);
     print_link(out, pr.link, po.lockstep);
-    print_analysis(out, spec, theory, &measured);
+    print_analysis(out, prepared.linear, theory, &measured);
   }
   if (arrival)
     summary["link"]["theory_at_measured_delay"] =
-        print_arrival_theory(o.quiet ? nullptr : out, spec, theory, pr.link);
+        print_arrival_theory(o.quiet ? nullptr : out, prepared.linear, theory, pr.link);
   if (json_out) {
     json_out->stream() << summary.dump(2) << '\n';
     const std::string e = json_out->try_finish();
@@ -254,6 +263,11 @@ int plant_command(const PlantCommandOptions& o) {
   if (!r.completed && !r.stopped_by_signal) {
     std::fprintf(stderr, "hybridsim: error: %s; %lld frames written\n", r.error.c_str(),
                  static_cast<long long>(r.frames));
+    run_exit_code(losses, r, 0, false, 1);
+    return 1;
+  }
+  if (!verdict.diverged.empty()) {  // as `run`: divergence is exit 1 (README)
+    std::fprintf(stderr, "hybridsim: error: %s\n", verdict.diverged.c_str());
     run_exit_code(losses, r, 0, false, 1);
     return 1;
   }

@@ -136,7 +136,7 @@ std::string signal_name(int sig) {
   }
 }
 
-RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt, bool quiet,
+RunStats run_with_clock(LoopRun& run, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt, bool quiet,
                         bool forever, const StopOnSignal& signals) {
   if (clock == Clock::Virtual) {
     if (!realtime_defaults(rt))
@@ -144,14 +144,10 @@ RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const Realti
           "--clock: --sample-at, --overrun, --startup-grace, --rt-priority, --cpu, --analog-cpu, --no-mlock "
           "and "
           "--compute-load need --clock realtime");
-    em.set_stop(signals.flag());
-    RunStats r = em.run(sink);
-    em.set_stop(nullptr);
-    return r;
+    return run.run(sink, RunClock{nullptr, signals.flag()});
   }
-  RealtimeOptions o = make_realtime_options(em, rt, quiet, forever);
-  o.stop = signals.flag();
-  return run_realtime(em, sink, o);
+  const RealtimeOptions o = make_realtime_options(run.emulator(), rt, quiet, forever);
+  return run.run(sink, RunClock{&o, signals.flag()});
 }
 
 }  // namespace hybridsim::cli

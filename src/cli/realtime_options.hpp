@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include "hybridsim/emulator/emulator.hpp"
+#include "hybridsim/study/loop_run.hpp"
 #include "hybridsim/realtime/realtime_runner.hpp"
 #include "loop_options.hpp"
 
@@ -57,10 +58,10 @@ class StopOnSignal {
 /// "SIGINT", "SIGTERM", "SIGHUP" (else "signal N").
 std::string signal_name(int sig);
 
-/// Runs `em` with the given clock: checks the flags (InputError naming the flag), stops at
+/// Runs `run` with the given clock: checks the flags (InputError naming the flag), stops at
 /// a frame boundary once `signals` caught one (either clock), shows the live status line
 /// on stderr for long runs unless quiet.
-RunStats run_with_clock(Emulator& em, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt, bool quiet,
+RunStats run_with_clock(LoopRun& run, FrameSink* sink, Clock clock, const RealtimeCliOptions& rt, bool quiet,
                         bool forever, const StopOnSignal& signals);
 
 }  // namespace hybridsim::cli

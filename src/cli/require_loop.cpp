@@ -6,8 +6,8 @@
 
 #include "hybridsim/analysis/loop_frame_rate.hpp"
 #include "hybridsim/spec/errors.hpp"
-#include "hybridsim/spec/linearise.hpp"
-#include "hybridsim/spec/loop_file.hpp"
+#include "hybridsim/spec/loop_settings.hpp"
+#include "hybridsim/study/prepared_loop.hpp"
 #include "hybridsim/spec/units.hpp"
 #include "json_output.hpp"
 #include "loop_options.hpp"
@@ -35,18 +35,15 @@ void refuse_with_loop(const std::vector<std::pair<std::string, std::string>>& gi
 }
 
 LoopSpec linear_loop_for(const std::string& loop_file, const std::string& op) {
-  LoopSpec spec;
-  load_loop_file(loop_file, spec);
-  if (!spec.patch.equations) {
-    if (!op.empty())
-      throw InputError("--op: " + loop_file +
-                       " is a linear loop (no \"equations\"): it has no operating point to choose");
-    return spec;
-  }
-  // The requirement is that of the linearisation at the operating point, as theory --loop
-  // shows it: --op, or the file's trim, or a trim solve.
-  return linearise(spec, op.empty() ? default_operating_point(spec)
-                                    : operating_point_at(spec, parse_named_values(op, "--op"), "--op"));
+  // The file with its own settings (its DAC delay, converters), linearised where theory
+  // --loop and run --loop linearise it (study/prepared_loop.hpp): --op, or the file's trim,
+  // or a trim solve. The frame is the search's.
+  const LoopSpec spec = read_loop_file(loop_file, nullptr, SettingsUse::Analyse);
+  if (!spec.patch.equations && !op.empty())
+    throw InputError("--op: " + loop_file +
+                     " is a linear loop (no \"equations\"): it has no operating point to choose");
+  return linear_loop(
+      spec, op.empty() ? std::vector<std::pair<std::string, double>>{} : parse_named_values(op, "--op"));
 }
 
 void add_operating_point_option(CLI::App& app, std::string& op) {

@@ -10,25 +10,13 @@
 #include "json_output.hpp"
 #include "output_file.hpp"
 #include "hybridsim/spec/errors.hpp"
-#include "hybridsim/spec/linearise.hpp"
+#include "hybridsim/study/prepared_loop.hpp"
 #include "hybridsim/spec/units.hpp"
 #include "hybridsim/telemetry/report.hpp"
 
 namespace hybridsim::cli {
 
 namespace {
-
-// Linear loops: "x=0.5,xdot=0" -> one value per channel (unnamed channels 0).
-std::vector<double> channel_operating_point(const std::string& text, const LoopSpec& spec) {
-  std::vector<double> op(spec.channels.size(), 0.0);
-  for (const auto& [name, v] : parse_named_values(text, "--op")) {
-    std::size_t k = 0;
-    while (k < spec.channels.size() && spec.channels[k].name != name) ++k;
-    if (k == spec.channels.size()) throw InputError("--op: '" + name + "' is not a channel");
-    op[k] = v;
-  }
-  return op;
-}
 
 // A continuous mode (T -> 0) and the hybrid loop's root that continues it: the hybrid
 // s-root nearest to it (the sampled loop moves each mode a little; the extraneous roots
@@ -166,16 +154,20 @@ void print_modes(std::FILE* out, const std::vector<ModePair>& modes) {
 int theory_command(const TheoryCommandOptions& o) {
   check_distinct_files({{"--json", o.json}}, {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
   const LoopSpec spec = make_spec(o.loop, /*runs=*/false);
+  // The same first step as run's (study/prepared_loop.hpp): the operating point (--op, the
+  // file's trim, or a trim solve), the linearisation there, its theory.
+  PrepareOptions popt;
+  if (!o.op.empty()) popt.op = parse_named_values(o.op, "--op");
+  popt.loop_origin = loop_origin(o.loop);
+  const PreparedLoop prepared = prepare(spec, popt);
   nlohmann::json j;
   j["config"] = config_json(spec);
   std::FILE* out = o.json == "-" ? stderr : stdout;
   if (spec.patch.equations) {
-    const OperatingPoint op = o.op.empty()
-                                  ? default_operating_point(spec)
-                                  : operating_point_at(spec, parse_named_values(o.op, "--op"), "--op");
-    LinearisationReport rep;
-    const LoopSpec lin = linearise(spec, op, &rep);
-    const TheoryResult t = analyse(lin);
+    const OperatingPoint& op = *prepared.op;
+    const LinearisationReport& rep = prepared.linearisation;
+    const LoopSpec& lin = prepared.linear;
+    const TheoryResult& t = prepared.full_theory;
     const auto modes = pair_modes(t);
     j["operating_point"] = point_json(spec, op);
     j["linearisation"] = {{"A", matrix_json(lin.patch.A)},
@@ -206,9 +198,7 @@ int theory_command(const TheoryCommandOptions& o) {
     }
     return 0;
   }
-  TheoryOptions topt;
-  if (!o.op.empty()) topt.operating_point = channel_operating_point(o.op, spec);
-  const TheoryResult t = analyse(spec, topt);
+  const TheoryResult& t = prepared.full_theory;
   j["theory"] = theory_json(spec, t);
   if (!o.json.empty()) write_json_output(o.json, j);
   if (!o.quiet) {

@@ -263,7 +263,16 @@ class AnalogThread {
   std::int64_t last_applied_ = -1;
 
  public:
-  void init_dac() { dac_.assign(sh_.M, 0.0); }
+  /// The DACs hold their initial outputs (DacSpec::initial: a loop started at its operating
+  /// point holds the tables' values there) until the first result is applied, as in the
+  /// virtual run.
+  void init_dac() {
+    const std::vector<double>& initial = sh_.em.spec().dac.initial;
+    if (initial.empty())
+      dac_.assign(sh_.M, 0.0);
+    else
+      dac_.assign(initial.begin(), initial.end());
+  }
 };
 
 }  // namespace hybridsim::rt

@@ -1,0 +1,1 @@
+hybridsim_layer(study SOURCES loop_run.cpp prepared_loop.cpp)
