@@ -9,15 +9,6 @@ namespace hybridsim::cli {
 
 namespace {
 
-nlohmann::json paper_json(const std::optional<PaperFigures>& p) {
-  if (!p) return nullptr;
-  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
-  return {{"source", p->source},
-          {"freq_ratio", num(p->freq_ratio)},
-          {"zeta_hat", num(p->zeta_hat)},
-          {"note", p->note}};
-}
-
 void row(std::FILE* out, const char* name, double fr, double zh, double ar, double zs, const char* note = "",
          const char* format = " %14.10f") {
   auto cell = [&](double v) {
@@ -34,40 +25,7 @@ void row(std::FILE* out, const char* name, double fr, double zh, double ar, doub
   std::fprintf(out, "%s%s\n", *note ? "  " : "", note);
 }
 
-// The theory's verdict and accuracy on top of theory_exact_json: the stability verdict
-// with its marginal band, each root's condition number, and a split pair's real roots.
-nlohmann::json exact_json(const TheoryResult& t) {
-  nlohmann::json j = theory_exact_json(t);
-  auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
-  j["stability"] = stability_verdict(t);
-  j["marginal_band"] = t.marginal_band;
-  j["max_abs_root_error"] = num(t.max_abs_root_error);
-  j["oscillatory"] = t.oscillatory;
-  const std::vector<double> cond = root_conditions(t);
-  for (std::size_t i = 0; i < cond.size() && i < j["roots"].size(); ++i)
-    j["roots"][i]["condition"] = num(cond[i]);
-  if (t.split) {
-    j["freq_ratio"] = nullptr;
-    nlohmann::json rr = nlohmann::json::array();
-    for (int i : t.real_roots) {
-      rr.push_back({{"z", t.roots[static_cast<std::size_t>(i)].z.real()},
-                    {"sigma", t.roots[static_cast<std::size_t>(i)].sigma}});
-      // Both roots the pair split into are the pair's, not extraneous.
-      if (static_cast<std::size_t>(i) < j["roots"].size())
-        j["roots"][static_cast<std::size_t>(i)]["kind"] = "principal";
-    }
-    j["real_roots"] = std::move(rr);
-  }
-  return j;
-}
-
 }  // namespace
-
-nlohmann::json theory_json(const LoopSpec& spec, const TheoryResult& t) {
-  return {{"exact", exact_json(t)},
-          {"series", paper_json(paper_series(spec))},
-          {"paper", paper_json(paper_quote(spec))}};
-}
 
 namespace {
 // A root whose condition number exceeds this has lost more than half its digits' worth

@@ -11,9 +11,6 @@
 
 namespace hybridsim::cli {
 
-/// theory.{exact, series, paper} (series / paper null where the paper has nothing).
-nlohmann::json theory_json(const LoopSpec& spec, const TheoryResult& t);
-
 /// Prints the prediction, and the measurement when given.
 void print_analysis(std::FILE* out, const LoopSpec& spec, const TheoryResult& t, const Measurement* m);
 

@@ -11,6 +11,7 @@
 #include "choice.hpp"
 #include "hil_options.hpp"
 #include "hybridsim/study/loop_run.hpp"
+#include "hybridsim/study/study_report.hpp"
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/hil/lcm_link.hpp"
 #include "hybridsim/realtime/plant_runner.hpp"
@@ -231,13 +232,9 @@ int plant_command(const PlantCommandOptions& o) {
 
   const RunVerdict verdict = run.judge(r);
   const Measurement& measured = verdict.measured;
-  auto summary = summary_json(spec, r);
+  nlohmann::json summary = run_document(run, r, verdict);
   summary["link"] = link_json(pr.link);
   summary["link"]["lockstep"] = po.lockstep;
-  summary["measured"] = measured_json(measured);
-  if (!verdict.diverged.empty()) summary["run"]["error"] = verdict.diverged;
-  if (!verdict.note.empty()) summary["measured"]["note"] = verdict.note;
-  summary["theory"] = theory_json(prepared.linear, theory);
   mark_stop(summary, r, signals.signal(), false);
   RunLosses losses;
   summary["outputs"] = outputs_json(csv ? &csv_outcome : nullptr, losses);

@@ -15,6 +15,7 @@
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/telemetry/lcm_publisher.hpp"
 #include "hybridsim/study/loop_run.hpp"
+#include "hybridsim/study/study_report.hpp"
 #include "hybridsim/telemetry/report.hpp"
 #include "hybridsim/theory/theory.hpp"
 #include "analysis_report.hpp"
@@ -144,18 +145,7 @@ int run_command(const RunOptions& o) {
   const RunVerdict verdict = run.judge(r);
   const Measurement& measured = verdict.measured;
   const std::string& diverged = verdict.diverged;
-  auto summary = summary_json(em.spec(), r);
-  if (!diverged.empty()) summary["run"]["error"] = diverged;
-  summary["measured"] = measured_json(measured);
-  // Beside "measured" (not in it): `analyze LOG` reproduces "measured" from the log alone.
-  summary["measured_from"] = {
-      {"channel", {{"index", channel}, {"name", em.spec().channels[channel].name}}},
-      {"mode", chosen ? nlohmann::json{{"number", chosen->number},
-                                       {"name", chosen->name()},
-                                       {"s", {{"re", chosen->s.real()}, {"im", chosen->s.imag()}}}}
-                      : nlohmann::json("dominant")}};
-  if (!verdict.note.empty()) summary["measured"]["note"] = verdict.note;
-  summary["theory"] = theory_json(theory_spec, theory);
+  nlohmann::json summary = run_document(run, r, verdict);
   if (forever) summary["config"]["duration_s"] = nullptr;  // --duration inf: until stopped
   mark_stop(summary, r, signals.signal(), forever);
   RunLosses losses;

@@ -10,79 +10,13 @@
 #include "json_output.hpp"
 #include "output_file.hpp"
 #include "hybridsim/spec/errors.hpp"
-#include "hybridsim/study/prepared_loop.hpp"
+#include "hybridsim/study/study_report.hpp"
 #include "hybridsim/spec/units.hpp"
 #include "hybridsim/telemetry/report.hpp"
 
 namespace hybridsim::cli {
 
 namespace {
-
-// A continuous mode (T -> 0) and the hybrid loop's root that continues it: the hybrid
-// s-root nearest to it (the sampled loop moves each mode a little; the extraneous roots
-// lie far away, near the sample frequency or on the real axis far left).
-struct ModePair {
-  std::complex<double> s;      // continuous
-  std::complex<double> s_hat;  // hybrid, sigma + i omega of its z-root
-  double z_abs = 0;
-};
-
-std::vector<ModePair> pair_modes(const TheoryResult& t) {
-  std::vector<ModePair> out;
-  for (const auto& s : t.ideal_roots) {
-    if (s.imag() < 0) continue;  // one of each conjugate pair
-    double best = std::numeric_limits<double>::infinity();
-    ModePair p{s, {std::numeric_limits<double>::quiet_NaN(), 0}, 0};
-    for (const auto& r : t.roots) {
-      const std::complex<double> sh(r.sigma, std::abs(r.omega));
-      if (const double d = std::abs(sh - s); d < best) best = d, p.s_hat = sh, p.z_abs = r.abs;
-    }
-    out.push_back(p);
-  }
-  return out;
-}
-
-double mode_zeta(std::complex<double> s) { return std::abs(s) > 0 ? -s.real() / std::abs(s) : 1.0; }
-
-nlohmann::json modes_json(const std::vector<ModePair>& modes) {
-  nlohmann::json a = nlohmann::json::array();
-  for (const auto& m : modes) {
-    a.push_back(
-        {{"continuous",
-          {{"sigma", m.s.real()}, {"omega", m.s.imag()}, {"wn", std::abs(m.s)}, {"zeta", mode_zeta(m.s)}}},
-         {"hybrid",
-          {{"sigma", m.s_hat.real()},
-           {"omega", m.s_hat.imag()},
-           {"wn", std::abs(m.s_hat)},
-           {"zeta", mode_zeta(m.s_hat)},
-           {"abs_z", m.z_abs}}}});
-  }
-  return a;
-}
-
-nlohmann::json matrix_json(const Eigen::MatrixXd& M) {
-  nlohmann::json a = nlohmann::json::array();
-  for (long i = 0; i < M.rows(); ++i) {
-    nlohmann::json row = nlohmann::json::array();
-    for (long j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
-    a.push_back(row);
-  }
-  return a;
-}
-
-nlohmann::json point_json(const LoopSpec& spec, const OperatingPoint& op) {
-  const EquationModel& m = *spec.patch.equations;
-  nlohmann::json j = {{"how", op.how}, {"iterations", op.iterations}};
-  for (std::size_t i = 0; i < m.states.size(); ++i) {
-    j["states"][m.states[i]] = op.x[i];
-    j["xdot"][m.states[i]] = op.xdot[i];
-  }
-  for (std::size_t i = 0; i < m.parameters.size(); ++i) j["parameters"][m.parameters[i].first] = op.params[i];
-  for (std::size_t k = 0; k < spec.channels.size(); ++k)
-    j["channels"][spec.channels[k].name] = op.channels[k];
-  for (std::size_t i = 0; i < m.dacs.size(); ++i) j["dacs"][m.dacs[i]] = op.u[i];
-  return j;
-}
 
 void print_point(std::FILE* out, const LoopSpec& spec, const OperatingPoint& op) {
   const EquationModel& m = *spec.patch.equations;
@@ -160,8 +94,7 @@ int theory_command(const TheoryCommandOptions& o) {
   if (!o.op.empty()) popt.op = parse_named_values(o.op, "--op");
   popt.loop_origin = loop_origin(o.loop);
   const PreparedLoop prepared = prepare(spec, popt);
-  nlohmann::json j;
-  j["config"] = config_json(spec);
+  const nlohmann::json j = theory_document(spec, prepared);
   std::FILE* out = o.json == "-" ? stderr : stdout;
   if (spec.patch.equations) {
     const OperatingPoint& op = *prepared.op;
@@ -169,15 +102,6 @@ int theory_command(const TheoryCommandOptions& o) {
     const LoopSpec& lin = prepared.linear;
     const TheoryResult& t = prepared.full_theory;
     const auto modes = pair_modes(t);
-    j["operating_point"] = point_json(spec, op);
-    j["linearisation"] = {{"A", matrix_json(lin.patch.A)},
-                          {"B", matrix_json(lin.patch.B)},
-                          {"E", matrix_json(lin.patch.E)},
-                          {"max_relative_error", rep.max_relative_error},
-                          {"warnings", rep.warnings}};
-    for (const auto& c : lin.channels) j["linearisation"]["channels"][c.name] = matrix_json(c.row)[0];
-    j["modes"] = modes_json(modes);
-    j["theory"] = theory_json(lin, t);
     if (!o.json.empty()) write_json_output(o.json, j);
     if (!o.quiet) {
       std::fprintf(
@@ -199,7 +123,6 @@ int theory_command(const TheoryCommandOptions& o) {
     return 0;
   }
   const TheoryResult& t = prepared.full_theory;
-  j["theory"] = theory_json(spec, t);
   if (!o.json.empty()) write_json_output(o.json, j);
   if (!o.quiet) {
     std::fprintf(out, "hybridsim theory: loop %s, frame T = %.6g s", spec.name.c_str(), spec.frame());
