@@ -43,7 +43,9 @@ set(HYBRIDSIM_PYTHON_INSTALL_DIR
 set(HYBRIDSIM_PYTHON_BUILD_DIR ${CMAKE_BINARY_DIR}/python)
 set(_pkg ${HYBRIDSIM_PYTHON_BUILD_DIR}/hybridsim)
 
-pybind11_add_module(hybridsim_python MODULE NO_EXTRAS ${PROJECT_SOURCE_DIR}/python/module.cpp)
+pybind11_add_module(hybridsim_python MODULE NO_EXTRAS
+  ${PROJECT_SOURCE_DIR}/python/src/module.cpp ${PROJECT_SOURCE_DIR}/python/src/loop_binding.cpp
+  ${PROJECT_SOURCE_DIR}/python/src/study_binding.cpp)
 set_target_properties(hybridsim_python PROPERTIES OUTPUT_NAME _hybridsim LIBRARY_OUTPUT_DIRECTORY ${_pkg})
 target_compile_options(hybridsim_python PRIVATE -Wall -Wextra)
 target_compile_definitions(hybridsim_python PRIVATE HYBRIDSIM_VERSION="${PROJECT_VERSION}")

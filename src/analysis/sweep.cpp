@@ -6,12 +6,14 @@
 #include <cmath>
 #include <exception>
 #include <mutex>
+#include <set>
 #include <ostream>
 #include <sstream>
 #include <thread>
 
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/frame_bounds.hpp"
 #include "hybridsim/analysis/measurement.hpp"
 #include "hybridsim/theory/paper_reference.hpp"
 #include "hybridsim/theory/theory.hpp"
@@ -93,13 +95,45 @@ std::vector<double> parse_sweep_values(const std::string& text, const std::strin
   return out;
 }
 
+std::vector<double> parse_duration_values(const std::string& text, const std::string& flag,
+                                          std::size_t max_points) {
+  // Each item turned into seconds for parse_sweep_values (which names the flag in its errors).
+  const char sep = text.find(':') != std::string::npos ? ':' : ',';
+  std::stringstream in(text);
+  std::string item, rebuilt;
+  int i = 0;
+  while (std::getline(in, item, sep)) {
+    if (i++) rebuilt += sep;
+    if (sep == ':' && i == 3 && !item.empty() && item[0] == 'x') {
+      rebuilt += item;  // a geometric factor has no unit
+      continue;
+    }
+    char b[40];
+    std::snprintf(b, sizeof b, "%.17g", parse_duration(item, flag));
+    rebuilt += b;
+  }
+  return parse_sweep_values(rebuilt, flag, max_points);
+}
+
 void validate(const SweepOptions& o) {
   if (o.zetas.empty()) throw InputError("--zeta: no values");
   if (o.aTs.empty()) throw InputError("--aT: no values");
   for (double z : o.zetas)
     if (!(z >= 0) || !std::isfinite(z)) throw InputError("--zeta: must be >= 0, got " + format_double(z));
-  for (double v : o.aTs)
+  for (double v : o.aTs) {
     if (!(v > 0) || !std::isfinite(v)) throw InputError("--aT: must be > 0, got " + format_double(v));
+    if (v > kMaxAT)
+      throw InputError("--aT: " + format_short(v) + " is beyond " + format_short(kMaxAT) +
+                       " (a frame of more than 1600 cycles of the loop)");
+    if (v < kMinAT)
+      throw InputError("--aT: " + format_short(v) + " is below " + format_short(kMinAT) + " (" + kMinATWhy +
+                       ")");
+  }
+  {
+    const std::set<double> z(o.zetas.begin(), o.zetas.end()), t(o.aTs.begin(), o.aTs.end());
+    if (z.size() != o.zetas.size()) throw InputError("--zeta: repeated value");
+    if (t.size() != o.aTs.size()) throw InputError("--aT: repeated value");
+  }
   if (o.mechanisms.empty()) throw InputError("--mechanisms: no mechanism");
   if (!(o.tf_ratio > 0) || !std::isfinite(o.tf_ratio)) throw InputError("--tf-ratio: must be > 0");
   if (!(o.a > 0) || !std::isfinite(o.a)) throw InputError("--freq: must be positive");

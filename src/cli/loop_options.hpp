@@ -48,9 +48,4 @@ LoopSpec make_spec(const LoopOptions& o, bool runs = true);
 /// built-in loop without a table).
 std::string loop_origin(const LoopOptions& o);
 
-/// "alpha=2deg,q=0,theta=0.1rad" -> (name, value) pairs, angles in radians ("deg", "rad";
-/// a bare number as it is). Throws InputError naming `flag` and the item.
-std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text,
-                                                               const std::string& flag);
-
 }  // namespace hybridsim::cli

@@ -61,12 +61,8 @@ int require_loop_command(const RequireCommandOptions& o) {
   q.damping = o.damping_error;
   q.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
   q.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
-  {
-    // The number of modes, for --mode's range (the search computes them again).
-    LoopSpec s = spec;
-    apply_mechanism(s, spec.frame(), Mechanism::None, q.tf_ratio);
-    q.modes = parse_mode_choice(o.mode, continuous_modes(analyse(s, q.theory)).size(), "--mode");
-  }
+  // The number of modes, for --mode's range (the search computes them again).
+  q.modes = parse_mode_choice(o.mode, continuous_modes_of(spec, q.tf_ratio, q.theory).size(), "--mode");
   const LoopFrameRate r = required_frame_rate(spec, q);
   if (!o.json.empty()) write_json_output(o.json, loop_frame_rate_json(q, r));
   if (o.quiet) return 0;

@@ -183,13 +183,6 @@ int sweep_command(const SweepCommandOptions& o) {
   SweepOptions so;
   so.zetas = parse_sweep_values(o.zeta.empty() ? "0.05:0.95:0.05" : o.zeta, "--zeta");
   so.aTs = parse_sweep_values(o.aT.empty() ? "0.1" : o.aT, "--aT");
-  for (const double aT : so.aTs)
-    if (aT > kMaxAT)
-      throw InputError("--aT: " + format_short(aT) + " is beyond " + format_short(kMaxAT) +
-                       " (a frame of more than 1600 cycles of the loop)");
-    else if (aT < kMinAT)
-      throw InputError("--aT: " + format_short(aT) + " is below " + format_short(kMinAT) + " (" + kMinATWhy +
-                       ")");
   so.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
   so.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
   so.a = parse_loop_frequency(o.freq, o.a);
@@ -202,11 +195,6 @@ int sweep_command(const SweepCommandOptions& o) {
   validate(so);
   if (o.csv == "-" && o.json == "-")
     throw InputError("--csv: --csv - and --json - cannot both write to stdout");
-  {
-    std::set<double> z(so.zetas.begin(), so.zetas.end()), t(so.aTs.begin(), so.aTs.end());
-    if (z.size() != so.zetas.size()) throw InputError("--zeta: repeated value");
-    if (t.size() != so.aTs.size()) throw InputError("--aT: repeated value");
-  }
   check_distinct_files({{"--csv", o.csv}, {"--json", o.json}, {"--plot", o.plot}}, {});
   Plotter plotter;
   if (!o.plot.empty()) plotter = check_plotting(o.plot, "--plot", "plot-sweep", "HYBRIDSIM_PLOT_SWEEP");

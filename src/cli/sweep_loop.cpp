@@ -8,6 +8,7 @@
 
 #include "hybridsim/analysis/loop_frame_rate.hpp"
 #include "hybridsim/analysis/loop_sweep.hpp"
+#include "hybridsim/study/prepared_loop.hpp"
 #include "hybridsim/analysis/sweep.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/linearise.hpp"
@@ -19,26 +20,6 @@
 namespace hybridsim::cli {
 
 namespace {
-
-// "1ms:20ms:x1.5", "1ms:5ms:1ms", "2ms,5ms": the sweep forms with durations, turned into
-// seconds for parse_sweep_values (which names the flag in its errors).
-std::vector<double> parse_frame_values(const std::string& text) {
-  const char sep = text.find(':') != std::string::npos ? ':' : ',';
-  std::stringstream in(text);
-  std::string item, rebuilt;
-  int i = 0;
-  while (std::getline(in, item, sep)) {
-    if (i++) rebuilt += sep;
-    if (sep == ':' && i == 3 && !item.empty() && item[0] == 'x') {
-      rebuilt += item;  // a geometric factor has no unit
-      continue;
-    }
-    char b[40];
-    std::snprintf(b, sizeof b, "%.17g", parse_duration(item, "--frame"));
-    rebuilt += b;
-  }
-  return parse_sweep_values(rebuilt, "--frame");
-}
 
 std::string loop_cell(double v, const char* f) {
   if (!std::isfinite(v)) return "-";
@@ -61,15 +42,10 @@ int sweep_loop_command(const SweepCommandOptions& o) {
   check_distinct_files({{"--csv", o.csv}, {"--json", o.json}}, {{"--loop", o.loop_file}});
   LoopSpec spec = linear_loop_for(o.loop_file, o.op);
   LoopSweepOptions lo;
-  lo.frames_s = parse_frame_values(o.frame);
+  lo.frames_s = parse_duration_values(o.frame, "--frame");
   lo.mechanisms = parse_mechanisms(o.mechanisms, "--mechanisms");
   lo.tf_ratio = parse_number(o.tf_ratio, "--tf-ratio");
-  std::vector<LoopMode> modes;
-  {
-    LoopSpec s = spec;
-    apply_mechanism(s, spec.frame(), Mechanism::None, lo.tf_ratio);
-    modes = continuous_modes(analyse(s, lo.theory));
-  }
+  const std::vector<LoopMode> modes = continuous_modes_of(spec, lo.tf_ratio, lo.theory);
   lo.modes = parse_mode_choice(o.mode, modes.size(), "--mode");
   std::optional<OutputFile> csv_out, json_out;
   if (!o.csv.empty()) csv_out.emplace(o.csv, "--csv");

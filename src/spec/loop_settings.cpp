@@ -63,10 +63,10 @@ void apply_checked(LoopSpec& spec, const LoopSettings& s, SettingsUse use) {
   if (!(s.update && *s.update) && !spec.update.enabled) {
     // An updating setting without updating is a mistake, not a no-op.
     const auto refuse = [](const std::string& origin, const char* flag) {
-      throw InputError(
-          named(origin, flag) + ": needs rate updating on (--update" +
-          (origin.empty() || origin == flag ? "" : ", or \"update\": {\"enabled\": true} in the loop file") +
-          ")");
+      // A loop file's key is "PATH: section.key": point at the file's way of turning it on too.
+      const bool from_file = origin.find(": ") != std::string::npos;
+      throw InputError(named(origin, flag) + ": needs rate updating on (--update" +
+                       (from_file ? ", or \"update\": {\"enabled\": true} in the loop file" : "") + ")");
     };
     if (s.derivative) refuse(s.derivative.origin, "--derivative");
     if (s.tf_s) refuse(s.tf_s.origin, "--tf");

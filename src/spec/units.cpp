@@ -93,4 +93,34 @@ std::string format_double(double v) {
   return std::string(buf, r.ptr);
 }
 
+std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text,
+                                                               const std::string& flag) {
+  std::vector<std::pair<std::string, double>> out;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string item = trim_blanks(text.substr(start, comma - start));
+    start = comma + 1;
+    const auto eq = item.find('=');
+    if (eq == std::string::npos || eq == 0) throw InputError(flag + ": '" + item + "' is not NAME=VALUE");
+    const std::string name = trim_blanks(item.substr(0, eq));
+    std::string value = trim_blanks(item.substr(eq + 1));
+    double scale = 1;
+    // Angles: the equations work in radians, a user thinks of an angle of attack in degrees.
+    for (const auto& [unit, factor] :
+         {std::pair<const char*, double>{"deg", std::acos(-1.0) / 180}, {"rad", 1.0}}) {
+      const std::string u = unit;
+      if (value.size() > u.size() && value.compare(value.size() - u.size(), u.size(), u) == 0) {
+        value = trim_blanks(value.substr(0, value.size() - u.size()));
+        scale = factor;
+        break;
+      }
+    }
+    for (const auto& prev : out)
+      if (prev.first == name) throw InputError(flag + ": '" + name + "' given twice");
+    out.emplace_back(name, scale * parse_number(value, flag + " " + name));
+  }
+  return out;
+}
+
 }  // namespace hybridsim

@@ -76,6 +76,12 @@ LoopSpec linear_loop(const LoopSpec& spec, const std::vector<std::pair<std::stri
   return lin;
 }
 
+std::vector<LoopMode> continuous_modes_of(const LoopSpec& linear, double tf_ratio, const TheoryOptions& opt) {
+  LoopSpec s = linear;
+  apply_mechanism(s, linear.frame(), Mechanism::None, tf_ratio);
+  return continuous_modes(analyse(s, opt));
+}
+
 PreparedLoop prepare(const LoopSpec& spec, const PrepareOptions& opt) {
   PreparedLoop p;
   TheoryOptions topt;

@@ -141,6 +141,9 @@ nlohmann::json run_document(const LoopRun& run, const RunStats& r, const RunVerd
   const LoopSpec& spec = run.emulator().spec();
   nlohmann::json summary = summary_json(spec, r);
   if (!v.diverged.empty()) summary["run"]["error"] = v.diverged;
+  // The signal that stopped it is the caller's to name (the CLI's mark_stop).
+  summary["run"]["stopped_by_signal"] = r.stopped_by_signal;
+  summary["run"]["signal"] = nullptr;
   summary["measured"] = measured_json(v.measured);
   // Beside "measured" (not in it): `analyze LOG` reproduces "measured" from the log alone.
   summary["measured_from"] = {

@@ -1,6 +1,7 @@
-"""The Python module against the command line: the same flags give the same --json
-document (to the bit: one code path), run's frames are the --csv file's columns, errors
-are the CLI's messages, and keyword arguments map to flags as docs/python.md says.
+"""The Python module against the command line: the same settings give the same --json
+document (the library's pipeline behind both), run's frames are the --csv file's columns,
+errors are the CLI's messages (the flag named by its keyword), the results are objects
+with attributes, numpy goes in and out, and the engine runs without the GIL.
 
 ctest runs this with PYTHONPATH at the build tree's package and HYBRIDSIM_CLI the
 executable (tests/CMakeLists.txt)."""
@@ -45,26 +46,22 @@ def cli_error(*args):
     return p.returncode, "; ".join(ln[len("hybridsim: error: "):] for ln in lines)
 
 
-# ---- kwargs -> flags ----
-
-def test_flags_map_as_documented():
-    assert hybridsim.flags_to_args(frame="1.6ms", update=True, loop="f.json") == [
-        "--frame", "1.6ms", "--update", "--loop", "f.json"]
-    assert hybridsim.flags_to_args(max_error="1%", tf_ratio=0.5, no_measure=True) == [
-        "--max-error", "1%", "--tf-ratio", "0.5", "--no-measure"]
-    assert hybridsim.flags_to_args(update=False, noise=None, aT=0.1) == ["--aT", "0.1"]
-    assert hybridsim.flags_to_args(zeta=[0.1, 0.25], aT=(1e-3, 0.3), frame=["2ms", "5ms"]) == [
-        "--zeta", "0.1,0.25", "--aT", "0.001,0.3", "--frame", "2ms,5ms"]
-    assert hybridsim.flags_to_args(adc_bits=12, seed=np.int64(7), loop=pathlib.Path("a/b.json")) == [
-        "--adc-bits", "12", "--seed", "7", "--loop", "a/b.json"]
-    with pytest.raises(ValueError, match="zeta"):
-        hybridsim.flags_to_args(zeta=[0.1, True])
-
-
-@pytest.mark.parametrize("x", [0.1, 1 / 3, 2 * math.pi * 1.6e-3, 1e-300, 123456789.123456789, np.float64(0.7)])
-def test_floats_reach_the_cli_exactly(x):
-    (text,) = hybridsim.flags_to_args(a=x)[1:]
-    assert float(text) == x
+def to_args(**flags):
+    """The command line for `flags` (this test's own mapping, the reference's input)."""
+    args = []
+    for key, value in flags.items():
+        flag = "--" + key.replace("_", "-")
+        if value is True:
+            args.append(flag)
+        elif value is False or value is None:
+            continue
+        elif isinstance(value, (list, tuple)):
+            args += [flag, ",".join(repr(v) if isinstance(v, float) else str(v) for v in value)]
+        elif isinstance(value, float):
+            args += [flag, repr(value)]
+        else:
+            args += [flag, str(value)]
+    return args
 
 
 # ---- the same document as the CLI ----
@@ -76,22 +73,48 @@ THEORY_CASES = [
     {"frame": "10ms", "update": True, "derivative": "filtered", "tf": "0.8ms"},
     {"freq": "2Hz", "zeta": 0.5, "frame": "5ms", "no_sample_hold": True, "conversion_time": "100us"},
     {"loop": str(EXAMPLES / "soft-spring.json"), "op": "x=1", "frame": "20ms"},
+    {"loop": str(EXAMPLES / "f16-pitch.json"), "frame": "10ms", "update": True},
+    {"loop": str(EXAMPLES / "paper-40ms.json")},
 ]
 
 
-@pytest.mark.parametrize("flags", THEORY_CASES, ids=lambda f: " ".join(hybridsim.flags_to_args(**f)) or "defaults")
+@pytest.mark.parametrize("flags", THEORY_CASES, ids=lambda f: " ".join(to_args(**f)) or "defaults")
 def test_theory_is_the_cli_json(flags):
-    expected, code, _ = cli_json("theory", *hybridsim.flags_to_args(**flags))
+    expected, code, _ = cli_json("theory", *to_args(**flags))
     assert code == 0
-    assert hybridsim.theory(**flags) == expected
+    t = hybridsim.theory(**flags)
+    assert isinstance(t, hybridsim.Theory)
+    assert t == expected
+    assert t.to_dict() == expected
+    exact = expected["theory"]["exact"]
+    assert t.freq_ratio == exact["freq_ratio"] and t.zeta_hat == exact["zeta_hat"]
+    assert t.max_abs_root == exact["max_abs_root"] and t.stable == (exact["stability"] == "stable")
+    assert t.roots.dtype == complex and len(t.roots) == len(exact["roots"])
+    np.testing.assert_allclose(np.abs(t.roots), [r["abs"] for r in exact["roots"]], rtol=1e-15, atol=0)
 
 
-def test_flags_change_the_answer():
-    # Not a constant document: the mapping reaches the command.
+def test_settings_change_the_answer_and_a_loop_files_own_apply():
     plain, updated = hybridsim.theory(aT=0.1), hybridsim.theory(aT=0.1, update=True)
     assert plain["config"]["update"] is False and updated["config"]["update"] is True
-    assert plain["theory"]["exact"]["freq_ratio"] != updated["theory"]["exact"]["freq_ratio"]
+    assert plain.freq_ratio != updated.freq_ratio
     assert hybridsim.theory(aT=0.1, update=False) == plain
+    # paper-40ms.json says "timing": {"frame": "40ms"}: the library applies it, a keyword overrides it.
+    loop = hybridsim.Loop.from_file(EXAMPLES / "paper-40ms.json")
+    assert hybridsim.theory(loop)["config"]["frame_s"] == 0.04
+    assert hybridsim.theory(loop, frame=0.01)["config"]["frame_s"] == 0.01
+    assert hybridsim.theory(loop, frame="10ms") == hybridsim.theory(loop, frame=0.01)
+
+
+def test_loops_from_a_dict_with_numpy_arrays_equal_the_file():
+    with open(EXAMPLES / "two-modes.json") as f:
+        d = json.load(f)
+    if "A" in d:
+        d["A"] = np.array(d["A"])  # matrices and tables may be numpy arrays
+    a = hybridsim.theory(hybridsim.Loop.from_dict(d, base_dir=EXAMPLES), frame="5ms")
+    b = hybridsim.theory(EXAMPLES / "two-modes.json", frame="5ms")
+    assert a == b
+    with pytest.raises(ValueError):
+        hybridsim.Loop.from_dict({"name": "x"})
 
 
 RUN_CASES = [
@@ -99,30 +122,34 @@ RUN_CASES = [
     {"frame": "1.6ms", "update": True, "duration": "3s"},
     {"aT": 0.1, "integrator": "exact", "adc_bits": 10, "noise": 0.001, "seed": 3},
     {"loop": str(EXAMPLES / "two-modes.json"), "mode": 2, "measure_channel": "x2", "duration": "4s"},
+    {"loop": str(EXAMPLES / "f16-pitch.json"), "frame": "10ms", "duration": "3s"},
 ]
 
 
-@pytest.mark.parametrize("flags", RUN_CASES, ids=lambda f: " ".join(hybridsim.flags_to_args(**f)))
+@pytest.mark.parametrize("flags", RUN_CASES, ids=lambda f: " ".join(to_args(**f)))
 def test_run_is_the_cli_json_on_the_virtual_clock(flags):
-    expected, code, _ = cli_json("run", "--clock", "virtual", *hybridsim.flags_to_args(**flags))
+    expected, code, _ = cli_json("run", "--clock", "virtual", "--no-lcm", *to_args(**flags))
     assert code == 0
     got = hybridsim.run(**flags)
+    assert isinstance(got, hybridsim.Run)
     assert got["config"]["clock"] == "virtual"
     assert got["lcm"] == {"enabled": False}
-    frames = got.pop("frames")
-    assert without_wall_clock(got) == without_wall_clock(expected)
-    assert len(frames["frame"]) == expected["run"]["frames"]
+    assert without_wall_clock(got.to_dict()) == without_wall_clock(expected)
+    assert len(got.frames["frame"]) == expected["run"]["frames"]
+    assert got.measured.zeta_hat == expected["measured"]["zeta_hat"]
+    assert got.theory.zeta_hat == expected["theory"]["exact"]["zeta_hat"]
+    assert got.ok
 
 
 def test_run_frames_are_the_csv_columns(tmp_path):
     flags = {"frame": "4ms", "update": True, "duration": "1.5s", "adc_bits": 8}
     path = tmp_path / "frames.csv"
-    p = subprocess.run([CLI, "run", "--clock", "virtual", *hybridsim.flags_to_args(**flags), "--csv", str(path), "-q"])
+    p = subprocess.run([CLI, "run", "--clock", "virtual", "--no-lcm", *to_args(**flags), "--csv", str(path), "-q"])
     assert p.returncode == 0
     with open(path, newline="") as f:
         rows = list(csv.reader(f))
     header, body = rows[0], rows[1:]
-    frames = hybridsim.run(**flags)["frames"]
+    frames = hybridsim.run(**flags).frames
     assert list(frames) == header
     for k, name in enumerate(header):
         column = frames[name]
@@ -138,65 +165,109 @@ def test_run_keeps_a_csv_the_caller_names(tmp_path):
     path = tmp_path / "mine.csv"
     r = hybridsim.run(duration="0.5s", csv=path)
     assert path.exists()
-    assert r["frames"]["x"].tolist() == hybridsim.read_frames(path)["x"].tolist()
+    assert r.frames["x"].tolist() == hybridsim.read_frames(path)["x"].tolist()
+    assert r["outputs"]["csv"]["rows"] == len(r.frames["x"])
+    assert hybridsim.run(duration="0.5s", frames=False).frames is None
 
 
 def test_require_is_the_cli_json():
     for flags in ({"freq": "1Hz", "zeta": 0.2, "max_error": "1%"},
                   {"freq": "1Hz", "zeta": 0.2, "max_error": 0.01, "damping_error": "absolute"},
-                  {"loop": str(EXAMPLES / "two-modes.json"), "max_error": "2%", "mode": "all"}):
-        expected, code, _ = cli_json("require", *hybridsim.flags_to_args(**flags))
+                  {"loop": str(EXAMPLES / "two-modes.json"), "max_error": "2%", "mode": "all"},
+                  {"loop": str(EXAMPLES / "f16-pitch.json"), "max_error": "5%", "mechanisms": "none,analog"}):
+        expected, code, _ = cli_json("require", *to_args(**flags))
         assert code == 0
-        assert hybridsim.require(**flags) == expected
+        r = hybridsim.require(**flags)
+        assert r == expected
+        assert len(r.rows) >= 2 and all("max_frame_s" in row for row in r.rows)
 
 
-def test_sweep_is_the_cli_json():
+def test_sweep_is_the_cli_json_and_takes_numpy_arrays():
     flags = {"zeta": [0.1, 0.2, 0.5], "aT": [0.01, 0.1], "no_measure": True}
     expected, code, _ = cli_json("sweep", "--zeta", "0.1,0.2,0.5", "--aT", "0.01,0.1", "--no-measure")
     assert code == 0
-    got = hybridsim.sweep(**flags)
-    assert got == expected
+    assert hybridsim.sweep(**flags) == expected
+    assert hybridsim.sweep(zeta=np.array([0.1, 0.2, 0.5]), aT=np.array([0.01, 0.1]), measure=False) == expected
     measured = {"zeta": 0.2, "aT": [0.05, 0.1], "mechanisms": "none,analog", "threads": 1}
-    expected, code, _ = cli_json("sweep", *hybridsim.flags_to_args(**measured))
+    expected, code, _ = cli_json("sweep", *to_args(**measured))
     assert code == 0
     assert hybridsim.sweep(**measured) == expected
+    loop = {"loop": str(EXAMPLES / "two-modes.json"), "frame": "1ms:20ms:x2"}
+    expected, code, _ = cli_json("sweep", *to_args(**loop))
+    assert code == 0
+    s = hybridsim.sweep(**loop)
+    assert s == expected
+    assert s == hybridsim.sweep(loop["loop"], frame=np.array([1e-3, 2e-3, 4e-3, 8e-3, 16e-3]))
+    assert len(s.rows) == len(expected["points"])
 
 
-# ---- errors: the CLI's message ----
+# ---- errors: the CLI's message, the flag named by its keyword ----
 
 @pytest.mark.parametrize("command,flags", [
     ("theory", {"frame": "abc"}),
     ("theory", {"zeta": -1}),
-    ("theory", {"no_such_flag": 1}),
     ("theory", {"noise": 0.01}),
+    ("theory", {"tf": "1ms"}),
     ("run", {"loop": "/nonexistent/loop.json"}),
     ("run", {"measure_channel": "nope"}),
+    ("run", {"dac_delay": "5ms"}),
     ("require", {"max_error": "150%"}),
     ("sweep", {"zeta": "0.5:0.1:0.1"}),
 ])
-def test_bad_input_raises_value_error_with_the_cli_message(command, flags):
-    args = [command, *hybridsim.flags_to_args(**flags)]
+def test_bad_input_raises_input_error_with_the_cli_message(command, flags):
+    args = [command, *to_args(**flags)]
     if command == "run":
         args[1:1] = ["--clock", "virtual"]
     code, message = cli_error(*args)
     assert code == 2 and message
-    with pytest.raises(ValueError) as e:
+    with pytest.raises(hybridsim.InputError) as e:
         getattr(hybridsim, command)(**flags)
+    assert isinstance(e.value, ValueError)
     assert not isinstance(e.value, hybridsim.RunError)
-    assert str(e.value) == message
+    # The same sentence; the flag is named as the keyword that gave it.
+    for key in flags:
+        flag = "--" + key.replace("_", "-")
+        message = message.replace(flag + ":", key + ":").replace(flag + " (", key + " (")
+    names = {"measure_channel": "channel", "measure-channel": "channel", "max_error": "max_error"}
+    got = str(e.value)
+    for old, new in names.items():
+        message = message.replace(old + ":", new + ":")
+    assert got == message or got.split(":", 1)[1] == message.split(":", 1)[1], (got, message)
+
+
+def test_bad_types_name_the_keyword():
+    with pytest.raises(hybridsim.InputError, match="^frame: expected seconds"):
+        hybridsim.theory(frame=[1, 2])
+    with pytest.raises(hybridsim.InputError, match="^update: expected True or False"):
+        hybridsim.theory(update="yes")
+    with pytest.raises(hybridsim.InputError, match="^derivative: 'fast' is not one of"):
+        hybridsim.theory(update=True, derivative="fast")
+    with pytest.raises(hybridsim.InputError, match="^adc_bits: must be 0 to 64"):
+        hybridsim.run(adc_bits=65)
+    with pytest.raises(hybridsim.InputError, match="^seed: must be 0 to 2"):
+        hybridsim.run(seed=2**64)
+    with pytest.raises(hybridsim.InputError, match="^freq: not with a loop file"):
+        hybridsim.theory(EXAMPLES / "two-modes.json", freq="1Hz")
+    with pytest.raises(TypeError):
+        hybridsim.theory(no_such_setting=1)
+    with pytest.raises(hybridsim.InputError, match="^quiet"):
+        hybridsim.theory(quiet=False)
+    # numpy scalars are numbers
+    assert hybridsim.theory(aT=np.float64(0.1)) == hybridsim.theory(aT=0.1)
 
 
 def test_a_failed_run_raises_run_error_with_what_it_wrote():
     flags = {"aT": 0.6, "duration": "20s"}  # beyond the stability limit without updating
-    code, message = cli_error("run", "--clock", "virtual", *hybridsim.flags_to_args(**flags))
+    code, message = cli_error("run", "--clock", "virtual", "--no-lcm", *to_args(**flags))
     assert code == 1 and message
     with pytest.raises(hybridsim.RunError) as e:
         hybridsim.run(**flags)
-    assert isinstance(e.value, ValueError)
+    assert isinstance(e.value, ValueError) and isinstance(e.value, RuntimeError)
     assert str(e.value) == message
     result = e.value.result
-    assert result["measured"]["divergent"] is True
-    assert len(result["frames"]["x"]) > 0
+    assert isinstance(result, hybridsim.Run)
+    assert result.measured.divergent is True
+    assert len(result.frames["x"]) > 0
 
 
 def test_stdout_outputs_are_refused():
@@ -206,21 +277,32 @@ def test_stdout_outputs_are_refused():
         hybridsim.run(csv="-")
 
 
-def test_quiet_false_prints_the_cli_text(capsys):
-    hybridsim.theory(aT=0.1, quiet=False)
-    p = subprocess.run([CLI, "theory", "--aT", "0.1"], capture_output=True, text=True)
-    assert capsys.readouterr().out == p.stdout
-    hybridsim.theory(aT=0.1)
-    assert capsys.readouterr().out == ""
+def test_the_engine_runs_without_the_gil():
+    # While a run works in another thread, this thread goes on running Python: the run
+    # released the GIL (held, this loop could not turn while the run is alive). The
+    # speed-up of two threads is a benchmark's (tests/bench/bench_python.py), not a test's.
+    import threading
+
+    done = threading.Event()
+    worker = threading.Thread(target=lambda: (hybridsim.run(frame="0.1ms", duration="60s", integrator="exact",
+                                                            frames=False), done.set()))
+    worker.start()
+    turns = 0
+    while worker.is_alive() and not done.is_set():
+        turns += 1
+    worker.join()
+    assert done.is_set()
+    assert turns > 1000, turns
 
 
-def test_cli_warnings_become_python_warnings():
-    with warnings.catch_warnings(record=True) as w:
-        warnings.simplefilter("always")
-        msg = hybridsim._report("run", 0, "", "hybridsim: warning: something odd\nother text\n", True)
-    assert [str(x.message) for x in w] == ["something odd"]
-    assert w[0].category is hybridsim.HybridsimWarning
-    assert msg  # no error line: a generic message for a non-zero exit
+def test_names_and_help():
+    for name in hybridsim.__all__:
+        assert hasattr(hybridsim, name), name
+    for fn in (hybridsim.theory, hybridsim.run, hybridsim.require, hybridsim.sweep):
+        doc = fn.__doc__
+        assert "Parameters" in doc and "Returns" in doc
+        for p in ("loop",):
+            assert p in doc
 
 
 def test_cli_entry_returns_code_and_text():

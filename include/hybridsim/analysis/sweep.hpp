@@ -23,6 +23,10 @@ namespace hybridsim {
 std::vector<double> parse_sweep_values(const std::string& text, const std::string& flag,
                                        std::size_t max_points = 100000);
 
+/// The same forms with durations ("1ms:20ms:x1.5", "1ms:5ms:1ms", "2ms,5ms"), in seconds.
+std::vector<double> parse_duration_values(const std::string& text, const std::string& flag,
+                                          std::size_t max_points = 100000);
+
 /// What to sweep.
 struct SweepOptions {
   std::vector<double> zetas{0.2};

@@ -2,6 +2,8 @@
 // Durations and frequencies with units, as the command line and loop files give them.
 #include <numbers>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace hybridsim {
 
@@ -31,5 +33,10 @@ std::string format_short(double v);
 
 /// `s` without leading and trailing blanks (spaces, tabs).
 std::string trim_blanks(const std::string& s);
+
+/// "alpha=2deg,q=0,theta=0.1rad" -> (name, value) pairs, angles in radians ("deg", "rad";
+/// a bare number as it is). Throws InputError naming `flag` and the item.
+std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text,
+                                                               const std::string& flag);
 
 }  // namespace hybridsim

@@ -72,6 +72,11 @@ LoopSpec linear_loop(const LoopSpec& spec, const std::vector<std::pair<std::stri
                      const std::string& op_origin = "--op",
                      std::pair<OperatingPoint, LinearisationReport>* op_report = nullptr);
 
+/// The continuous modes of a linear loop as the frame-rate searches number them (the loop
+/// without updating: the modes do not depend on the frame), for their --mode range.
+std::vector<LoopMode> continuous_modes_of(const LoopSpec& linear, double tf_ratio,
+                                          const TheoryOptions& opt = {});
+
 /// A channel by name, or by index when `text` is a number; throws InputError naming
 /// `origin` and the loop's channels.
 std::size_t channel_index(const std::string& text, const LoopSpec& spec, const std::string& origin);

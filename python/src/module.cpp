@@ -1,6 +1,6 @@
-// hybridsim._hybridsim: the command line, in-process. The Python package (hybridsim/
-// __init__.py) turns keyword arguments into flags, calls cli() and reads the --json and
-// --csv files the command wrote: one code path with the executable, nothing re-implemented.
+// hybridsim._hybridsim: the extension under the Python package (hybridsim/__init__.py).
+// The studies are bindings over the library's pipeline (study/); `cli` runs the command
+// line in-process, for hybridsim.cli() only.
 #include <unistd.h>
 
 #include <cerrno>
@@ -16,7 +16,9 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "bindings.hpp"
 #include "cli_main.hpp"
+#include "hybridsim/spec/errors.hpp"
 
 namespace py = pybind11;
 
@@ -99,8 +101,34 @@ std::tuple<int, std::string, std::string> cli(const std::vector<std::string>& ar
 
 }  // namespace
 
+namespace hybridsim::python {
+
+void bind_errors(py::module_& m) {
+  // InputError is a ValueError (bad input: the CLI's exit 2); RunError both a ValueError and
+  // a RuntimeError, as the package's RunError always was (a failed run: exit 1).
+  static py::exception<InputError> input(m, "InputError", PyExc_ValueError);
+  py::object bases = py::make_tuple(py::handle(PyExc_ValueError), py::handle(PyExc_RuntimeError));
+  static py::object run = py::reinterpret_steal<py::object>(
+      PyErr_NewException("hybridsim._hybridsim.RunError", bases.ptr(), nullptr));
+  m.attr("RunError") = run;
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const InputError& e) {
+      PyErr_SetString(input.ptr(), e.what());
+    } catch (const hybridsim::RunError& e) {
+      PyErr_SetString(run.ptr(), e.what());
+    }
+  });
+}
+
+}  // namespace hybridsim::python
+
 PYBIND11_MODULE(_hybridsim, m) {
-  m.doc() = "hybridsim's command line run in-process (use the hybridsim package, not this module)";
+  m.doc() = "hybridsim's engine (use the hybridsim package, not this module)";
+  hybridsim::python::bind_errors(m);
+  hybridsim::python::bind_loop(m);
+  hybridsim::python::bind_study(m);
   m.def("cli", &cli, py::arg("args"),
         "Runs `hybridsim ARGS...` in this process; returns (exit code, stdout text, stderr text).");
   m.attr("__version__") = HYBRIDSIM_VERSION;
