@@ -252,6 +252,24 @@ TEST(LcmLogDamage, ARunMessageWithAZeroStringLengthIsSkipped) {
   EXPECT_EQ(whole.last_run->summary_json, "{}");
 }
 
+TEST(LcmLogDamage, InvalidUtf8InARunMessageBecomesReplacementCharactersInTheAnalysis) {
+  // A damaged string still decodes; its bytes went into the analysis JSON, whose dump()
+  // (analyze --json) then threw type_error 316 and the analysis was lost.
+  run_t r = end_run("{}");
+  r.status = "en\xff";
+  r.clock = "real\xfe\xfftime";
+  const std::string log_bytes =
+      event(0, "HYBRIDSIM_FRAME", encoded(frame(0))) + event(1, "HYBRIDSIM_RUN", encoded(r));
+  const LcmLog log = parse_lcm_log(log_bytes, "bad\xc3.lcmlog");
+  ASSERT_TRUE(log.last_run.has_value());
+  const LogAnalysis a = analyze_lcm_log(log);
+  ASSERT_NO_THROW((void)a.json.dump());
+  const std::string fffd = "\xEF\xBF\xBD";  // U+FFFD in UTF-8
+  EXPECT_EQ(a.json["run"]["status"], "en" + fffd);
+  EXPECT_EQ(a.json["run"]["clock"], "real" + fffd + fffd + "time");
+  EXPECT_EQ(a.json["log"]["path"], "bad" + fffd + ".lcmlog");
+}
+
 TEST(LcmLogDamage, FramesPastTheEndMessagesCountAreLeftOut) {
   std::string log_bytes;
   for (int i = 0; i < 6; ++i) log_bytes += event(i, "HYBRIDSIM_FRAME", encoded(frame(i)));

@@ -149,12 +149,7 @@ int analyze_command(const AnalyzeOptions& o) {
   if (!o.csv.empty()) csv_out.emplace(o.csv, "--csv");
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");
-  const LcmLog log = read_lcm_log(o.log, o.channel);
-  if (log.events == 0 && log.bytes > 0)
-    throw InputError(o.log + ": not an LCM log (no event found: " +
-                     (log.problems.empty() ? "?" : log.problems.front().what) + ")");
-  if (!log.last_run && log.frames.size() == 0)
-    throw InputError(o.log + ": no hybridsim messages on " + o.channel + "_* (see --lcm-channel)");
+  const LcmLog log = read_run_log(o.log, o.channel);  // InputError: not a log, no hybridsim messages
   const LogAnalysis a = analyze_lcm_log(log);
   // One failed output does not discard the other: each is tried, then the first error thrown.
   std::string lost;

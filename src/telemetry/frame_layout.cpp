@@ -44,30 +44,37 @@ std::vector<std::string> csv_columns(const FrameLayout& L, const FrameNames& nam
     return s.append(std::to_string(k));
   };
   std::vector<std::string> cols = {"frame", "t"};
-  for (std::size_t i = 0; i < L.nstates; ++i) cols.push_back(name(names.states, i, "x"));
-  for (std::size_t k = 0; k < L.nchannels; ++k)
-    for (const char* suffix : {"_raw", "_adc", "_upd"})
-      cols.push_back(name(names.channels, k, "ch") + suffix);
-  for (std::size_t j = 0; j < L.nfunctions; ++j) cols.push_back(name(names.functions, j, "F"));
-  if (L.nfunctions == 1)
-    cols.push_back("dac");
-  else
-    for (std::size_t j = 0; j < L.nfunctions; ++j) cols.push_back("dac_" + name(names.functions, j, "F"));
+  for (std::size_t f = 0; f < L.width(); ++f) {
+    const auto [part, k] = L.csv_field(f);
+    switch (part) {
+      case FrameLayout::State:
+        cols.push_back(name(names.states, k, "x"));
+        break;
+      case FrameLayout::Raw:
+        cols.push_back(name(names.channels, k, "ch") + "_raw");
+        break;
+      case FrameLayout::Adc:
+        cols.push_back(name(names.channels, k, "ch") + "_adc");
+        break;
+      case FrameLayout::Updated:
+        cols.push_back(name(names.channels, k, "ch") + "_upd");
+        break;
+      case FrameLayout::Function:
+        cols.push_back(name(names.functions, k, "F"));
+        break;
+      default:  // Dac
+        cols.push_back(L.nfunctions == 1 ? std::string("dac") : "dac_" + name(names.functions, k, "F"));
+        break;
+    }
+  }
   return cols;
 }
 
 char* put_csv_fields(const FrameLayout& L, const double* row, char* p, char* end) {
-  auto put = [&](double v) {
-    p = std::to_chars(p, end, v).ptr;
+  for (std::size_t f = 0; f < L.width(); ++f) {
+    p = std::to_chars(p, end, row[L.index(L.csv_field(f))]).ptr;
     *p++ = ',';
-  };
-  for (std::size_t k = 0; k < L.nstates; ++k) put(row[k]);
-  const double* raw = row + L.offset(FrameLayout::Raw);
-  const double* adc = row + L.offset(FrameLayout::Adc);
-  const double* upd = row + L.offset(FrameLayout::Updated);
-  for (std::size_t k = 0; k < L.nchannels; ++k) put(raw[k]), put(adc[k]), put(upd[k]);
-  const double* fn = row + L.offset(FrameLayout::Function);
-  for (std::size_t k = 0; k < 2 * L.nfunctions; ++k) put(fn[k]);
+  }
   return p;
 }
 

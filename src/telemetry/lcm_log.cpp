@@ -135,6 +135,16 @@ LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
   return parse_lcm_log(read_input_file(path, "recording", InputCaps::kRecording), path, prefix);
 }
 
+LcmLog read_run_log(const std::string& path, const std::string& prefix) {
+  LcmLog log = read_lcm_log(path, prefix);
+  if (log.events == 0 && log.bytes > 0)
+    throw InputError(path + ": not an LCM log (no event found: " +
+                     (log.problems.empty() ? "?" : log.problems.front().what) + ")");
+  if (!log.last_run && log.frames.size() == 0)
+    throw InputError(path + ": no hybridsim messages on " + prefix + "_* (see --lcm-channel)");
+  return log;
+}
+
 LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std::string& prefix) {
   LcmLog log;
   log.path = path;

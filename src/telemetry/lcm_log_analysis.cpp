@@ -14,42 +14,52 @@ namespace hybridsim {
 namespace {
 const double kNaN = std::numeric_limits<double>::quiet_NaN();
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+/// Text from the file (or a path) as a JSON string: a damaged message may hold any bytes,
+/// which dump() would refuse (type_error 316); invalid UTF-8 becomes U+FFFD.
+nlohmann::json utf8_text(const std::string& s) {
+  return nlohmann::json::parse(
+      nlohmann::json(s).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
+}
 }  // namespace
 
-LogAnalysis analyze_lcm_log(const LcmLog& log) {
-  LogAnalysis out;
+nlohmann::json lcm_log_json(const LcmLog& log) {
   const auto& F = log.frames;
-  nlohmann::json j;
-
   nlohmann::json problems = nlohmann::json::array();
   for (const auto& p : log.problems)
     problems.push_back({{"offset", p.offset},
                         {"event", p.event >= 0 ? nlohmann::json(p.event) : nlohmann::json()},
-                        {"what", p.what}});
+                        {"what", utf8_text(p.what)}});
   nlohmann::json gaps = nlohmann::json::array();
   for (const auto& g : log.gaps)
     gaps.push_back({{"after_seq", g.after_seq >= 0 ? nlohmann::json(g.after_seq) : nlohmann::json()},
                     {"missing", g.missing},
                     {"frame_before", g.frame_before >= 0 ? nlohmann::json(g.frame_before) : nlohmann::json()},
                     {"frame_after", g.frame_after >= 0 ? nlohmann::json(g.frame_after) : nlohmann::json()}});
-  j["log"] = {{"path", log.path},
-              {"bytes", log.bytes},
-              {"events", log.events},
-              {"frame_messages", log.frame_messages},
-              {"other_events", log.other_events},
-              {"run_messages", !log.last_run ? nlohmann::json(0)
-                               : log.last_run->seq >= 0 && log.last_run->seq < INT64_MAX
-                                   ? nlohmann::json(log.last_run->seq + 1)
-                                   : nlohmann::json()},
-              {"end_message", log.last_run && log.last_run->status == "end"},
-              {"frames", F.size()},
-              {"first_frame", F.size() ? nlohmann::json(F.frame.front()) : nlohmann::json()},
-              {"last_frame", F.size() ? nlohmann::json(F.frame.back()) : nlohmann::json()},
-              {"missing", log.missing},
-              {"gaps", gaps},
-              {"duplicates", log.duplicates},
-              {"mixed_shapes", log.mixed_shapes},
-              {"problems", problems}};
+  return {{"path", utf8_text(log.path)},
+          {"bytes", log.bytes},
+          {"events", log.events},
+          {"frame_messages", log.frame_messages},
+          {"other_events", log.other_events},
+          {"run_messages", !log.last_run ? nlohmann::json(0)
+                           : log.last_run->seq >= 0 && log.last_run->seq < INT64_MAX
+                               ? nlohmann::json(log.last_run->seq + 1)
+                               : nlohmann::json()},
+          {"end_message", log.last_run && log.last_run->status == "end"},
+          {"frames", F.size()},
+          {"first_frame", F.size() ? nlohmann::json(F.frame.front()) : nlohmann::json()},
+          {"last_frame", F.size() ? nlohmann::json(F.frame.back()) : nlohmann::json()},
+          {"missing", log.missing},
+          {"gaps", gaps},
+          {"duplicates", log.duplicates},
+          {"mixed_shapes", log.mixed_shapes},
+          {"problems", problems}};
+}
+
+LogAnalysis analyze_lcm_log(const LcmLog& log) {
+  LogAnalysis out;
+  const auto& F = log.frames;
+  nlohmann::json j;
+  j["log"] = lcm_log_json(log);
 
   const run_t* run = log.last_run ? &*log.last_run : nullptr;
   nlohmann::json summary;
@@ -57,8 +67,8 @@ LogAnalysis analyze_lcm_log(const LcmLog& log) {
   if (summary.is_discarded()) summary = nlohmann::json();
   j["config"] = run ? nlohmann::json::parse(run->config_json, nullptr, false) : nlohmann::json();
   if (j["config"].is_discarded()) j["config"] = nullptr;
-  j["run"] = run ? nlohmann::json{{"status", run->status},
-                                  {"clock", run->clock},
+  j["run"] = run ? nlohmann::json{{"status", utf8_text(run->status)},
+                                  {"clock", utf8_text(run->clock)},
                                   {"frame_s", run->frame_s},
                                   {"frames_total", run->frames_total},
                                   {"frames_done", run->frames_done},

@@ -33,6 +33,25 @@ struct FrameLayout {
     return nstates == o.nstates && nchannels == o.nchannels && nfunctions == o.nfunctions;
   }
 
+  /// A value of a row: part `part`, the k-th of its size(part).
+  struct Field {
+    Part part;
+    std::size_t k;
+  };
+  /// The value in CSV field f (0 <= f < width(); the fields after frame and t): the
+  /// states, per channel its raw, adc and updated values, then the functions and the DACs.
+  /// The one definition of that order: csv_columns names the fields by it, put_csv_fields
+  /// writes them by it, and a log's frames are read out by it (lcm_log.hpp FrameColumn).
+  Field csv_field(std::size_t f) const {
+    if (f < nstates) return {State, f};
+    f -= nstates;
+    if (f < 3 * nchannels) return {static_cast<Part>(Raw + f % 3), f / 3};
+    f -= 3 * nchannels;
+    return f < nfunctions ? Field{Function, f} : Field{Dac, f - nfunctions};
+  }
+  /// Where a field sits in a packed row.
+  std::size_t index(Field v) const { return offset(v.part) + v.k; }
+
   /// Writes `r`'s values into `row` (width() doubles), in the layout's order.
   void pack(const FrameRecord& r, double* row) const;
   /// Copies each part of `row` into parts[p] (an LCM message's six arrays).

@@ -73,6 +73,55 @@ LcmLog read_lcm_log(const std::string& path, const std::string& channel_prefix =
 LcmLog parse_lcm_log(std::string_view bytes, const std::string& path,
                      const std::string& channel_prefix = "HYBRIDSIM");
 
+/// read_lcm_log, then the checks `hybridsim analyze` makes before it analyses: InputError
+/// "PATH: not an LCM log (no event found: ...)" when a non-empty file holds no event, and
+/// "PATH: no hybridsim messages on PREFIX_* (see --lcm-channel)" when it holds neither a
+/// run message nor a frame on the prefix's channels.
+LcmLog read_run_log(const std::string& path, const std::string& channel_prefix = "HYBRIDSIM");
+
+/// One column of a log's frames as write_frames_csv (`hybridsim analyze --csv`) writes
+/// them and the Python module's read_log returns them: its name and where its values are.
+struct FrameColumn {
+  enum Source { Frame, Time, Field, Seq, WallTimeNs, WakeLatencyUs, ComputeUs, Overrun };
+  std::string name;
+  Source source = Field;
+  std::size_t index = 0;  ///< Field: the value's position in a packed row (LoggedFrames::row)
+
+  /// Integer columns (frame, seq, wall_time_ns, overrun as 0/1): integer(); the others real().
+  bool integral() const {
+    return source == Frame || source == Seq || source == WallTimeNs || source == Overrun;
+  }
+  std::int64_t integer(const LoggedFrames& f, std::size_t i) const {
+    switch (source) {
+      case Frame:
+        return f.frame[i];
+      case Seq:
+        return f.seq[i];
+      case WallTimeNs:
+        return f.timing[i].wall_time_ns;
+      default:
+        return f.timing[i].overrun ? 1 : 0;
+    }
+  }
+  double real(const LoggedFrames& f, std::size_t i) const {
+    switch (source) {
+      case Time:
+        return f.t[i];
+      case WakeLatencyUs:
+        return f.timing[i].wake_latency_us;
+      case ComputeUs:
+        return f.timing[i].compute_us;
+      default:
+        return f.row(i)[index];
+    }
+  }
+};
+
+/// The columns of `log`'s frames, in order: those of `hybridsim run --csv` (csv_columns,
+/// named from the last run message's config), then seq, wall_time_ns, wake_latency_us,
+/// compute_us, overrun.
+std::vector<FrameColumn> frame_columns(const LcmLog& log);
+
 /// The analysis of a log, the run's own numbers beside it.
 struct LogAnalysis {
   /// {log, config, run, measured, measured_segment, theory, timing, live_measured,
@@ -85,14 +134,20 @@ struct LogAnalysis {
   std::int64_t segment_first_frame = -1, segment_frames = 0;  ///< the frames measured
 };
 
+/// What was read from the log, the analysis document's "log" section: {path, bytes, events,
+/// frame_messages, other_events, run_messages, end_message, frames (how many), first_frame,
+/// last_frame, missing, gaps, duplicates, mixed_shapes, problems}.
+nlohmann::json lcm_log_json(const LcmLog& log);
+
 /// Measures the log's frames the way the live run did: channel 0's raw value, sampled every
 /// publish_every * T, measure() against the run's ideal a and zeta (run_t a, zeta), with
 /// the same handling of runs that stopped early. With gaps, the longest stretch without
 /// one is measured.
 LogAnalysis analyze_lcm_log(const LcmLog& log);
 
-/// Writes the frames as CSV: the same columns as `hybridsim run --csv` (names from the run
-/// message's config), then seq, wall_time_ns, wake_latency_us, compute_us, overrun.
+/// Writes the frames as CSV, the columns of frame_columns: the same columns as `hybridsim
+/// run --csv` (names from the run message's config), then seq, wall_time_ns,
+/// wake_latency_us, compute_us, overrun.
 /// Throws InputError when it cannot open `path`, RunError when it cannot write it.
 void write_frames_csv(const LcmLog& log, const std::string& path);
 /// The same into an output opened beforehand, committed (renamed into place) when whole;
