@@ -45,7 +45,7 @@ set(_pkg ${HYBRIDSIM_PYTHON_BUILD_DIR}/hybridsim)
 
 pybind11_add_module(hybridsim_python MODULE NO_EXTRAS
   ${PROJECT_SOURCE_DIR}/python/src/module.cpp ${PROJECT_SOURCE_DIR}/python/src/loop_binding.cpp
-  ${PROJECT_SOURCE_DIR}/python/src/study_binding.cpp)
+  ${PROJECT_SOURCE_DIR}/python/src/study_binding.cpp ${PROJECT_SOURCE_DIR}/python/src/log_binding.cpp)
 set_target_properties(hybridsim_python PROPERTIES OUTPUT_NAME _hybridsim LIBRARY_OUTPUT_DIRECTORY ${_pkg})
 target_compile_options(hybridsim_python PRIVATE -Wall -Wextra)
 target_compile_definitions(hybridsim_python PRIVATE HYBRIDSIM_VERSION="${PROJECT_VERSION}")
@@ -61,6 +61,15 @@ foreach(_src ${_py_sources})
     DEPENDS ${_src} VERBATIM)
   list(APPEND _py_copies ${_pkg}/${_name})
 endforeach()
+# The LCM message types (tools/gen-python-lcm), the subpackage hybridsim.lcmtypes.
+file(GLOB _py_lcmtypes CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/python/hybridsim/lcmtypes/*.py)
+foreach(_src ${_py_lcmtypes})
+  get_filename_component(_name ${_src} NAME)
+  add_custom_command(OUTPUT ${_pkg}/lcmtypes/${_name}
+    COMMAND ${CMAKE_COMMAND} -E copy ${_src} ${_pkg}/lcmtypes/${_name}
+    DEPENDS ${_src} VERBATIM)
+  list(APPEND _py_copies ${_pkg}/lcmtypes/${_name})
+endforeach()
 add_custom_target(hybridsim_python_sources ALL DEPENDS ${_py_copies})
 add_dependencies(hybridsim_python hybridsim_python_sources)
 
@@ -75,5 +84,6 @@ file(WRITE ${CMAKE_BINARY_DIR}/cmake/install_paths.py
 
 install(TARGETS hybridsim_python LIBRARY DESTINATION ${HYBRIDSIM_PYTHON_INSTALL_DIR}/hybridsim)
 install(FILES ${_py_sources} DESTINATION ${HYBRIDSIM_PYTHON_INSTALL_DIR}/hybridsim)
+install(FILES ${_py_lcmtypes} DESTINATION ${HYBRIDSIM_PYTHON_INSTALL_DIR}/hybridsim/lcmtypes)
 install(FILES ${CMAKE_BINARY_DIR}/cmake/install_paths.py DESTINATION ${HYBRIDSIM_PYTHON_INSTALL_DIR}/hybridsim
         RENAME _paths.py)

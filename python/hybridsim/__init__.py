@@ -34,8 +34,8 @@ from ._results import Record, Result
 
 __version__ = _hybridsim.__version__
 __all__ = ["Loop", "theory", "run", "require", "sweep", "read_log", "analyze", "cli", "read_frames",
-           "Theory", "Run", "Requirement", "Sweep", "Record", "Result", "InputError", "RunError",
-           "HybridsimWarning"]
+           "Theory", "Run", "Requirement", "Sweep", "Log", "Analysis", "Record", "Result", "InputError",
+           "RunError", "HybridsimWarning"]
 
 InputError = _hybridsim.InputError
 InputError.__doc__ = "Bad input (the command line's exit code 2): a ValueError with its one-line message."
@@ -680,11 +680,4 @@ def read_frames(path):
     return frames
 
 
-try:  # the LCM log reader (python/src/log_binding.cpp, _log.py)
-    from ._log import analyze, read_log  # noqa: E402
-except ImportError:  # pragma: no cover - until the log binding is built in
-    def read_log(path, channel="HYBRIDSIM"):
-        raise NotImplementedError("read_log: not built into this module")
-
-    def analyze(path, channel="HYBRIDSIM"):
-        raise NotImplementedError("analyze: not built into this module")
+from ._log import Analysis, Log, analyze, read_log  # noqa: E402  (the LCM log reader)

@@ -6,6 +6,14 @@
 
 namespace hybridsim::python {
 
+/// A document's text as a Python str; bytes that are not UTF-8 (a damaged log's strings)
+/// become U+FFFD rather than an exception.
+inline pybind11::str text(const std::string& s) {
+  PyObject* o = PyUnicode_DecodeUTF8(s.data(), static_cast<Py_ssize_t>(s.size()), "replace");
+  if (!o) throw pybind11::error_already_set();
+  return pybind11::reinterpret_steal<pybind11::str>(o);
+}
+
 inline pybind11::object to_python(const nlohmann::json& j) {
   namespace py = pybind11;
   switch (j.type()) {
@@ -20,17 +28,17 @@ inline pybind11::object to_python(const nlohmann::json& j) {
     case nlohmann::json::value_t::number_float:
       return py::float_(j.get<double>());
     case nlohmann::json::value_t::string:
-      return py::str(j.get_ref<const std::string&>());
+      return text(j.get_ref<const std::string&>());
     case nlohmann::json::value_t::array: {
       py::list l(j.size());
       std::size_t i = 0;
       for (const auto& e : j) l[i++] = to_python(e);
-      return std::move(l);
+      return l;
     }
     case nlohmann::json::value_t::object: {
       py::dict d;
-      for (auto it = j.begin(); it != j.end(); ++it) d[py::str(it.key())] = to_python(it.value());
-      return std::move(d);
+      for (auto it = j.begin(); it != j.end(); ++it) d[text(it.key())] = to_python(it.value());
+      return d;
     }
     default:
       return py::none();  // binary / discarded: not produced by hybridsim's documents

@@ -129,6 +129,7 @@ PYBIND11_MODULE(_hybridsim, m) {
   hybridsim::python::bind_errors(m);
   hybridsim::python::bind_loop(m);
   hybridsim::python::bind_study(m);
+  hybridsim::python::bind_log(m);
   m.def("cli", &cli, py::arg("args"),
         "Runs `hybridsim ARGS...` in this process; returns (exit code, stdout text, stderr text).");
   m.attr("__version__") = HYBRIDSIM_VERSION;

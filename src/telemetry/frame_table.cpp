@@ -6,15 +6,10 @@ namespace hybridsim {
 
 namespace {
 
-// The packed-row index of each CSV value column, in put_csv_fields' order: the states,
-// then raw/adc/updated channel by channel, then the functions and the DACs.
+// The packed-row index of each CSV value column, in csv_field's order (the one definition).
 std::vector<std::size_t> csv_order(const FrameLayout& L) {
-  std::vector<std::size_t> order;
-  for (std::size_t k = 0; k < L.nstates; ++k) order.push_back(k);
-  for (std::size_t k = 0; k < L.nchannels; ++k)
-    for (FrameLayout::Part p : {FrameLayout::Raw, FrameLayout::Adc, FrameLayout::Updated})
-      order.push_back(L.offset(p) + k);
-  for (std::size_t k = 0; k < 2 * L.nfunctions; ++k) order.push_back(L.offset(FrameLayout::Function) + k);
+  std::vector<std::size_t> order(L.width());
+  for (std::size_t f = 0; f < order.size(); ++f) order[f] = L.index(L.csv_field(f));
   return order;
 }
 
