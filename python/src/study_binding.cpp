@@ -2,7 +2,11 @@
 // pipeline (study/), the engine working without the GIL. Each returns the command's --json
 // document as Python objects (hybridsim/__init__.py wraps them in result types) and, for
 // a run, the frames as numpy arrays straight from memory.
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <future>
+#include <thread>
 #include <complex>
 #include <memory>
 #include <string>
@@ -157,11 +161,43 @@ py::tuple run(const PyLoop& loop, const py::dict& settings, const py::handle& op
   RunStats r;
   RunVerdict v;
   nlohmann::json doc;
+  // The run works in a thread of its own, without the GIL, while this one checks every 50 ms
+  // for a signal Python has caught (Ctrl-C): the run then stops at a frame boundary, its
+  // outputs are closed, and the KeyboardInterrupt is raised here, as for any Python code.
+  std::atomic<bool> stop{false};
+  bool interrupted = false;
   {
-    py::gil_scoped_release nogil;
-    r = lr.run(&sinks, RunClock{clock == "realtime" ? &ro : nullptr, nullptr});
-    v = lr.judge(r);
-    doc = run_document(lr, r, v);
+    std::exception_ptr failure;
+    std::promise<void> finished;
+    std::future<void> done = finished.get_future();
+    std::thread worker([&] {
+      try {
+        r = lr.run(&sinks, RunClock{clock == "realtime" ? &ro : nullptr, &stop});
+        v = lr.judge(r);
+        doc = run_document(lr, r, v);
+      } catch (...) {
+        failure = std::current_exception();
+      }
+      finished.set_value();
+    });
+    {
+      py::gil_scoped_release nogil;
+      while (done.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
+        py::gil_scoped_acquire gil;
+        if (PyErr_CheckSignals() != 0) {
+          PyErr_Clear();  // raised again below, once the run has stopped
+          interrupted = true;
+          stop.store(true);
+        }
+      }
+    }
+    worker.join();
+    if (failure) std::rethrow_exception(failure);
+  }
+  if (interrupted) {
+    if (csv) csv->close();
+    PyErr_SetNone(PyExc_KeyboardInterrupt);
+    throw py::error_already_set();
   }
   std::string lost;
   if (csv) {

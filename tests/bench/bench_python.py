@@ -61,7 +61,7 @@ def main():
           f"(ratio {mem / csv:.2f}), neither {none:.3f} s")
 
     # 3. two threads vs one
-    kw = dict(frame="0.1ms", duration="200s", integrator="exact", frames=False)
+    kw = dict(frame="0.1ms", duration="2000s", integrator="exact", frames=False)
     one = best(lambda: hybridsim.run(**kw), repeat=3)
 
     def two():
@@ -72,7 +72,7 @@ def main():
             t.join()
 
     both = best(two, repeat=3)
-    print(f"runs of 2e6 frames: one thread {one:.3f} s, two threads at once {both:.3f} s "
+    print(f"runs of 2e7 frames: one thread {one:.3f} s, two threads at once {both:.3f} s "
           f"(ratio {both / one:.2f}; {os.cpu_count()} cores)")
 
 

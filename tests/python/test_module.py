@@ -295,6 +295,30 @@ def test_the_engine_runs_without_the_gil():
     assert turns > 1000, turns
 
 
+def test_ctrl_c_stops_a_run_at_a_frame_boundary(tmp_path):
+    # A run of ~10^9 frames is stopped by SIGINT (Ctrl-C) as any Python code is: a
+    # KeyboardInterrupt, soon, with the CSV it was writing closed (whole rows only).
+    import signal
+    import sys
+    import time
+
+    csv_path = tmp_path / "frames.csv"
+    script = ("import sys, hybridsim\nprint('started', flush=True)\n"
+              f"hybridsim.run(frame='0.01ms', duration='10000s', integrator='exact', frames=False, csv={str(csv_path)!r})\n")
+    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         env=dict(os.environ))
+    assert p.stdout.readline().strip() == "started"
+    time.sleep(0.5)
+    t0 = time.perf_counter()
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=30)
+    assert time.perf_counter() - t0 < 10
+    assert p.returncode != 0 and "KeyboardInterrupt" in err, err
+    lines = csv_path.read_text().splitlines() if csv_path.exists() else []
+    assert len(lines) > 1 and lines[0].startswith("frame,t,")
+    assert all(ln.count(",") == lines[0].count(",") for ln in lines[1:])
+
+
 def test_names_and_help():
     for name in hybridsim.__all__:
         assert hasattr(hybridsim, name), name
