@@ -239,16 +239,24 @@ class Theory(Result):
         Every nonzero root z of the loop's characteristic equation, by decreasing |z|.
     ideal_roots : numpy.ndarray of complex
         The continuous loop's roots s (T -> 0).
-    modes : list of Record or None
-        A loop with equations: each continuous mode beside its hybrid root.
+    modes : list of Record
+        The continuous loop's modes, slowest first (number, name, kind "pair"/"real"/"neutral",
+        s complex rad/s, a = |s|, freq_hz, zeta): the numbers run(mode=...) and require(mode=...)
+        take.
+    hybrid_modes : list of Record or None
+        A loop with equations: each continuous mode beside the hybrid root nearest it
+        (``theory --json``'s "modes").
+    operating_point : Record or None
+        A loop with equations: the point it was linearised at.
     """
 
-    __slots__ = ("_roots", "_ideal")
+    __slots__ = ("_roots", "_ideal", "_modes")
 
-    def __init__(self, doc, roots=None, ideal=None):
+    def __init__(self, doc, roots=None, ideal=None, modes=None):
         super().__init__(doc)
         object.__setattr__(self, "_roots", roots)
         object.__setattr__(self, "_ideal", ideal)
+        object.__setattr__(self, "_modes", modes)
 
     @property
     def _exact(self):
@@ -263,7 +271,8 @@ class Theory(Result):
     stable = property(lambda self: self._exact["stability"] == "stable")
     roots = property(lambda self: self._roots if self._roots is not None else _roots_of(self._exact))
     ideal_roots = property(lambda self: self._ideal)
-    modes = property(lambda self: [Record(m) for m in self._d["modes"]] if "modes" in self._d else None)
+    modes = property(lambda self: [Record(m) for m in self._modes] if self._modes is not None else None)
+    hybrid_modes = property(lambda self: [Record(m) for m in self._d["modes"]] if "modes" in self._d else None)
     operating_point = property(lambda self: Record(self._d["operating_point"]) if "operating_point" in self._d
                                else None)
 
@@ -436,9 +445,9 @@ def theory(loop=None, *, frame=None, aT=None, update=None, derivative=None, tf=N
     s = _settings(dict(frame=frame, aT=aT, dac_delay=dac_delay, update=update, derivative=derivative, tf=tf,
                        horizon=horizon, sample_hold=_sample_hold(sample_hold, no_sample_hold),
                        conversion_time=conversion_time))
-    doc, roots, ideal = _hybridsim._theory(lp._loop, s, op)
+    doc, roots, ideal, modes = _hybridsim._theory(lp._loop, s, op)
     _write_json(json, doc)
-    return Theory(doc, roots, ideal)
+    return Theory(doc, roots, ideal, modes)
 
 
 def run(loop=None, *, frame=None, aT=None, duration=None, update=None, derivative=None, tf=None, horizon=None,

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <pybind11/complex.h>
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
@@ -96,7 +97,20 @@ py::tuple theory(const PyLoop& loop, const py::dict& settings, const py::handle&
     p = prepare(spec, popt);
     doc = theory_document(spec, p);
   }
-  return py::make_tuple(to_python(doc), z_roots(p.full_theory), complex_array(p.full_theory.ideal_roots));
+  py::list modes;
+  for (const LoopMode& m : p.modes) {
+    py::dict d;
+    d["number"] = m.number;
+    d["name"] = m.name();
+    d["kind"] = to_string(m.kind);
+    d["s"] = m.s;
+    d["a"] = m.a;
+    d["freq_hz"] = m.freq_hz();
+    d["zeta"] = m.zeta;
+    modes.append(d);
+  }
+  return py::make_tuple(to_python(doc), z_roots(p.full_theory), complex_array(p.full_theory.ideal_roots),
+                        modes);
 }
 
 RealtimeOptions realtime_options(const py::dict& rt) {

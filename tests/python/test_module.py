@@ -105,6 +105,19 @@ def test_settings_change_the_answer_and_a_loop_files_own_apply():
     assert hybridsim.theory(loop, frame="10ms") == hybridsim.theory(loop, frame=0.01)
 
 
+def test_theory_lists_the_modes_run_and_require_number():
+    t = hybridsim.theory(EXAMPLES / "two-modes.json", frame="5ms")
+    assert [m.number for m in t.modes] == [1, 2]
+    assert all(m.kind == "pair" for m in t.modes)
+    # Each mode is a pair of the continuous loop's roots, slowest first.
+    for m in t.modes:
+        assert min(abs(m.s - r) for r in t.ideal_roots) < 1e-9 * abs(m.s)
+        assert m.a == pytest.approx(abs(m.s), rel=1e-15)
+    assert t.modes[0].a < t.modes[1].a
+    r = hybridsim.run(EXAMPLES / "two-modes.json", mode=2, channel="x2", duration="4s")
+    assert r["measured_from"]["mode"]["number"] == 2
+
+
 def test_loops_from_a_dict_with_numpy_arrays_equal_the_file():
     with open(EXAMPLES / "two-modes.json") as f:
         d = json.load(f)
