@@ -72,8 +72,31 @@ add_test(NAME Package.InstalledPrefixBuildsAndRunsTheExamples
           --build ${CMAKE_BINARY_DIR} --source ${PROJECT_SOURCE_DIR} --cxx ${CMAKE_CXX_COMPILER}
           --generator ${CMAKE_GENERATOR} "--launcher=${CMAKE_CXX_COMPILER_LAUNCHER}"
           "--cxx-flags=${CMAKE_CXX_FLAGS}" "--linker-flags=${CMAKE_EXE_LINKER_FLAGS}"
-          --python-module ${HYBRIDSIM_PYTHON_MODULE})
-set_tests_properties(Package.InstalledPrefixBuildsAndRunsTheExamples PROPERTIES TIMEOUT 300)
+          --python-module ${HYBRIDSIM_PYTHON_MODULE} --python ${Python3_EXECUTABLE}
+          --install-prefix ${CMAKE_INSTALL_PREFIX} "--python-install-dir=${HYBRIDSIM_PYTHON_INSTALL_DIR}")
+set_tests_properties(Package.InstalledPrefixBuildsAndRunsTheExamples PROPERTIES TIMEOUT 300 LABELS package)
+
+# `pip install --no-build-isolation --no-index SOURCE` into a fresh venv made with
+# --system-site-packages (tests/package/check-pip): the module from the venv, from another
+# directory, its theory against the paper's polynomial, the plotting tools as package data.
+# pip's CMake build (setup.py, the module only) is kept in tests/pip between runs: the first
+# run compiles the library once more (~190 CPU-seconds: 240 s on the 2-core VM beside other
+# builds, ~100 s alone), later ones only what changed (13 s). It uses both cores, so it runs
+# beside no other test. Sanitizer builds have no module (their presets exclude ^Package\.).
+if(HYBRIDSIM_PYTHON_MODULE)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import setuptools, wheel, pip, ensurepip, venv"
+                  RESULT_VARIABLE _no_pip OUTPUT_QUIET ERROR_QUIET)
+  if(_no_pip)
+    message(WARNING "hybridsim: python3-venv, python3-pip, python3-setuptools or python3-wheel missing "
+                    "(tools/install-deps): Package.PipInstall is not run")
+  else()
+    add_test(NAME Package.PipInstall
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/package/check-pip --source ${PROJECT_SOURCE_DIR}
+              --python ${Python3_EXECUTABLE} --version ${PROJECT_VERSION} --build-dir ${CMAKE_CURRENT_BINARY_DIR}/pip)
+    set_tests_properties(Package.PipInstall PROPERTIES TIMEOUT 900 LABELS package PROCESSORS 2
+      ENVIRONMENT "CMAKE_BUILD_PARALLEL_LEVEL=2")
+  endif()
+endif()
 
 # An independent reference for the theory and the mode fit (tests/reference: mpmath at 60
 # digits, derived from the paper, not from hybridsim's code) on a seeded random sample.
