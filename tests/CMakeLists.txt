@@ -80,9 +80,9 @@ set_tests_properties(Package.InstalledPrefixBuildsAndRunsTheExamples PROPERTIES 
 # --system-site-packages (tests/package/check-pip): the module from the venv, from another
 # directory, its theory against the paper's polynomial, the plotting tools as package data.
 # pip's CMake build (setup.py, the module only) is kept in tests/pip between runs: the first
-# run compiles the library once more (~190 CPU-seconds: 240 s on the 2-core VM beside other
-# builds, ~100 s alone), later ones only what changed (13 s). It uses both cores, so it runs
-# beside no other test. Sanitizer builds have no module (their presets exclude ^Package\.).
+# run compiles the library once more (~200 CPU-seconds; 232-240 s measured on the 2-core VM
+# while it was shared with other builds), later ones only what changed (13 s). It uses both
+# cores, so it runs beside no other test. Sanitizer builds have no module (their presets exclude ^Package\.).
 if(HYBRIDSIM_PYTHON_MODULE)
   execute_process(COMMAND ${Python3_EXECUTABLE} -c "import setuptools, wheel, pip, ensurepip, venv"
                   RESULT_VARIABLE _no_pip OUTPUT_QUIET ERROR_QUIET)
