@@ -6,6 +6,8 @@
 #include <random>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "hybridsim/realtime/timing_stats.hpp"
 
 using namespace hybridsim;

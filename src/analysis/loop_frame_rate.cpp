@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/units.hpp"
 #include "search_grid.hpp"

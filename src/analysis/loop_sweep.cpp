@@ -6,6 +6,8 @@
 #include <set>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/units.hpp"
 

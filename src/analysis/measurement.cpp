@@ -8,6 +8,8 @@
 #include <limits>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 namespace hybridsim {
 
 namespace {

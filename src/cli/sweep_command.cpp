@@ -14,6 +14,8 @@
 #include <optional>
 #include <set>
 
+#include <nlohmann/json.hpp>
+
 #include "choice.hpp"
 #include "frequency_options.hpp"
 #include "output_file.hpp"

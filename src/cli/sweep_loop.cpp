@@ -6,6 +6,8 @@
 #include <optional>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "hybridsim/analysis/loop_frame_rate.hpp"
 #include "hybridsim/analysis/loop_sweep.hpp"
 #include "hybridsim/analysis/sweep.hpp"

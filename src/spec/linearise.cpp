@@ -5,6 +5,8 @@
 #include <limits>
 #include <memory>
 
+#include <Eigen/LU>
+
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/units.hpp"
 

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
 #include "hybridsim/realtime/timing_stats.hpp"
 
 namespace hybridsim {

@@ -4,6 +4,9 @@
 #include <limits>
 #include <cmath>
 #include <sstream>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "hybridsim/analog/analog_model.hpp"

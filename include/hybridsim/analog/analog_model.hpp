@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 
 #include "hybridsim/spec/loop_spec.hpp"
 

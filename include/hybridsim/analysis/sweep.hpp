@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>
 
 #include "hybridsim/analysis/frame_rate.hpp"
 #include "hybridsim/spec/loop_spec.hpp"

@@ -8,8 +8,6 @@
 #include <utility>
 #include <vector>
 
-#include <Eigen/Dense>
-
 #include "hybridsim/spec/loop_spec.hpp"
 
 namespace hybridsim {

@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include <Eigen/Dense>
+#include <Eigen/Core>
 
 #include "hybridsim/spec/equations.hpp"
 #include "hybridsim/spec/table.hpp"

@@ -2,7 +2,7 @@
 // The run summary: stable JSON keys in SI units, and its short human-readable form.
 #include <string>
 
-#include <nlohmann/json.hpp>
+#include <nlohmann/json_fwd.hpp>
 
 #include "hybridsim/emulator/emulator.hpp"
 
