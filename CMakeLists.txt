@@ -13,6 +13,10 @@ option(HYBRIDSIM_BUILD_TESTS "Build the test suite" ON)
 option(HYBRIDSIM_BUILD_BENCH "Build the benchmarks" ON)
 option(HYBRIDSIM_BUILD_FUZZ "Build the libFuzzer targets (clang; the asan preset, tools/run-fuzz)" OFF)
 option(HYBRIDSIM_BUILD_PYTHON "Build the Python module (pybind11) when pybind11 and Python 3 are found" ON)
+# With the tests: every public header compiled alone, so each is self-contained
+# (tests/CMakeLists.txt: 50 one-line files, about 60 s of compile time, 30 s of a clean
+# build on 2 idle cores). The sanitizer presets leave it to the release build.
+option(HYBRIDSIM_CHECK_HEADERS "Compile each public header alone (with HYBRIDSIM_BUILD_TESTS)" ON)
 # Unity batches: each layer's and the tests' files compiled a few to a translation unit, so
 # the heavy headers (Eigen, nlohmann/json, CLI11, gtest) are parsed and their templates
 # instantiated once per batch instead of once per file. A clean release build on the 2-core

@@ -34,6 +34,27 @@ gtest_discover_tests(hybridsim_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-${HYBRID
 gtest_discover_tests(hybridsim_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "${HYBRIDSIM_REALTIME_TESTS}"
   PROPERTIES ENVIRONMENT "LCM_DEFAULT_URL=memq://" RUN_SERIAL TRUE)
 
+# Every public header compiles alone (it includes what it uses), the umbrella header
+# hybridsim/hybridsim.hpp too: one generated file per header, each its own translation unit
+# (no unity batches, no precompiled header, which would hide a missing include). A check
+# of the build, nothing to run; at -O0 the files cost little more than their parsing
+# (HYBRIDSIM_CHECK_HEADERS=OFF leaves it out).
+if(HYBRIDSIM_CHECK_HEADERS)
+  file(GLOB_RECURSE HYBRIDSIM_PUBLIC_HEADERS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include
+       ${PROJECT_SOURCE_DIR}/include/hybridsim/*.hpp)
+  set(_header_tus)
+  foreach(header ${HYBRIDSIM_PUBLIC_HEADERS})
+    string(REGEX REPLACE "[/.]" "_" _tu ${header})
+    set(_tu ${CMAKE_CURRENT_BINARY_DIR}/header_alone/${_tu}.cpp)
+    file(CONFIGURE OUTPUT ${_tu} CONTENT "// Generated (tests/CMakeLists.txt): ${header} alone.\n#include \"${header}\"\n")
+    list(APPEND _header_tus ${_tu})
+  endforeach()
+  add_library(hybridsim_header_check OBJECT ${_header_tus})
+  target_link_libraries(hybridsim_header_check PRIVATE hybridsim_lib)
+  target_compile_options(hybridsim_header_check PRIVATE -O0 -Wall -Wextra -Wpedantic)
+  set_target_properties(hybridsim_header_check PROPERTIES UNITY_BUILD OFF)
+endif()
+
 # The layering (src/layers.txt): no layer includes one above it; and the checker itself
 # rejects a tree where one does.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
@@ -46,6 +67,13 @@ add_test(NAME Format.SourcesAreClangFormatted COMMAND ${PROJECT_SOURCE_DIR}/tool
 set_tests_properties(Format.SourcesAreClangFormatted PROPERTIES SKIP_RETURN_CODE 77)
 set_tests_properties(Layers.CheckerRejectsAnUpwardInclude PROPERTIES
   PASS_REGULAR_EXPRESSION "src/low/low.cpp:2: includes hybridsim/high/high.hpp: 'low' does not depend on 'high'")
+# The umbrella header (include/hybridsim/hybridsim.hpp) may include the library layers (its
+# lines 4 and 5), not cli (line 6) nor the LCM types (line 7); no layer may include it.
+add_test(NAME Layers.CheckerKeepsTheUmbrellaHeaderAboveTheLayers
+  COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/tools/check-layers ${CMAKE_CURRENT_SOURCE_DIR}/data/layers/umbrella)
+set_tests_properties(Layers.CheckerKeepsTheUmbrellaHeaderAboveTheLayers PROPERTIES
+  PASS_REGULAR_EXPRESSION "src/low/low.cpp:2: includes hybridsim/hybridsim.hpp: the umbrella header is for programs.*include/hybridsim/hybridsim.hpp:6: includes hybridsim/cli/cli.hpp: the umbrella header includes the library layers only, not 'cli'.*include/hybridsim/hybridsim.hpp:7: includes hybridsim/run_t.hpp: the umbrella header includes the library layers only, not 'lcm'"
+  FAIL_REGULAR_EXPRESSION "hybridsim.hpp:[45]:|high.hpp:|outside every layer folder")
 
 # The bash completion (installed) offers the subcommands, each one's own flags and file
 # names, against the built tool; the man page (help2man, when installed) has the flags.

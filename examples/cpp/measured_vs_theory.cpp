@@ -6,18 +6,14 @@
 // Case 1 is the built-in loop (the paper's: 1 Hz, zeta 0.2) at T = 1.6 ms with rate
 // updating; case 2, when given, is a loop file (docs/loop-file.md) at FRAME_S seconds
 // (default 0.01) without updating. Build: examples/cpp/CMakeLists.txt (find_package).
+// One include, the umbrella header (include/hybridsim/hybridsim.hpp).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <string>
 
-#include "hybridsim/analysis/measurement.hpp"
-#include "hybridsim/emulator/emulator.hpp"
-#include "hybridsim/spec/builtin_loop.hpp"
-#include "hybridsim/spec/errors.hpp"
-#include "hybridsim/spec/loop_file.hpp"
-#include "hybridsim/theory/theory.hpp"
+#include <hybridsim/hybridsim.hpp>  // the whole library: LoopSpec, Emulator, measure, analyse, ...
 
 namespace {
 

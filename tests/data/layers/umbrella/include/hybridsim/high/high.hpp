@@ -1,0 +1,2 @@
+#pragma once
+#include "hybridsim/run_t.hpp"

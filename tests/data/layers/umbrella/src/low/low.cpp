@@ -1,0 +1,2 @@
+// A layer including the umbrella header: tools/check-layers must reject it.
+#include "hybridsim/hybridsim.hpp"
