@@ -12,17 +12,14 @@
 // loop, the measured and the theory's freq_ratio and zeta_hat and the stability margin.
 // Exit 0 when both cases have a damped mode to compare, 1 when one has none (or the run
 // failed or diverged), 2 for bad input. Build: examples/cpp/CMakeLists.txt (find_package).
+// One include, the umbrella header (include/hybridsim/hybridsim.hpp).
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <string>
 
-#include "hybridsim/spec/builtin_loop.hpp"
-#include "hybridsim/spec/errors.hpp"
-#include "hybridsim/spec/loop_settings.hpp"
-#include "hybridsim/study/loop_run.hpp"
-#include "hybridsim/study/prepared_loop.hpp"
-#include "hybridsim/theory/theory.hpp"
+#include <hybridsim/hybridsim.hpp>  // the whole library: LoopSpec, Emulator, measure, analyse, ...
 
 namespace {
 

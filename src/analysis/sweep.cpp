@@ -11,6 +11,8 @@
 #include <sstream>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/frame_bounds.hpp"
