@@ -12,6 +12,7 @@
 #include "hybridsim/spec/builtin_loop.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/linearise.hpp"
+#include "hybridsim/spec/loop_file.hpp"
 #include "hybridsim/spec/loop_settings.hpp"
 #include "hybridsim/study/loop_run.hpp"
 #include "hybridsim/study/prepared_loop.hpp"
@@ -71,6 +72,28 @@ TEST(LoopSettings, AnotherSettingOverridesTheFilesThroughTheSameType) {
   EXPECT_DOUBLE_EQ(builtin.frame(), 0.1 / (2 * M_PI));
   EXPECT_TRUE(LoopSettings{}.empty());
   EXPECT_FALSE(aT.empty());
+}
+
+TEST(LoopSettings, UpdatingTurnedOffTakesTheFilesUpdatingDetailsWithIt) {
+  const std::string path = write_file(
+      "update-details.json",
+      paper_loop_with({{"update", {{"enabled", true}, {"derivative", "filtered"}, {"tf", "1ms"}}}}));
+  LoopSettings file;
+  LoopSpec spec = read_loop_file(path, &file);
+  ASSERT_TRUE(spec.update.enabled);
+  LoopSettings off;
+  off.update.set(false, "update");
+  LoopSpec bare;
+  std::vector<LoopFileSetting> none;
+  load_loop_file(path, bare, &none);
+  apply_settings(bare, file.overridden_by(off));
+  EXPECT_FALSE(bare.update.enabled);
+  // The flag alone (derivative given with updating off) is still refused.
+  LoopSettings wrong = off;
+  wrong.derivative.set(Derivative::Digital, "derivative");
+  LoopSpec again;
+  load_loop_file(path, again, &none);
+  EXPECT_THROW(apply_settings(again, file.overridden_by(wrong)), InputError);
 }
 
 TEST(LoopSettings, ABadValueNamesWhereItCameFrom) {

@@ -21,6 +21,7 @@ Details: docs/python.md.
 
 import json as _json
 import os as _os
+import warnings as _warnings
 
 try:
     import numpy as _np
@@ -34,14 +35,16 @@ from ._results import Record, Result
 
 __version__ = _hybridsim.__version__
 __all__ = ["Loop", "theory", "run", "require", "sweep", "read_log", "analyze", "cli", "read_frames",
-           "Theory", "Run", "Requirement", "Sweep", "Log", "Analysis", "Record", "Result", "InputError",
-           "RunError", "HybridsimWarning"]
+           "Theory", "Run", "Measured", "Requirement", "Sweep", "Log", "Analysis", "Record", "Result",
+           "InputError", "RunError", "HybridsimWarning"]
 
 InputError = _hybridsim.InputError
+InputError.__module__ = "hybridsim"
 InputError.__doc__ = "Bad input (the command line's exit code 2): a ValueError with its one-line message."
 
 
 RunError = _hybridsim.RunError
+RunError.__module__ = "hybridsim"
 RunError.__doc__ = ("The run failed or diverged (the command line's exit code 1), or the theory could not be "
                     "computed for the loop's values: a ValueError and a RuntimeError. ``result``: what the run "
                     "produced (a Run, with its frames up to the failure), or None.")
@@ -278,11 +281,13 @@ class Theory(Result):
 
 
 def _roots_of(exact):
-    return _np.array([complex(r["z"]["re"], r["z"]["im"]) for r in exact.get("roots", [])], dtype=complex)
+    return _np.array([complex(r["re"], r["im"]) for r in exact.get("roots", [])], dtype=complex)
 
 
-class _Figures(Record):
-    """Measured figures (``measured`` of ``run --json``)."""
+class Measured(Record):
+    """The figures fitted to a run's own samples (``measured`` of ``run --json``):
+    freq_ratio, zeta_hat, a_hat_ratio, zeta_std, sigma, omega, ok, oscillatory, divergent,
+    ambiguous, fit_resolution, ..."""
 
     __slots__ = ()
 
@@ -311,7 +316,7 @@ class Run(Result):
         object.__setattr__(self, "_frames", frames)
 
     frames = property(lambda self: self._frames)
-    measured = property(lambda self: _Figures(self._d["measured"]))
+    measured = property(lambda self: Measured(self._d["measured"]))
     theory = property(lambda self: Theory({"config": self._d["config"], "theory": self._d["theory"]}))
     timing = property(lambda self: Record(self._d["timing"]) if self._d.get("timing") else None)
     ok = property(lambda self: bool(self._d["run"]["completed"]) and not self._d["measured"]["divergent"])
@@ -456,7 +461,7 @@ def run(loop=None, *, frame=None, aT=None, duration=None, update=None, derivativ
         channel=None, op=None, clock="virtual", frames=True, csv=None, json=None, rt_priority=None, cpu=None,
         analog_cpu=None, lock_memory=None, startup_grace=None, overrun=None, freq=None, a=None, zeta=None,
         table=None, x0=None, xdot0=None, input=None, amplitude=None, input_freq=None, no_sample_hold=None,
-        measure_channel=None, quiet=True):
+        measure_channel=None, quiet=True, plot=None, lcm_url=None, no_lcm=None):
     """Runs a loop and judges it against its theory (``hybridsim run``).
 
     A loop with equations runs from its operating point (its file's trim, or a trim solve,
@@ -505,6 +510,10 @@ def run(loop=None, *, frame=None, aT=None, duration=None, update=None, derivativ
         The built-in loop (see :meth:`Loop.builtin`) when ``loop`` is None.
     no_sample_hold, measure_channel : optional
         The command line's names for sample_hold=False and channel.
+    plot, lcm_url, no_lcm : optional
+        Not offered from Python (refused with the reason): draw from ``Run.frames`` with
+        matplotlib; publish LCM telemetry with the command line (``hybridsim run --lcm-url``).
+        A run from Python publishes nothing (no_lcm=True is accepted).
 
     Returns
     -------
@@ -519,6 +528,12 @@ def run(loop=None, *, frame=None, aT=None, duration=None, update=None, derivativ
     """
     _refuse_outputs(json)
     _quiet(quiet)
+    if plot is not None:
+        raise InputError("plot: not offered from Python: draw Run.frames with matplotlib (docs/python.md), or use "
+                         "hybridsim.cli(\"run\", ..., \"--plot\", FILE)")
+    if lcm_url is not None or no_lcm is False:
+        raise InputError("lcm_url: a run from Python publishes no LCM telemetry; publish with the command line "
+                         "(hybridsim run --lcm-url URL)")
     if csv == "-":
         raise InputError("csv: '-' (stdout) is not available from Python: give a file name, or leave it out")
     if measure_channel is not None:
@@ -539,6 +554,9 @@ def run(loop=None, *, frame=None, aT=None, duration=None, update=None, derivativ
                                        _os.fspath(csv) if csv is not None else "")
     result = Run(doc, cols if frames else None)
     _write_json(json, doc)
+    m = doc.get("measured") or {}
+    if m.get("ambiguous"):
+        _warnings.warn(f"measured: {m.get('message')}", HybridsimWarning, stacklevel=2)
     if error:
         raise _run_error(error, result)
     return result

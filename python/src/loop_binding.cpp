@@ -162,7 +162,14 @@ double number_of(const py::handle& v, const std::string& key) {
 }
 
 double duration_of(const py::handle& v, const std::string& key) {
-  if (py::isinstance<py::str>(v)) return parse_duration(py::str(v), key);
+  if (py::isinstance<py::str>(v)) {
+    const std::string t = py::str(v);
+    // "1.6" for 1.6 ms would be 1.6 s: a string says its unit, a float is seconds.
+    if (!t.empty() && t.find_first_not_of(" \t0123456789.eE+-") == std::string::npos)
+      throw InputError(key + ": '" + t + "' has no unit; write '" + t +
+                       "ms' or the like, or a float of seconds");
+    return parse_duration(t, key);
+  }
   if (py::isinstance<py::bool_>(v) || !py::hasattr(v, "__float__"))
     throw InputError(key + ": expected seconds (a number) or a string with a unit (\"1.6ms\"), got " +
                      type_name(v));

@@ -115,6 +115,14 @@ LoopSettings LoopSettings::overridden_by(const LoopSettings& over) const {
   for_each_setting(out, over, [](auto& to, const auto& from, const char*) {
     if (from) to = from;
   });
+  // Updating turned off over settings that detail it (a loop file's derivative, T_f,
+  // horizon): the details go with it, rather than being refused as updating settings
+  // without updating.
+  if (over.update && !*over.update) {
+    if (!over.derivative) out.derivative = {};
+    if (!over.tf_s) out.tf_s = {};
+    if (!over.horizon_s) out.horizon_s = {};
+  }
   // The frame and aT are one choice: the one `over` gives replaces the other.
   if (over.frame_s && !over.aT) out.aT = {};
   if (over.aT && !over.frame_s) out.frame_s = {};

@@ -269,6 +269,27 @@ def test_bad_types_name_the_keyword():
     assert hybridsim.theory(aT=np.float64(0.1)) == hybridsim.theory(aT=0.1)
 
 
+def test_the_docs_reviews_findings_stay_fixed():
+    # A run's theory has its roots (from the document's re/im), as theory() has.
+    r = hybridsim.run(duration="1s")
+    np.testing.assert_array_equal(r.theory.roots, hybridsim.theory().roots)
+    # A string without a unit is not seconds by accident ("1.6" meant as ms would diverge).
+    with pytest.raises(hybridsim.InputError, match="^frame: '1.6' has no unit"):
+        hybridsim.theory(frame="1.6")
+    assert hybridsim.theory(frame=1.6e-3) == hybridsim.theory(frame="1.6ms")
+    # update=False over a file that details its updating turns it off with its details.
+    t = hybridsim.theory(EXAMPLES / "paper-40ms.json", update=False)
+    assert t["config"]["update"] is False
+    # What Python does not offer is refused with the reason, not a bare TypeError.
+    with pytest.raises(hybridsim.InputError, match="^plot: not offered from Python"):
+        hybridsim.run(plot="x.png")
+    with pytest.raises(hybridsim.InputError, match="^lcm_url"):
+        hybridsim.run(lcm_url="memq://")
+    # The exceptions are the package's, by name.
+    assert hybridsim.InputError.__module__ == "hybridsim" and hybridsim.RunError.__module__ == "hybridsim"
+    assert isinstance(r.measured, hybridsim.Measured)
+
+
 def test_a_failed_run_raises_run_error_with_what_it_wrote():
     flags = {"aT": 0.6, "duration": "20s"}  # beyond the stability limit without updating
     code, message = cli_error("run", "--clock", "virtual", "--no-lcm", *to_args(**flags))
