@@ -179,7 +179,7 @@ TEST(Linearise, TheLinearLoopRunsLikeTheNonlinearOneAtSmallAmplitude) {
   // Second order in the amplitude: the error is ~amplitude^2, far below 1e-4 of it.
   EXPECT_LT(worst / amp, 1e-4) << worst << " of " << amp;
   // And the theory of the linear loop predicts a stable, oscillatory mode.
-  const TheoryResult t = analyse(lin);
+  const TheoryResult t = analyze(lin);
   EXPECT_TRUE(t.stable);
   EXPECT_EQ(t.ideal_roots.size(), 2u);
 }
@@ -227,7 +227,7 @@ TEST(Linearise, TheF16PitchExampleTrimsAndRunsLikeItsLinearisation) {
   LinearisationReport rep;
   const LoopSpec lin = linearise(s, op, &rep);
   EXPECT_TRUE(rep.warnings.empty());
-  const TheoryResult t = analyse(lin);
+  const TheoryResult t = analyze(lin);
   EXPECT_TRUE(t.stable);
   EXPECT_TRUE(t.oscillatory);  // the short-period pair
   // A small alpha disturbance: the nonlinear loop against its linearisation, both run.

@@ -41,7 +41,7 @@ TEST(LoopFile, ThePaperLoopAsAFileRunsLikeTheBuiltinLoop) {
   const auto a = run(builtin), b = run(file);
   ASSERT_EQ(a.size(), b.size());
   for (std::size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i], b[i], 1e-12) << i;
-  const auto ta = analyse(builtin), tb = analyse(file);
+  const auto ta = analyze(builtin), tb = analyze(file);
   EXPECT_NEAR(ta.figures.zeta_hat, tb.figures.zeta_hat, 1e-12);
 }
 
@@ -58,14 +58,14 @@ TEST(LoopFile, SoftSpringLoadsItsCsvTableAndRuns) {
   EXPECT_EQ(x.size(), 400u);
   // Linearised at x = 0 the table's slope is that of its cell [0, 0.25]:
   // a^2 (1 - 0.1 * 0.25^2); the analog damping 2 zeta a stays that of a = 2 pi, zeta 0.2.
-  const auto t = analyse(s);
+  const auto t = analyze(s);
   const double a_lin = 2 * M_PI * std::sqrt(1 - 0.1 * 0.0625);
   EXPECT_NEAR(t.a, a_lin, 1e-9);
   EXPECT_NEAR(t.zeta, 0.2 * 2 * M_PI / a_lin, 1e-9);
   // ... and softer at x = 1 (K' = a^2 (1 - 0.3 x^2), from the table's cell slope).
   TheoryOptions op;
   op.operating_point = {1.0};
-  EXPECT_LT(analyse(s, op).a, t.a);
+  EXPECT_LT(analyze(s, op).a, t.a);
 }
 
 void expect_rejected(const std::string& text, const std::string& what) {

@@ -162,7 +162,7 @@ TEST(LoopRequire, CoupledLoopModesAndTheirCrossings) {
     auto err = [&](double T) {
       LoopSpec l = spec;
       apply_mechanism(l, T, a.mechanism);
-      const TheoryResult t = analyse(l);
+      const TheoryResult t = analyze(l);
       const std::complex<double> want = std::exp(s * T);
       double best = 1e300;
       std::complex<double> z;
@@ -180,7 +180,7 @@ TEST(LoopRequire, CoupledLoopModesAndTheirCrossings) {
       LoopSpec l = spec;
       apply_mechanism(l, a.max_frame_s * (1 + 1e-6), a.mechanism);
       double m = 0;
-      for (const auto& root : analyse(l).roots) m = std::max(m, std::abs(root.z));
+      for (const auto& root : analyze(l).roots) m = std::max(m, std::abs(root.z));
       EXPECT_GE(m, 1.0);
       EXPECT_NEAR(a.max_frame_s, a.stability_limit_frame_s, 1e-9 * a.max_frame_s);
     } else {

@@ -26,7 +26,7 @@ TEST(LoopSweep, UncoupledModesMatchTheBuiltinSweepAtTheirOwnAT) {
   c.c1 = c.c2 = 0;
   LoopSpec spec = make_builtin_loop({});
   load_loop_file(test_loops::write(test_loops::coupled_loop(c), "sweep-blocks.json"), spec);
-  const auto modes = continuous_modes(analyse(spec));
+  const auto modes = continuous_modes(analyze(spec));
   ASSERT_EQ(modes.size(), 2u);
   LoopSweepOptions o;
   o.frames_s = {4e-3, 1e-4, 1e-3, 2.5e-3};  // any order
@@ -53,7 +53,7 @@ TEST(LoopSweep, UncoupledModesMatchTheBuiltinSweepAtTheirOwnAT) {
 TEST(LoopSweep, BadInput) {
   LoopSpec spec = make_builtin_loop({});
   load_loop_file(test_loops::write(test_loops::paper_loop(2 * M_PI, 0.2), "sweep-paper.json"), spec);
-  const auto modes = continuous_modes(analyse(spec));
+  const auto modes = continuous_modes(analyze(spec));
   for (const auto& frames :
        {std::vector<double>{}, std::vector<double>{-1e-3}, std::vector<double>{1e-3, 1e-3}}) {
     LoopSweepOptions o;

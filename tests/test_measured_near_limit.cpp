@@ -23,7 +23,7 @@ using mechtest::name;
 
 LoopSpec make(double a, double zeta, double aT, Mech mech) { return mechtest::make_loop(a, zeta, aT, mech); }
 
-double max_abs(double zeta, double aT, Mech mech) { return analyse(make(1.0, zeta, aT, mech)).max_abs_root; }
+double max_abs(double zeta, double aT, Mech mech) { return analyze(make(1.0, zeta, aT, mech)).max_abs_root; }
 
 /// The smallest aT at which the loop turns unstable: doubling from a stable aT to an
 /// unstable one, then bisection on the theory's max|z| = 1.
@@ -68,7 +68,7 @@ int g_split_cases = 0;      // grid cases whose principal pair split into two re
 int g_ambiguous_cases = 0;  // cases where the fit named the theory's principal as the other candidate
 
 void expect_principal(LoopSpec s, const std::string& what, double tol = 1e-6) {
-  const TheoryResult t = analyse(s);
+  const TheoryResult t = analyze(s);
   ASSERT_TRUE(t.stable) << what;
   size_run(s, t);
   Emulator em(s);
@@ -140,7 +140,7 @@ TEST(NearTheLimitIssueRepro, FilteredAt97PercentFindsThePrincipalPair) {
   ASSERT_TRUE(em.run(&rec).completed);
   const Measurement m = measure(rec, s.frame(), s.a, s.zeta);
   ASSERT_TRUE(m.ok) << m.message;
-  const TheoryResult t = analyse(s);
+  const TheoryResult t = analyze(s);
   EXPECT_NEAR(m.figures.zeta_hat, t.figures.zeta_hat, 1e-6);
   EXPECT_NEAR(m.figures.freq_ratio, t.figures.freq_ratio, 1e-6);
   EXPECT_NEAR(m.figures.zeta_hat, 0.0607, 1e-4);
@@ -151,7 +151,7 @@ TEST(SixDecadesOfA, MeasuredFiguresDependOnlyOnAT) {
   // figures at any a equal the theory at a = 1 rad/s.
   for (Mech mech : {Mech::None, Mech::Analog, Mech::Filtered, Mech::Digital})
     for (double aT : {0.1, 0.9 * stability_limit(0.2, mech)}) {
-      const TheoryResult t1 = analyse(make(1.0, 0.2, aT, mech));
+      const TheoryResult t1 = analyze(make(1.0, 0.2, aT, mech));
       for (double a : {1e-2, 1e-1, 1.0, 1e1, 1e2, 1e3, 1e4}) {
         LoopSpec s = make(a, 0.2, aT, mech);
         size_run(s, t1);

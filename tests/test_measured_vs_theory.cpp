@@ -42,7 +42,7 @@ struct Outcome {
 Outcome run_and_measure(LoopSpec s) {
   size_run(s);
   Outcome o;
-  o.theory = analyse(s);
+  o.theory = analyze(s);
   Emulator em(s);
   ResponseRecorder rec(em.spec());
   o.run = em.run(&rec);
@@ -78,7 +78,7 @@ TEST_P(MeasuredVsTheory, AgreesToOneMillionthOverTheGridExactIntegrator) {
   for (double zeta : {0.05, 0.1, 0.2, 0.5, 0.7, 0.9})
     for (double aT : {0.005, 0.01, 0.05, 0.1, 0.2}) {
       const LoopSpec s = make(zeta, aT, mech);
-      stable += analyse(s).stable;
+      stable += analyze(s).stable;
       expect_agreement(
           s, std::string(name(mech)) + " zeta " + std::to_string(zeta) + " aT " + std::to_string(aT));
     }
@@ -120,21 +120,21 @@ TEST(MeasuredVsTheorySkew, NoSampleHoldAndDacDelay) {
 
 TEST(MeasuredVsTheorySkew, SkewAndDacDelayChangeTheDynamics) {
   // Guards against a theory that ignores the timing: the predictions must move.
-  const auto base = analyse(make(0.2, 0.1, Mech::None));
+  const auto base = analyze(make(0.2, 0.1, Mech::None));
   LoopSpec s = make(0.2, 0.1, Mech::None);
   s.adc.sample_hold = false;
   s.adc.conversion_time_s = 0.3 * s.frame();
-  EXPECT_GT(std::abs(analyse(s).figures.freq_ratio - base.figures.freq_ratio), 5e-3);
-  EXPECT_GT(std::abs(analyse(s).figures.zeta_hat - base.figures.zeta_hat), 5e-4);
+  EXPECT_GT(std::abs(analyze(s).figures.freq_ratio - base.figures.freq_ratio), 5e-3);
+  EXPECT_GT(std::abs(analyze(s).figures.zeta_hat - base.figures.zeta_hat), 5e-4);
   LoopSpec d = make(0.2, 0.1, Mech::None);
   d.timing.dac_delay_s = 0.4 * d.frame();
-  EXPECT_GT(analyse(d).figures.zeta_hat, base.figures.zeta_hat + 1e-3);  // less delay, less lost damping
+  EXPECT_GT(analyze(d).figures.zeta_hat, base.figures.zeta_hat + 1e-3);  // less delay, less lost damping
 }
 
 TEST(MeasuredVsTheoryUnstable, DivergentRunIsReportedUnstableNotFitted) {
   LoopSpec s = make(0.2, 1.2, Mech::None);
   s.timing.duration_s = 400 * s.frame();
-  ASSERT_FALSE(analyse(s).stable);
+  ASSERT_FALSE(analyze(s).stable);
   Emulator em(s);
   ResponseRecorder rec(em.spec());
   em.run(&rec);

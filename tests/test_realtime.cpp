@@ -165,7 +165,7 @@ TEST(Realtime, InjectedLoadCausesCountedOverrunsAndSlipsNoCatchUpAndATheoryMisma
   s.timing.duration_s = 1.0;
   s.solver.integrator = SolverSpec::Integrator::Exact;
   validate(s);
-  const TheoryResult theory = analyse(s);
+  const TheoryResult theory = analyze(s);
 
   Emulator virt(s);
   ResponseRecorder vresp(s);

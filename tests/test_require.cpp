@@ -120,7 +120,7 @@ TEST(RequireStability, LimitIsWhereMaxAbsRootCrossesOne) {
     ASSERT_TRUE(std::isfinite(a.stability_limit_aT)) << what << ": " << a.stability_note;
     EXPECT_GT(a.stability_limit_aT, a.max_aT) << what;
     auto max_z = [&](double aT) {
-      return analyse(make_mechanism_loop(q.a, q.zeta, aT, a.mechanism, q.tf_ratio)).max_abs_root;
+      return analyze(make_mechanism_loop(q.a, q.zeta, aT, a.mechanism, q.tf_ratio)).max_abs_root;
     };
     EXPECT_NEAR(max_z(a.stability_limit_aT), 1.0, 1e-6) << what;
     EXPECT_LT(max_z(a.stability_limit_aT * (1 - 1e-6)), 1.0) << what;

@@ -68,7 +68,7 @@ TEST(ResponseRecorder, LongRunKeepsABoundedRecordOfTheWholeSpanWithoutReallocati
   const Measurement m = measure(rec, s.frame(), s.a, s.zeta);
   ASSERT_TRUE(m.ok) << m.message;
   EXPECT_EQ(m.stride, 4u);
-  const TheoryResult t = analyse(s);
+  const TheoryResult t = analyze(s);
   EXPECT_NEAR(m.figures.zeta_hat, t.figures.zeta_hat, 1e-6);
   EXPECT_NEAR(m.figures.freq_ratio, t.figures.freq_ratio, 1e-6);
 }
@@ -96,7 +96,7 @@ TEST(ResponseRecorder, DivergenceStopsTheRunAtTheFrameThatCrossedTheBound) {
   s.update.enabled = true;
   s.update.derivative = Derivative::Digital;
   s.timing.duration_s = 2000 * s.frame();
-  ASSERT_FALSE(analyse(s).stable);
+  ASSERT_FALSE(analyze(s).stable);
   Emulator em(s);
   EveryFrame before;
   ResponseRecorder rec(em.spec());
@@ -118,7 +118,7 @@ TEST(ResponseRecorder, StableLoopNeverReachesTheBound) {
   // Lightly damped and long: the response stays within its first swing.
   LoopSpec s = paper_loop(0.05, 0.002);
   s.timing.duration_s = 120;
-  ASSERT_TRUE(analyse(s).stable);
+  ASSERT_TRUE(analyze(s).stable);
   Emulator em(s);
   ResponseRecorder rec(em.spec());
   EXPECT_TRUE(em.run(&rec).completed);

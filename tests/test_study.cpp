@@ -139,7 +139,7 @@ TEST(Study, PrepareStartsALoopWithEquationsAtItsTrimAndAnalysesItsLinearisation)
     EXPECT_NEAR(p.run.patch.states[i].initial, op.x[i], 0.02) << i;
   }
   EXPECT_EQ(p.channel_offset, op.channels[0]);
-  const TheoryResult t = analyse(linearise(spec, op));
+  const TheoryResult t = analyze(linearise(spec, op));
   EXPECT_EQ(p.full_theory.max_abs_root, t.max_abs_root);
   EXPECT_GE(p.modes.size(), 2u);
   // A run of the prepared loop rests at the trim: the measured channel barely moves.

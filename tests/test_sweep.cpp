@@ -109,7 +109,7 @@ TEST(SweepPoints, TheoryAndSeriesAgreeWithAnalyseAndTheClosedForms) {
   EXPECT_EQ(pts[4].aT, 0.1);
   EXPECT_EQ(pts[8].zeta, 0.5);
   for (const auto& p : pts) {
-    const TheoryResult t = analyse(make_mechanism_loop(o.a, p.zeta, p.aT, p.mechanism, 0.5));
+    const TheoryResult t = analyze(make_mechanism_loop(o.a, p.zeta, p.aT, p.mechanism, 0.5));
     EXPECT_EQ(p.stable, t.stable);
     EXPECT_DOUBLE_EQ(p.max_abs_root, t.max_abs_root);
     EXPECT_NEAR(p.exact_freq_err_pct, 100 * (t.figures.freq_ratio - 1), 1e-9);

@@ -388,7 +388,7 @@ TEST(TheoryScaling, EveryFigureIsInvariantAndMatchesTheReference) {
   for (const ScalingCase& c : grid()) {
     const Figures ref = reference(c);
     for (double a : kA) {
-      const TheoryResult t = analyse(spec_at(c, a));
+      const TheoryResult t = analyze(spec_at(c, a));
       expect_same(figures_of_product(t, c.zeta), ref, c.name() + " a " + std::to_string(a));
       ++cases;
     }
@@ -402,10 +402,10 @@ TEST(TheoryScaling, PaperTimingMatchesClosedPolynomialsAtEveryFrequency) {
       for (double a : kA) {
         ScalingCase c;
         c.zeta = zeta, c.aT = aT, c.mech = Mechanism::None;
-        expect_same(figures_of_product(analyse(spec_at(c, a)), zeta), poly_figures(poly_a1, zeta, aT),
+        expect_same(figures_of_product(analyze(spec_at(c, a)), zeta), poly_figures(poly_a1, zeta, aT),
                     "A.1 " + c.name() + " a " + std::to_string(a));
         c.mech = Mechanism::Analog;
-        expect_same(figures_of_product(analyse(spec_at(c, a)), zeta), poly_figures(poly_b1, zeta, aT),
+        expect_same(figures_of_product(analyze(spec_at(c, a)), zeta), poly_figures(poly_b1, zeta, aT),
                     "B.1 " + c.name() + " a " + std::to_string(a));
       }
 }
@@ -414,8 +414,8 @@ TEST(TheoryScaling, PaperTimingMatchesClosedPolynomialsAtEveryFrequency) {
 TEST(TheoryScaling, FastFilteredLoopIsStable) {
   ScalingCase c;
   c.mech = Mechanism::Filtered, c.zeta = 0.2, c.aT = 0.1;
-  const TheoryResult fast = analyse(spec_at(c, 1e4));
-  const TheoryResult slow = analyse(spec_at(c, 2 * M_PI));
+  const TheoryResult fast = analyze(spec_at(c, 1e4));
+  const TheoryResult slow = analyze(spec_at(c, 2 * M_PI));
   EXPECT_TRUE(fast.stable);
   EXPECT_FALSE(fast.marginal);
   EXPECT_NEAR(fast.max_abs_root, 0.97715, 5e-6);
@@ -433,7 +433,7 @@ TEST(TheoryScaling, LoopWithoutANamedFrequencyIsInvariantToo) {
       for (double a : kA) {
         LoopSpec s = spec_at(c, a);
         s.a = s.zeta = NAN;
-        const TheoryResult t = analyse(s);
+        const TheoryResult t = analyze(s);
         EXPECT_NEAR(t.a, a, 1e-12 * a);
         EXPECT_NEAR(t.zeta, zeta, 1e-12);
         expect_same(figures_of_product(t, zeta), ref, c.name() + " unnamed, a " + std::to_string(a));

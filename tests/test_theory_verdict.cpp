@@ -22,7 +22,7 @@ const char* kSplit = "theory --zeta 0.95 --aT 0.1";
 }  // namespace
 
 TEST(TheorySplit, LibraryListsBothRealRootsSlowerFirst) {
-  const TheoryResult t = analyse(make_mechanism_loop(2 * M_PI, 0.95, 0.1, Mechanism::None));
+  const TheoryResult t = analyze(make_mechanism_loop(2 * M_PI, 0.95, 0.1, Mechanism::None));
   ASSERT_TRUE(t.split);
   EXPECT_FALSE(t.oscillatory);
   ASSERT_EQ(t.real_roots.size(), 2u);
@@ -36,7 +36,7 @@ TEST(TheorySplit, LibraryListsBothRealRootsSlowerFirst) {
   EXPECT_NEAR(t.figures.zeta_hat, -z1.sigma / (2 * M_PI), 1e-14);
   for (int i : t.extraneous) EXPECT_TRUE(i != t.real_roots[0] && i != t.real_roots[1]);
   // The same loop with analog updating keeps its pair.
-  const TheoryResult u = analyse(make_mechanism_loop(2 * M_PI, 0.95, 0.1, Mechanism::Analog));
+  const TheoryResult u = analyze(make_mechanism_loop(2 * M_PI, 0.95, 0.1, Mechanism::Analog));
   EXPECT_TRUE(u.oscillatory);
   EXPECT_FALSE(u.split);
   EXPECT_TRUE(u.real_roots.empty());
@@ -73,13 +73,13 @@ TEST(TheoryVerdict, MarginalAtTheStabilityLimitDecidedOffIt) {
     SCOPED_TRACE(to_string(m));
     const double lim = stability_limit_aT(0.2, m, 0.5, 1e-3, 20, 48, nullptr);
     ASSERT_TRUE(std::isfinite(lim));
-    const TheoryResult at = analyse(make_mechanism_loop(1e4, 0.2, lim, m));
+    const TheoryResult at = analyze(make_mechanism_loop(1e4, 0.2, lim, m));
     EXPECT_LT(std::abs(at.max_abs_root - 1), kMarginalBand);
     EXPECT_TRUE(at.marginal);
     EXPECT_FALSE(at.stable);
     EXPECT_STREQ(stability_verdict(at), "marginal");
-    const TheoryResult below = analyse(make_mechanism_loop(1e4, 0.2, lim * (1 - 1e-6), m));
-    const TheoryResult above = analyse(make_mechanism_loop(1e4, 0.2, lim * (1 + 1e-6), m));
+    const TheoryResult below = analyze(make_mechanism_loop(1e4, 0.2, lim * (1 - 1e-6), m));
+    const TheoryResult above = analyze(make_mechanism_loop(1e4, 0.2, lim * (1 + 1e-6), m));
     EXPECT_STREQ(stability_verdict(below), "stable") << below.max_abs_root;
     EXPECT_STREQ(stability_verdict(above), "unstable") << above.max_abs_root;
   }
@@ -119,9 +119,9 @@ TEST(TheoryCondition, NearlyDoubleRootIsFlaggedIllConditioned) {
   double lo = 0.5, hi = 0.95;
   for (int i = 0; i < 60; ++i) {
     const double mid = 0.5 * (lo + hi);
-    (analyse(make_mechanism_loop(1, mid, 0.1, Mechanism::None)).split ? hi : lo) = mid;
+    (analyze(make_mechanism_loop(1, mid, 0.1, Mechanism::None)).split ? hi : lo) = mid;
   }
-  const TheoryResult t = analyse(make_mechanism_loop(1, lo, 0.1, Mechanism::None));
+  const TheoryResult t = analyze(make_mechanism_loop(1, lo, 0.1, Mechanism::None));
   ASSERT_GE(t.principal, 0);
   EXPECT_GT(root_conditions(t)[static_cast<std::size_t>(t.principal)], 1e6);
   char args[200];

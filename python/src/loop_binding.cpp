@@ -269,13 +269,13 @@ void bind_loop(py::module_& m) {
       .def(
           "config",
           [](const PyLoop& l, const py::dict& kw) {
-            return to_python(config_json(spec_with(l, kw, SettingsUse::Analyse)));
+            return to_python(config_json(spec_with(l, kw, SettingsUse::Analyze)));
           },
           py::arg("settings"))
       .def(
           "digest",
           [](const PyLoop& l, const py::dict& kw) {
-            return loop_digest_hex(spec_with(l, kw, SettingsUse::Analyse));
+            return loop_digest_hex(spec_with(l, kw, SettingsUse::Analyze));
           },
           py::arg("settings"));
 }

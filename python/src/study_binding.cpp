@@ -88,7 +88,7 @@ PrepareOptions prepare_options(const PyLoop& loop, const py::handle& op, const p
 }
 
 py::tuple theory(const PyLoop& loop, const py::dict& settings, const py::handle& op) {
-  const LoopSpec spec = spec_with(loop, settings, SettingsUse::Analyse);
+  const LoopSpec spec = spec_with(loop, settings, SettingsUse::Analyze);
   const PrepareOptions popt = prepare_options(loop, op, py::none(), py::none());
   PreparedLoop p;
   nlohmann::json doc;
@@ -319,7 +319,7 @@ py::object require(const py::handle& loop, const py::handle& max_error, const st
     doc = frame_rate_json(q, required_frame_rate(q));
   } else {
     LoopSpec spec = l.spec;
-    apply_settings(spec, l.settings, SettingsUse::Analyse);
+    apply_settings(spec, l.settings, SettingsUse::Analyze);
     const LoopSpec lin = linear_loop(spec, named_values(op, "op"), "op");
     LoopFrameRateQuery q;
     q.max_error = fraction_of(max_error);
@@ -380,7 +380,7 @@ py::object sweep(const py::handle& loop, const py::handle& zeta, const py::handl
     if (frame.is_none())
       throw InputError("frame: sweeping a loop file needs the frame times, e.g. frame=[1e-3, 2e-3]");
     LoopSpec spec = l.spec;
-    apply_settings(spec, l.settings, SettingsUse::Analyse);
+    apply_settings(spec, l.settings, SettingsUse::Analyze);
     const LoopSpec lin = linear_loop(spec, named_values(op, "op"), "op");
     LoopSweepOptions lo;
     lo.frames_s = values_of(frame, "frame", true);

@@ -90,7 +90,7 @@ LoopSpec make_mechanism_loop(double a, double zeta, double aT, Mechanism m, doub
 
 LoopErrors loop_errors(double zeta, double aT, Mechanism m, double tf_ratio, DampingErrorKind kind) {
   // The errors are dimensionless: a = 1 rad/s.
-  const TheoryResult t = analyse(make_mechanism_loop(1.0, zeta, aT, m, tf_ratio));
+  const TheoryResult t = analyze(make_mechanism_loop(1.0, zeta, aT, m, tf_ratio));
   LoopErrors e;
   e.stable = t.stable;
   e.max_abs_root = t.max_abs_root;
@@ -110,7 +110,7 @@ LoopErrors loop_errors(double zeta, double aT, Mechanism m, double tf_ratio, Dam
 double stability_limit_aT(double zeta, Mechanism m, double tf_ratio, double lo, double hi, int per_decade,
                           bool* unstable_at_lo) {
   auto stable = [&](double aT) {
-    return analyse(make_mechanism_loop(1.0, zeta, aT, m, tf_ratio)).max_abs_root < 1.0;
+    return analyze(make_mechanism_loop(1.0, zeta, aT, m, tf_ratio)).max_abs_root < 1.0;
   };
   if (unstable_at_lo) *unstable_at_lo = false;
   const auto grid = log_grid(lo, hi, per_decade);

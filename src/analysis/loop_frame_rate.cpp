@@ -58,7 +58,7 @@ LoopFrameRate required_frame_rate(const LoopSpec& spec, const LoopFrameRateQuery
   {
     LoopSpec s = spec;
     apply_mechanism(s, spec.frame(), Mechanism::None, q.tf_ratio);
-    out.modes = continuous_modes(analyse(s, q.theory));
+    out.modes = continuous_modes(analyze(s, q.theory));
   }
   const auto& modes = out.modes;
   for (int k : q.modes)

@@ -91,7 +91,7 @@ std::vector<LoopMode> continuous_modes(const TheoryResult& t) {
 
 int dominant_mode(const std::vector<LoopMode>& modes, const TheoryResult& t) {
   (void)t;
-  // analyse()'s rule on the same roots: the pair decaying slowest, else the slowest real root.
+  // analyze()'s rule on the same roots: the pair decaying slowest, else the slowest real root.
   int best = -1;
   for (const auto& m : modes)
     if (m.kind == LoopMode::Kind::Pair && (best < 0 || m.s.real() > modes[best - 1].s.real()))
@@ -114,7 +114,7 @@ double ModeTracker::tiny_frame() const {
 TrackedPoint ModeTracker::analyse_at(double T) const {
   TrackedPoint p;
   p.T = T;
-  p.theory = analyse(loop_(T), opt_);
+  p.theory = analyze(loop_(T), opt_);
   p.root.assign(modes_.size(), -1);
   return p;
 }

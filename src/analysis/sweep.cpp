@@ -151,7 +151,7 @@ SweepPoint sweep_point(double zeta, double aT, Mechanism m, const SweepOptions& 
   const bool oscillatory = zeta < 1;
   if (oscillatory) size_run(spec);
 
-  const TheoryResult t = analyse(spec);
+  const TheoryResult t = analyze(spec);
   p.stable = t.stable;
   p.max_abs_root = t.max_abs_root;
   p.marginal = t.marginal;

@@ -230,7 +230,7 @@ LoopSpec make_spec(const LoopOptions& o, bool runs) {
     if (!o.table_file.empty()) use_table(spec, load_table_file(o.table_file));
   }
   apply_settings(spec, file.overridden_by(command_line_settings(o, spec)),
-                 runs ? SettingsUse::Run : SettingsUse::Analyse);
+                 runs ? SettingsUse::Run : SettingsUse::Analyze);
   return spec;
 }
 

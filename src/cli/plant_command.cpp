@@ -102,7 +102,7 @@ nlohmann::json print_arrival_theory(std::FILE* out, const LoopSpec& spec, const 
   const double d = l.sample_to_dac_us.mean * 1e-6;
   at.timing.dac_delay_s = d;
   if (at.update.enabled && std::isnan(at.update.horizon_s)) at.update.horizon_s = spec.horizon();
-  const TheoryResult t = analyse(at);
+  const TheoryResult t = analyze(at);
   LoopSpec comp = at;
   comp.update.horizon_s = std::numeric_limits<double>::quiet_NaN();  // h = T/2 + delay (+ tf)
   const double h_comp = comp.horizon();

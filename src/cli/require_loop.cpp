@@ -38,7 +38,7 @@ LoopSpec linear_loop_for(const std::string& loop_file, const std::string& op) {
   // The file with its own settings (its DAC delay, converters), linearised where theory
   // --loop and run --loop linearise it (study/prepared_loop.hpp): --op, or the file's trim,
   // or a trim solve. The frame is the search's.
-  const LoopSpec spec = read_loop_file(loop_file, nullptr, SettingsUse::Analyse);
+  const LoopSpec spec = read_loop_file(loop_file, nullptr, SettingsUse::Analyze);
   if (!spec.patch.equations && !op.empty())
     throw InputError("--op: " + loop_file +
                      " is a linear loop (no \"equations\"): it has no operating point to choose");

@@ -83,7 +83,7 @@ void apply_checked(LoopSpec& spec, const LoopSettings& s, SettingsUse use) {
   }
   if (s.frame_s) spec.timing.frame_s = *s.frame_s;
   if (s.duration_s) spec.timing.duration_s = *s.duration_s;
-  if (use == SettingsUse::Analyse)
+  if (use == SettingsUse::Analyze)
     spec.timing.duration_s = std::clamp(spec.timing.duration_s, spec.timing.frame_s,
                                         spec.timing.frame_s * static_cast<double>(kMaxFrames / 2));
   if (s.dac_delay_s) spec.timing.dac_delay_s = *s.dac_delay_s;

@@ -27,7 +27,7 @@ std::vector<double> channel_point(const std::vector<std::pair<std::string, doubl
 // fails with a message that names where the loop came from.
 TheoryResult analyse_naming(const LoopSpec& spec, const TheoryOptions& topt, const std::string& origin) {
   try {
-    return analyse(spec, topt);
+    return analyze(spec, topt);
   } catch (const RunError& e) {
     if (origin.empty()) throw;
     throw RunError(std::string(e.what()) + " for the loop of " + origin +
@@ -79,7 +79,7 @@ LoopSpec linear_loop(const LoopSpec& spec, const std::vector<std::pair<std::stri
 std::vector<LoopMode> continuous_modes_of(const LoopSpec& linear, double tf_ratio, const TheoryOptions& opt) {
   LoopSpec s = linear;
   apply_mechanism(s, linear.frame(), Mechanism::None, tf_ratio);
-  return continuous_modes(analyse(s, opt));
+  return continuous_modes(analyze(s, opt));
 }
 
 PreparedLoop prepare(const LoopSpec& spec, const PrepareOptions& opt) {

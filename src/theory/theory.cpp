@@ -332,7 +332,7 @@ FrameAnalysis analyse_frame(const LoopSpec& spec, const TheoryOptions& opt) {
   if (digital) sfull.tail(nch) = S.channel;
   // Psi~ is the frame map in the balanced coordinates. A second balance of Psi~ itself
   // (dgebal-style) is not needed for TheoryScaling's 1e-10 over seven decades of a and
-  // cost ~10% of analyse(), so the loop's balance is the one used.
+  // cost ~10% of analyze(), so the loop's balance is the one used.
   R.scaling = sfull;
   R.transition = sfull.asDiagonal() * Psi * sfull.cwiseInverse().asDiagonal();
   R.balanced_transition = std::move(Psi);
@@ -504,7 +504,7 @@ struct Match {
   double cost = 1e300, runner_up = 1e300;
 };
 Match match_roots(const std::vector<ZRoot>& roots, const std::vector<std::complex<double>>& predicted) {
-  // Allocation-free in the loop: this runs on every analyse() (the fast path).
+  // Allocation-free in the loop: this runs on every analyze() (the fast path).
   const int n = static_cast<int>(roots.size());
   auto dist = [&](int i, std::size_t k) {
     return std::abs(roots[static_cast<std::size_t>(i)].z - predicted[k]);
@@ -640,7 +640,7 @@ RootSet principal_set(const LoopSpec& spec, const TheoryOptions& opt, const Fram
 
 }  // namespace
 
-TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt) {
+TheoryResult analyze(const LoopSpec& spec, const TheoryOptions& opt) {
   FrameAnalysis fa = analyse_frame(spec, opt);
   // A loop with a single a was bounded by validate(); a loop file by its dominant ideal root.
   if (!std::isfinite(spec.a) && std::abs(fa.s_ideal) * spec.frame() < kMinAT)

@@ -24,7 +24,7 @@ void BM_TheoryDocument(benchmark::State& state) {
   std::size_t sink = 0;
   for (auto _ : state) {
     LoopSpec spec = builtin;
-    apply_settings(spec, s, SettingsUse::Analyse);
+    apply_settings(spec, s, SettingsUse::Analyze);
     const PreparedLoop p = prepare(spec);
     sink += theory_document(spec, p).size();
   }

@@ -1,4 +1,4 @@
-// Theory evaluations per second (analyse() on the built-in loop, each mechanism) and the
+// Theory evaluations per second (analyze() on the built-in loop, each mechanism) and the
 // wall time of a 20 x 20 sweep (zeta x aT, all four mechanisms: 1600 points), theory
 // only and with an emulator run measured at every point.
 //   build-*/tests/bench/bench_theory                      (all)
@@ -16,13 +16,13 @@ using namespace hybridsim;
 
 namespace {
 
-// analyse() of the built-in loop at aT, the mechanism state.range(0).
+// analyze() of the built-in loop at aT, the mechanism state.range(0).
 void analyse_at(benchmark::State& state, double aT) {
   const auto m = static_cast<Mechanism>(state.range(0));
   const LoopSpec spec = make_mechanism_loop(2 * M_PI, 0.2, aT, m, 0.5);
   double sink = 0;
   for (auto _ : state) {
-    const TheoryResult t = analyse(spec);
+    const TheoryResult t = analyze(spec);
     sink += t.max_abs_root;
   }
   benchmark::DoNotOptimize(sink);

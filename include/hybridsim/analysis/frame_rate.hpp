@@ -1,7 +1,7 @@
 #pragma once
 // "What frame rate do I need": the largest frame time that keeps the paper's loop's
 // damped-frequency and damping errors within a bound, per updating mechanism, and the
-// frame time at which the loop goes unstable. Searched with the exact theory (analyse()).
+// frame time at which the loop goes unstable. Searched with the exact theory (analyze()).
 #include <limits>
 #include <string>
 #include <vector>

@@ -36,7 +36,7 @@ const char* to_string(LoopMode::Kind k);
 /// The modes of the continuous loop behind `t` (its ideal_roots), slowest first.
 std::vector<LoopMode> continuous_modes(const TheoryResult& t);
 
-/// The number (1-based) of the mode analyse() calls dominant (the pair decaying slowest,
+/// The number (1-based) of the mode analyze() calls dominant (the pair decaying slowest,
 /// else the slowest real root): TheoryResult::a, ::zeta.
 int dominant_mode(const std::vector<LoopMode>& modes, const TheoryResult& t);
 
@@ -96,7 +96,7 @@ ModeErrors mode_errors(const LoopMode& mode, const TrackedPoint& p, std::size_t 
 /// Whether the hybrid loop keeps the continuous loop's stability: every root inside the
 /// unit circle except the roots of modes that are not decaying in the continuous loop
 /// (neutral or growing: the frame cannot be blamed for them). For a loop whose modes all
-/// decay: analyse()'s verdict (stable, not marginal). `strict_only`: max|z| < 1 without
+/// decay: analyze()'s verdict (stable, not marginal). `strict_only`: max|z| < 1 without
 /// the marginal band (the stability-limit search).
 bool keeps_stability(const TrackedPoint& p, const std::vector<LoopMode>& modes, bool strict_only = false);
 

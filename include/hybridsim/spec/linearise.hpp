@@ -54,7 +54,7 @@ OperatingPoint default_operating_point(const LoopSpec& spec);
 /// B = dg/du, E = dg/df by central differences (parameters at op.params), expression
 /// channels' rows = their gradients, each table replaced by its linearisation at
 /// op.channels (FunctionTable::gradient: the slope of the cell), the states' initial
-/// values = trim.perturb (0 where it names none), as at_operating_point() starts. analyse() of the result
+/// values = trim.perturb (0 where it names none), as at_operating_point() starts. analyze() of the result
 /// needs no operating point, and the result runs like any linear loop. A linear loop (no equations) keeps its
 /// patch; only its tables are linearised at op.channels.
 LoopSpec linearise(const LoopSpec& spec, const OperatingPoint& op, LinearisationReport* report = nullptr);

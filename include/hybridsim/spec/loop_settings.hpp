@@ -60,7 +60,7 @@ struct LoopSettings {
 /// How apply_settings treats the duration.
 enum class SettingsUse {
   Run,      ///< the loop is run: the duration and the frame are checked as a run needs them
-  Analyse,  ///< only analysed (theory): the duration is clamped into [T, T kMaxFrames / 2], so
+  Analyze,  ///< only analysed (theory): the duration is clamped into [T, T kMaxFrames / 2], so
             ///< neither a frame longer than it nor a nominal run past the frame bound stops it
 };
 

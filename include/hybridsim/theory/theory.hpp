@@ -21,7 +21,7 @@ struct ZRoot {
   double sigma = 0;  ///< 1/s
   double omega = 0;  ///< rad/s
   /// Eigenvalue condition number kappa (>= 1, inf when defective): a perturbation E of
-  /// the balanced frame map moves z by about kappa |E|. analyse() fills it only for the
+  /// the balanced frame map moves z by about kappa |E|. analyze() fills it only for the
   /// largest roots when max|z| is within kConditionCheckBand of 1 (NaN otherwise); see
   /// root_conditions().
   double condition = std::numeric_limits<double>::quiet_NaN();
@@ -45,7 +45,7 @@ struct TheoryOptions {
 
 /// |max|z| - 1| below which the theory gives no stability verdict ("marginal").
 inline constexpr double kMarginalBand = 1e-9;
-/// Within this of 1, analyse() computes the largest roots' condition numbers and widens
+/// Within this of 1, analyze() computes the largest roots' condition numbers and widens
 /// the marginal band to 100 kappa eps |Psi~| where that exceeds kMarginalBand.
 inline constexpr double kConditionCheckBand = 1e-4;
 
@@ -89,7 +89,12 @@ struct TheoryResult {
 
 /// Analyses `spec` exactly (matrix exponentials of the patch over the schedule's
 /// intervals). Quantization, noise and saturation are not part of the linear theory.
-TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt = {});
+TheoryResult analyze(const LoopSpec& spec, const TheoryOptions& opt = {});
+/// The former name of analyze() (the library said "analyse", the CLI "analyze"); kept so
+/// that programs written against it still build.
+inline TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt = {}) {
+  return analyze(spec, opt);
+}
 
 /// Characteristic polynomial of the transition matrix, monic, highest power first, with
 /// the factor z^delay_roots removed (computed from the Hessenberg form, not from the
