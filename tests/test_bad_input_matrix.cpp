@@ -98,6 +98,8 @@ std::vector<BadInputCase> cases() {
   c.push_back({rt + "--rt-priority -1", "--rt-priority"});
   c.push_back({rt + "--cpu -2", "--cpu"});
   c.push_back({rt + "--startup-grace -1", "--startup-grace"});
+  // Clamped silently to 2^63 - 1 by the parser before.
+  c.push_back({rt + "--startup-grace 99999999999999999999", "--startup-grace"});
   c.push_back({rt + "--sample-at later", "--sample-at"});
   c.push_back({rt + "--overrun retry", "--overrun"});
   c.push_back({"run --clock virtual --no-lcm -q --duration inf", "--duration"});

@@ -236,6 +236,44 @@ TEST(HilHandshake, NoPeerIsAClearErrorAndTheWaitDoesNotSpin) {
   }
 }
 
+// Issue 26, item 5: a timeout of 9.3e9 s or more overflowed int64 nanoseconds and fired at
+// once (digital --connect-timeout 1e10s: exit 1 in 0.09 s; plant --link-timeout 1e10s:
+// "digital computer lost at frame 1"; digital --link-timeout 1e10s: "plant lost after frame
+// -1"). Saturated, such a timeout is "never" (docs/robustness.md).
+TEST(HilTimeouts, ATimeoutOf292YearsOrMoreNeverFires) {
+  const std::string never = " --connect-timeout 1e10s --link-timeout 9.3e9s ";
+  const auto s = in_netns(
+      "timeout -s KILL 60 $B digital --frame 5ms --update --lcm $U" + never +
+      "2>$D/dig.err >$D/dig.out & DIG=$!\n"
+      "timeout -s KILL 60 $B plant --frame 5ms --update --duration 0.3s --lcm $U" +
+      never +
+      "--json $D/plant.json -q 2>$D/plant.err\n"
+      "echo $? > $D/plant.rc\n"
+      "wait $DIG; echo $? > $D/dig.rc\n"
+      // Only the loss timeouts given (they fired at frame 1 and "after frame -1").
+      "timeout -s KILL 60 $B digital --frame 5ms --lcm $U --link-timeout 1e10s 2>$D/dig2.err >/dev/null & "
+      "DIG=$!\n"
+      "timeout -s KILL 60 $B plant --frame 5ms --duration 0.3s --lcm $U --link-timeout 1e10s -q "
+      "2>$D/plant2.err\n"
+      "echo $? > $D/plant2.rc\n"
+      "wait $DIG; echo $? > $D/dig2.rc\n"
+      // Alone, each side waits for its peer (killed after 1.5 s: still waiting, not failed).
+      "timeout -s KILL 1.5 $B digital --frame 5ms --lcm $U --connect-timeout 1e10s -q 2>$D/dig-alone.err\n"
+      "echo $? > $D/dig-alone.rc\n"
+      "timeout -s KILL 1.5 $B plant --frame 5ms --lcm $U --connect-timeout 1e300s -q 2>$D/plant-alone.err\n"
+      "echo $? > $D/plant-alone.rc\n");
+  SKIP_WITHOUT_NETNS(s);
+  EXPECT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
+  EXPECT_EQ(s.file("dig.rc"), "0\n") << s.file("dig.err");
+  EXPECT_NE(s.file("dig.out").find(": 60 frames computed"), std::string::npos) << s.file("dig.out");
+  EXPECT_EQ(s.file("plant2.rc"), "0\n") << s.file("plant2.err");
+  EXPECT_EQ(s.file("dig2.rc"), "0\n") << s.file("dig2.err");
+  EXPECT_EQ(s.file("dig-alone.rc"), "137\n") << s.file("dig-alone.err");
+  EXPECT_EQ(s.file("dig-alone.err").find("error"), std::string::npos) << s.file("dig-alone.err");
+  EXPECT_EQ(s.file("plant-alone.rc"), "137\n") << s.file("plant-alone.err");
+  EXPECT_EQ(s.file("plant-alone.err").find("error"), std::string::npos) << s.file("plant-alone.err");
+}
+
 TEST(HilFaults, DigitalComputerKilledMidRunIsReportedWithEveryFrameWritten) {
   for (const char* clock : {"realtime", "virtual"}) {
     SCOPED_TRACE(clock);

@@ -3,6 +3,8 @@
 #include <signal.h>
 
 #include <atomic>
+#include <cerrno>
+#include <cstdlib>
 #include <iterator>
 
 #include "choice.hpp"
@@ -65,9 +67,21 @@ void add_realtime_options(CLI::App& app, RealtimeCliOptions& o) {
       "hold: a late result is a frame slip, the DAC keeps its value and takes the late one at the next "
       "frame clock | stop: end the run at the first overrun (default hold)")
       ->group(rt);
+  // CLI11 clamps a number past the range of long long to its largest value, silently.
   app.add_option("--startup-grace", o.startup_grace,
                  "First N frames whose overruns are not counted (default 0)")
-      ->group(rt);
+      ->group(rt)
+      ->type_name("N")
+      ->check(CLI::Validator(
+          [](std::string& v) {
+            errno = 0;
+            char* end = nullptr;
+            (void)std::strtoll(v.c_str(), &end, 10);
+            if (errno == ERANGE)
+              return "must be a whole number of frames from 0 to 2^63 - 1 = 9223372036854775807, got " + v;
+            return std::string();
+          },
+          ""));
   app.add_option("--rt-priority", o.rt_priority,
                  "SCHED_FIFO priority 1-99 of the digital thread, the analog thread one below (default 0: "
                  "SCHED_OTHER)")

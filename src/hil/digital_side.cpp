@@ -20,7 +20,9 @@ namespace hybridsim {
 
 namespace {
 
+using rt::deadline_after;
 using rt::mono_ns;
+using rt::timeout_ns;
 
 std::string seconds(double s) {
   char buf[32];
@@ -74,8 +76,9 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
 
   DigitalSideReport r;
   LatencyHistogram compute;
-  const auto silence = static_cast<std::int64_t>(o.silence_timeout_s * 1e9);
-  const auto connect = static_cast<std::int64_t>(o.connect_timeout_s * 1e9);
+  // Saturated: a timeout of ~292 years or more never fires (docs/robustness.md).
+  const std::int64_t silence = timeout_ns(o.silence_timeout_s);
+  const std::int64_t connect = timeout_ns(o.connect_timeout_s);
   std::int64_t last_heard = mono_ns();
   bool heard = false;  // any message of the plant: from then on the silence timeout applies
   std::int64_t next_hello = 0;
@@ -108,7 +111,7 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
       next_hello = now + 100000000;
     }
     // At most 100 ms blocked: the stop flag is looked at between waits.
-    std::int64_t until = std::min(last_heard + limit, now + 100000000);
+    std::int64_t until = std::min(deadline_after(last_heard, limit), now + 100000000);
     if (!started) until = std::min(until, next_hello);
     handle_until(*lcm, until);
 

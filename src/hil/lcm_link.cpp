@@ -21,8 +21,10 @@ namespace hybridsim {
 
 namespace {
 
+using rt::deadline_after;
 using rt::mono_ns;
 using rt::realtime_ns;
+using rt::timeout_ns;
 
 }  // namespace
 
@@ -130,7 +132,7 @@ void LcmPlantLink::say(const std::string& status, const std::string& message, st
 }
 
 void LcmPlantLink::connect(double timeout_s) {
-  const std::int64_t give_up = mono_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
+  const std::int64_t give_up = deadline_after(mono_ns(), timeout_ns(timeout_s));  // saturated: never
   std::int64_t next_hello = 0;
   for (;;) {
     const std::int64_t now = mono_ns();

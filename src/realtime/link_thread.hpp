@@ -125,7 +125,7 @@ class LinkThread {
     for (;;) {
       if (sh_.analog_failed.load(acquire)) return false;
       const std::int64_t now = mono_ns();
-      const std::int64_t lost_at = last_heard_ + static_cast<std::int64_t>(po_.link_timeout_s * 1e9);
+      const std::int64_t lost_at = deadline_after(last_heard_, timeout_ns(po_.link_timeout_s));  // saturated
       if (published_ >= 0 && now >= lost_at && (sh_.lockstep || now >= deadline(0))) {
         counts_.digital_lost = true;
         counts_.lost_at_frame = last_result_ + 1;
