@@ -38,6 +38,11 @@ std::string scratch() {
     put("loop-array.json", "[1, 2, 3]");
     put("notlog.lcmlog", "this is not an LCM log");
     put("empty.lcmlog", "");
+    const std::string loop =
+        R"({"states": [{"name": "x", "initial": 1}, {"name": "v"}], "A": [[0, 1], [0, -1]],
+      "input": {"v": 1}, "channels": [{"name": "x", "state": "x"}], "functions": [{"dac": {"v": -1}, "table": ")";
+    put("loop.json", loop + "t.csv\"}]}");
+    put("sub/two.json", loop + "../t.csv\"}]}");
     ::mkfifo((d + "/fifo").c_str(), 0600);
     return d;
   }();
@@ -137,6 +142,16 @@ std::vector<BadInputCase> cases() {
   c.push_back({run + "--table DIR/t.csv --json DIR/./t.csv", "--json"});
   c.push_back(
       {"run --clock virtual -q --duration 0.1s --csv DIR/l.log --lcm-url file://DIR/l.log", "--lcm-url"});
+  // The tables a loop file names are inputs too (loop.json names t.csv, sub/two.json ../t.csv).
+  c.push_back(
+      {run + "--loop DIR/loop.json --csv DIR/t.csv", "--csv: " + scratch() + "/t.csv is also the input"});
+  c.push_back({run + "--loop DIR/loop.json --json DIR/sub/../t.csv", "--loop's table"});
+  c.push_back({"run --clock virtual -q --duration 0.1s --loop DIR/sub/two.json --lcm-url file://DIR/t.csv",
+               "--lcm-url"});
+  c.push_back({"theory --loop DIR/loop.json --json DIR/t.csv", "--json"});
+  c.push_back({"require --max-error 1% --loop DIR/loop.json --json DIR/t.csv", "--json"});
+  c.push_back({"require --max-error 1% --loop DIR/loop.json --json DIR/loop.json", "--json"});
+  c.push_back({"sweep --loop DIR/sub/two.json --frame 1ms:4ms:x2 --csv DIR/t.csv", "--csv"});
   c.push_back({"theory --json /nonexistent/dir/t.json", "--json"});
   c.push_back({"require --max-error 1% --json /nonexistent/dir/r.json", "--json"});
   // Input files: missing, a directory, a FIFO, a device, damaged.

@@ -5,6 +5,8 @@
 #include <fstream>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "hybridsim/spec/builtin_loop.hpp"
 #include "hybridsim/emulator/emulator.hpp"
 #include "hybridsim/spec/errors.hpp"
@@ -145,3 +147,26 @@ TEST(NonlinearRhs, ANonlinearDampingTermChangesTheResponse) {
 }
 
 }  // namespace
+
+// The table files a loop file names, resolved as the loader resolves them: the inputs an
+// output must not overwrite (issue 26, item 1).
+TEST(LoopFileTables, NamesEachTableFileResolvedBesideTheLoopFile) {
+  const auto t = loop_file_tables(examples + "/soft-spring.json");
+  ASSERT_EQ(t.size(), 1u);
+  EXPECT_EQ(t[0].path, examples + "/soft-spring-table.csv");
+  EXPECT_EQ(t[0].where, "functions[0].table");
+  // Inline tables name no file; an absolute name stays as it is; a bare loop file name's
+  // tables are in ".".
+  const auto j =
+      nlohmann::json::parse(R"({"functions": [{"table": {"inputs": ["x"]}}, {"table": "/abs/t.csv"},
+                                          {"table": "sub/t.csv"}, {"table": 3}, "junk"]})");
+  const auto u = loop_file_tables(j, ".");
+  ASSERT_EQ(u.size(), 2u);
+  EXPECT_EQ(u[0].path, "/abs/t.csv");
+  EXPECT_EQ(u[0].where, "functions[1].table");
+  EXPECT_EQ(u[1].path, "./sub/t.csv");
+  EXPECT_EQ(u[1].where, "functions[2].table");
+  // Not a loop file (missing, not JSON): none; the loader says why.
+  EXPECT_TRUE(loop_file_tables("/nonexistent/loop.json").empty());
+  EXPECT_TRUE(loop_file_tables(examples + "/soft-spring-table.csv").empty());
+}

@@ -5,6 +5,7 @@
 #include <utility>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/loop_file.hpp"
 
 namespace hybridsim::cli {
 
@@ -45,6 +46,14 @@ bool same_file(const std::string& a, const std::string& b) {
 }
 
 }  // namespace
+
+std::vector<FlagPath> loop_inputs(const std::string& loop_file, const std::string& table_file) {
+  std::vector<FlagPath> in{{"--loop", loop_file}, {"--table", table_file}};
+  if (names_a_file(loop_file))
+    for (const LoopFileTable& t : loop_file_tables(loop_file))
+      in.emplace_back("--loop's table (" + loop_file + ": " + t.where + ")", t.path);
+  return in;
+}
 
 void check_distinct_files(const std::vector<FlagPath>& outputs, const std::vector<FlagPath>& inputs) {
   for (std::size_t i = 0; i < outputs.size(); ++i) {

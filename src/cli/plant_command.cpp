@@ -183,7 +183,7 @@ int plant_command(const PlantCommandOptions& o) {
         "--compute-load need --clock realtime");
   if (o.loop.duration == "inf") throw InputError("--duration: a plant runs a finite duration");
   check_distinct_files({{"--csv", o.csv}, {"--json", o.json}},
-                       {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
+                       loop_inputs(o.loop.loop_file, o.loop.table_file));
   PlantOptions po;
   po.dac_apply = o.dac_apply;
   po.lockstep = o.clock == Clock::Virtual;

@@ -11,6 +11,7 @@
 #include "hybridsim/spec/units.hpp"
 #include "json_output.hpp"
 #include "loop_options.hpp"
+#include "output_file.hpp"
 #include "sweep_options.hpp"
 
 namespace hybridsim::cli {
@@ -55,6 +56,7 @@ void add_operating_point_option(CLI::App& app, std::string& op) {
 
 int require_loop_command(const RequireCommandOptions& o) {
   refuse_with_loop({{"--freq", o.freq}, {"--a", o.a}, {"--zeta", o.zeta}}, "require answers");
+  check_distinct_files({{"--json", o.json}}, loop_inputs(o.loop_file));
   LoopSpec spec = linear_loop_for(o.loop_file, o.op);
   LoopFrameRateQuery q;
   q.max_error = parse_fraction(o.max_error, "--max-error");

@@ -91,7 +91,7 @@ int run_command(const RunOptions& o) {
                         {"--json", o.json},
                         {"--plot", o.plot},
                         {"--lcm-url", lcm_on ? lcm_log_path(o.lcm.url) : ""}},
-                       {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
+                       loop_inputs(o.loop.loop_file, o.loop.table_file));
   // From here a signal stops the run at a frame boundary and every output is still written.
   StopOnSignal signals;
   // Opened before the run, so that a bad path fails before the work, not after it.

@@ -39,7 +39,7 @@ int sweep_loop_command(const SweepCommandOptions& o) {
     throw InputError("--plot: not with --loop (tools/plot-sweep draws the built-in sweep); write --csv");
   if (o.csv == "-" && o.json == "-")
     throw InputError("--csv: --csv - and --json - cannot both write to stdout");
-  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}}, {{"--loop", o.loop_file}});
+  check_distinct_files({{"--csv", o.csv}, {"--json", o.json}}, loop_inputs(o.loop_file));
   LoopSpec spec = linear_loop_for(o.loop_file, o.op);
   LoopSweepOptions lo;
   lo.frames_s = parse_duration_values(o.frame, "--frame");

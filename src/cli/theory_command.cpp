@@ -86,7 +86,7 @@ void print_modes(std::FILE* out, const std::vector<ModePair>& modes) {
 }  // namespace
 
 int theory_command(const TheoryCommandOptions& o) {
-  check_distinct_files({{"--json", o.json}}, {{"--loop", o.loop.loop_file}, {"--table", o.loop.table_file}});
+  check_distinct_files({{"--json", o.json}}, loop_inputs(o.loop.loop_file, o.loop.table_file));
   const LoopSpec spec = make_spec(o.loop, /*runs=*/false);
   // The same first step as run's (study/prepared_loop.hpp): the operating point (--op, the
   // file's trim, or a trim solve), the linearisation there, its theory.

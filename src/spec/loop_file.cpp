@@ -115,6 +115,18 @@ void trim_from_json(const Ctx& c, const json& t, const EquationModel& eq, TrimSp
     trim.perturb = named_numbers(c, t["perturb"], eq.states, "trim.perturb", "state");
 }
 
+// A table file given by name: relative names are beside the loop file.
+std::string table_path(const std::string& base_dir, const std::string& name) {
+  std::filesystem::path p(name);
+  if (p.is_relative()) p = std::filesystem::path(base_dir) / p;
+  return p.string();
+}
+
+std::string loop_file_dir(const std::string& path) {
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  return dir.empty() ? "." : dir;
+}
+
 }  // namespace
 
 void loop_from_json(const json& j, const std::string& origin, const std::string& base_dir, LoopSpec& spec,
@@ -251,9 +263,7 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
     const json& tab = member(c, f, "table", w);
     FunctionTable table;
     if (tab.is_string()) {
-      std::filesystem::path p(tab.get<std::string>());
-      if (p.is_relative()) p = std::filesystem::path(base_dir) / p;
-      table = load_table_file(p.string());
+      table = load_table_file(table_path(base_dir, tab.get<std::string>()));
     } else {
       table = table_from_json(tab, origin + ": " + w + ".table");
     }
@@ -316,9 +326,34 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
 }
 
 void load_loop_file(const std::string& path, LoopSpec& spec, std::vector<LoopFileSetting>* settings) {
-  const std::string dir = std::filesystem::path(path).parent_path().string();
-  loop_from_text(read_input_file(path, "loop file", InputCaps::kLoopFile), path, dir.empty() ? "." : dir,
-                 spec, settings);
+  loop_from_text(read_input_file(path, "loop file", InputCaps::kLoopFile), path, loop_file_dir(path), spec,
+                 settings);
+}
+
+std::vector<LoopFileTable> loop_file_tables(const json& j, const std::string& base_dir) {
+  std::vector<LoopFileTable> out;
+  if (!j.is_object()) return out;
+  const auto funcs = j.find("functions");
+  if (funcs == j.end() || !funcs->is_array()) return out;
+  for (std::size_t i = 0; i < funcs->size(); ++i) {
+    const json& f = (*funcs)[i];
+    if (!f.is_object()) continue;
+    const auto tab = f.find("table");
+    if (tab != f.end() && tab->is_string() && !tab->get_ref<const std::string&>().empty())
+      out.push_back(
+          {table_path(base_dir, tab->get<std::string>()), "functions[" + std::to_string(i) + "].table"});
+  }
+  return out;
+}
+
+std::vector<LoopFileTable> loop_file_tables(const std::string& path) {
+  try {
+    return loop_file_tables(json::parse(read_input_file(path, "loop file", InputCaps::kLoopFile)),
+                            loop_file_dir(path));
+  } catch (const InputError&) {
+  } catch (const json::exception&) {
+  }
+  return {};  // not a loop file: load_loop_file says why
 }
 
 void loop_from_text(const std::string& text, const std::string& path, const std::string& base_dir,

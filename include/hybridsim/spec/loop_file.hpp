@@ -36,6 +36,21 @@ void loop_from_text(const std::string& text, const std::string& path, const std:
 void loop_from_json(const nlohmann::json& j, const std::string& origin, const std::string& base_dir,
                     LoopSpec& spec, std::vector<LoopFileSetting>* settings = nullptr);
 
+/// A table file that a loop file names: a function's "table" given as a file name.
+struct LoopFileTable {
+  std::string path;   ///< resolved as load_loop_file resolves it (beside the loop file)
+  std::string where;  ///< the key that names it: "functions[0].table"
+};
+
+/// The table files the loop file at `path` names, resolved as load_loop_file resolves them:
+/// the inputs a command reads besides the loop file itself, which no output may overwrite.
+/// A file that cannot be read or parsed names none (load_loop_file reports it); nothing
+/// else in the file is checked.
+std::vector<LoopFileTable> loop_file_tables(const std::string& path);
+
+/// The same from a parsed document, `base_dir` resolving table files given by name.
+std::vector<LoopFileTable> loop_file_tables(const nlohmann::json& j, const std::string& base_dir);
+
 /// The flag settings of a parsed loop file's sections, each key checked (unknown keys and
 /// values of the wrong type are InputErrors naming ORIGIN and the key path).
 std::vector<LoopFileSetting> loop_file_settings(const nlohmann::json& j, const std::string& origin);
