@@ -43,6 +43,7 @@ std::string scratch() {
       "input": {"v": 1}, "channels": [{"name": "x", "state": "x"}], "functions": [{"dac": {"v": -1}, "table": ")";
     put("loop.json", loop + "t.csv\"}]}");
     put("sub/two.json", loop + "../t.csv\"}]}");
+    ::mkdir((d + "/pdir.csv.partial").c_str(), 0755);
     ::mkfifo((d + "/fifo").c_str(), 0600);
     return d;
   }();
@@ -152,6 +153,8 @@ std::vector<BadInputCase> cases() {
   c.push_back({"require --max-error 1% --loop DIR/loop.json --json DIR/t.csv", "--json"});
   c.push_back({"require --max-error 1% --loop DIR/loop.json --json DIR/loop.json", "--json"});
   c.push_back({"sweep --loop DIR/sub/two.json --frame 1ms:4ms:x2 --csv DIR/t.csv", "--csv"});
+  // A .partial name that cannot be replaced (a directory).
+  c.push_back({run + "--csv DIR/pdir.csv", "pdir.csv.partial is a directory"});
   c.push_back({"theory --json /nonexistent/dir/t.json", "--json"});
   c.push_back({"require --max-error 1% --json /nonexistent/dir/r.json", "--json"});
   // Input files: missing, a directory, a FIFO, a device, damaged.

@@ -1,5 +1,7 @@
-// Outputs never destroy what a command reads: an output naming a table that a loop file
-// names is refused like one naming --loop or --table (issue 26, item 1).
+// Outputs never destroy what a command reads or what a stale temporary name points at:
+// an output naming a table that a loop file names is refused like one naming --loop or
+// --table (issue 26, item 1), and a PATH.partial left behind (a symlink, a hard link, a
+// file) is replaced, never written through (item 6).
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -114,6 +116,61 @@ TEST(OutputProtection, TablesNamedAbsolutelyOrSecondOrThroughALinkAreProtectedTo
   const CliResult ok = run_cli(run + "--csv " + d + "/frames.csv");
   EXPECT_EQ(ok.code, 0) << ok.err;
   EXPECT_TRUE(exists(d + "/frames.csv"));
+}
+
+// Item 6: a symlink o.lcmlog.partial -> victim got the log (and was renamed into place); a
+// hard-linked y.csv.partial / z.json.partial overwrote the other name's data.
+TEST(OutputProtection, AStalePartialFileIsReplacedNeverWrittenThrough) {
+  const std::string d = fresh_dir("partial");
+  const std::string precious = "precious data\n";
+  for (const char* v : {"victim-log", "victim-csv", "victim-json", "other-csv", "other-json"})
+    std::ofstream(d + "/" + v) << precious;
+  ASSERT_EQ(::symlink((d + "/victim-log").c_str(), (d + "/o.lcmlog.partial").c_str()), 0);
+  ASSERT_EQ(::symlink((d + "/victim-csv").c_str(), (d + "/s.csv.partial").c_str()), 0);
+  ASSERT_EQ(::symlink((d + "/victim-json").c_str(), (d + "/s.json.partial").c_str()), 0);
+  ASSERT_EQ(::link((d + "/other-csv").c_str(), (d + "/y.csv.partial").c_str()), 0);
+  ASSERT_EQ(::link((d + "/other-json").c_str(), (d + "/z.json.partial").c_str()), 0);
+  std::ofstream(d + "/stale.csv.partial") << "rows of a crashed run\n";
+  ASSERT_EQ(::symlink("nowhere/at/all", (d + "/dangling.json.partial").c_str()), 0);
+
+  const CliResult r = run_cli("run --clock virtual -q --duration 0.1s --lcm-url file://" + d +
+                              "/o.lcmlog --csv " + d + "/y.csv --json " + d + "/z.json");
+  EXPECT_EQ(r.code, 0) << r.err;
+  const CliResult s = run_cli("run --clock virtual --no-lcm -q --duration 0.1s --csv " + d +
+                              "/s.csv --json " + d + "/s.json");
+  EXPECT_EQ(s.code, 0) << s.err;
+  const CliResult t = run_cli("theory --json " + d + "/dangling.json");
+  EXPECT_EQ(t.code, 0) << t.err;
+  const CliResult u = run_cli("run --clock virtual --no-lcm -q --duration 0.1s --csv " + d + "/stale.csv");
+  EXPECT_EQ(u.code, 0) << u.err;
+
+  for (const char* v : {"victim-log", "victim-csv", "victim-json", "other-csv", "other-json"})
+    EXPECT_EQ(slurp(d + "/" + v), precious) << v << " was written through a stale .partial";
+  EXPECT_FALSE(exists(d + "/nowhere"));
+  for (const char* out : {"o.lcmlog", "y.csv", "z.json", "s.csv", "s.json", "dangling.json", "stale.csv"}) {
+    struct stat st {};
+    EXPECT_EQ(::lstat((d + "/" + out).c_str(), &st), 0) << out;
+    EXPECT_TRUE(S_ISREG(st.st_mode)) << out << " is not a regular file of its own";
+    EXPECT_EQ(st.st_nlink, 1u) << out;
+    EXPECT_GT(st.st_size, 0) << out;
+    EXPECT_FALSE(exists(d + "/" + out + ".partial")) << out;
+  }
+  EXPECT_EQ(lines_of(slurp(d + "/y.csv")).size(), 63u);  // header + 62 frames of 1.6 ms
+  EXPECT_EQ(lines_of(slurp(d + "/stale.csv")).size(), 63u);
+  EXPECT_EQ(run_cli("analyze -q " + d + "/o.lcmlog").code, 0);
+}
+
+// A .partial that is a directory cannot be replaced: a clear error naming the flag.
+TEST(OutputProtection, APartialNameThatIsADirectoryIsAClearError) {
+  const std::string d = fresh_dir("partial-dir");
+  ASSERT_EQ(::mkdir((d + "/f.csv.partial").c_str(), 0755), 0);
+  const CliResult r = run_cli("run --clock virtual --no-lcm -q --duration 0.1s --csv " + d + "/f.csv");
+  EXPECT_EQ(r.code, 2) << r.err;
+  const auto errors = error_lines(r);
+  ASSERT_EQ(errors.size(), 1u) << r.err;
+  EXPECT_NE(errors[0].find("--csv: " + d + "/f.csv: cannot open for writing"), std::string::npos)
+      << errors[0];
+  EXPECT_FALSE(exists(d + "/f.csv"));
 }
 
 }  // namespace

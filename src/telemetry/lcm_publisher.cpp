@@ -19,6 +19,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/telemetry/pending_file.hpp"
 #include "hybridsim/frame_batch_t.hpp"
 #include "hybridsim/frame_t.hpp"
 
@@ -67,9 +68,14 @@ LcmPublisher::LcmPublisher(const LcmSettings& settings, const Emulator& em, cons
     if (!log_path_.empty() && ::stat(log_path_.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
       throw InputError("--lcm-url: " + log_path_ + ": is a directory, not a log file to write");
     if (!log_path_.empty()) {
-      // The log appears under its name only whole (pending_file.hpp has the same rule).
-      log_partial_ = log_path_ + ".partial";
-      open_url = "file://" + log_partial_ + url_.substr(url_.find('?'));
+      // The log appears under its name only whole, and PATH.partial is a file of our own,
+      // never a stale name written through (pending_file.hpp). LCM takes only a path: it
+      // opens the file created here again through /proc/self/fd, so no name in between.
+      log_file_ = std::make_unique<PendingFile>(log_path_ == "-" ? "./-" : log_path_, "--lcm-url");
+      log_partial_ = log_file_->writing_path();
+      const std::string via_fd = "/proc/self/fd/" + std::to_string(log_file_->fd());
+      const std::string opened = ::access(via_fd.c_str(), W_OK) == 0 ? via_fd : log_partial_;
+      open_url = "file://" + opened + url_.substr(url_.find('?'));
     }
     lcm_ = std::make_shared<lcm::LCM>(open_url);
     if (!lcm_->good())
@@ -239,17 +245,21 @@ void LcmPublisher::count_logged(const std::string& channel, unsigned encoded_siz
 
 void LcmPublisher::close_log() {
   if (log_path_.empty()) return;
-  lcm_.reset();  // closes (and flushes) the file
+  lcm_.reset();  // closes (and flushes) LCM's handle of the file
+  if (!log_file_) return;
   struct stat st {};
-  log_in_file_ = ::stat(log_partial_.c_str(), &st) == 0 ? static_cast<std::int64_t>(st.st_size) : 0;
+  log_in_file_ = log_file_->fd() >= 0 && ::fstat(log_file_->fd(), &st) == 0 && S_ISREG(st.st_mode)
+                     ? static_cast<std::int64_t>(st.st_size)
+                     : (log_file_->writing_path() == log_file_->path() ? log_bytes_ : 0);  // a device
   if (log_in_file_ < log_bytes_ || errors_ > 0) {
     log_error_ = "--lcm-url: " + log_path_ + ": " + std::to_string(log_in_file_) + " of " +
                  std::to_string(log_bytes_) + " bytes reached the file, " + std::to_string(errors_) +
                  " messages failed; what was written is in " + log_partial_;
-  } else if (std::rename(log_partial_.c_str(), log_path_.c_str()) != 0) {
-    log_error_ = "--lcm-url: " + log_path_ + ": cannot rename " + log_partial_ +
-                 " into place: " + std::strerror(errno);
+    log_file_->keep_partial();
+  } else if (!log_file_->commit()) {
+    log_error_ = "--lcm-url: " + log_path_ + ": " + log_file_->error();
   }
+  log_file_.reset();
 }
 
 }  // namespace hybridsim

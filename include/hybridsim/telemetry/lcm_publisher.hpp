@@ -31,6 +31,8 @@ class LCM;
 
 namespace hybridsim {
 
+class PendingFile;
+
 class frame_t;  // the generated LCM types (lcm/*.lcm)
 class frame_batch_t;
 
@@ -180,6 +182,7 @@ class LcmPublisher final : public FrameSink {
 
   // file:// logs: written to log_partial_, renamed log_path_ by finish() once whole.
   std::string log_path_, log_partial_, log_error_;
+  std::unique_ptr<PendingFile> log_file_;         // the file LCM writes (through /proc/self/fd)
   std::int64_t log_bytes_ = 0, log_in_file_ = 0;  // publisher thread; then finish()
   void count_logged(const std::string& channel, unsigned encoded_size);
   void close_log();
