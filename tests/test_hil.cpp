@@ -250,7 +250,8 @@ TEST(HilTimeouts, ATimeoutOf292YearsOrMoreNeverFires) {
       "--json $D/plant.json -q 2>$D/plant.err\n"
       "echo $? > $D/plant.rc\n"
       "wait $DIG; echo $? > $D/dig.rc\n"
-      // Only the loss timeouts given (they fired at frame 1 and "after frame -1").
+      // Only the loss timeouts given (the plant said "digital computer lost at frame 0", the digital side
+      // "plant lost after frame -1").
       "timeout -s KILL 60 $B digital --frame 5ms --lcm $U --link-timeout 1e10s 2>$D/dig2.err >/dev/null & "
       "DIG=$!\n"
       "timeout -s KILL 60 $B plant --frame 5ms --duration 0.3s --lcm $U --link-timeout 1e10s -q "
