@@ -38,6 +38,12 @@ std::string scratch() {
     put("loop-array.json", "[1, 2, 3]");
     put("notlog.lcmlog", "this is not an LCM log");
     put("empty.lcmlog", "");
+    const std::string loop =
+        R"({"states": [{"name": "x", "initial": 1}, {"name": "v"}], "A": [[0, 1], [0, -1]],
+      "input": {"v": 1}, "channels": [{"name": "x", "state": "x"}], "functions": [{"dac": {"v": -1}, "table": ")";
+    put("loop.json", loop + "t.csv\"}]}");
+    put("sub/two.json", loop + "../t.csv\"}]}");
+    ::mkdir((d + "/pdir.csv.partial").c_str(), 0755);
     ::mkfifo((d + "/fifo").c_str(), 0600);
     return d;
   }();
@@ -98,6 +104,8 @@ std::vector<BadInputCase> cases() {
   c.push_back({rt + "--rt-priority -1", "--rt-priority"});
   c.push_back({rt + "--cpu -2", "--cpu"});
   c.push_back({rt + "--startup-grace -1", "--startup-grace"});
+  // Clamped silently to 2^63 - 1 by the parser before.
+  c.push_back({rt + "--startup-grace 99999999999999999999", "--startup-grace"});
   c.push_back({rt + "--sample-at later", "--sample-at"});
   c.push_back({rt + "--overrun retry", "--overrun"});
   c.push_back({"run --clock virtual --no-lcm -q --duration inf", "--duration"});
@@ -135,6 +143,18 @@ std::vector<BadInputCase> cases() {
   c.push_back({run + "--table DIR/t.csv --json DIR/./t.csv", "--json"});
   c.push_back(
       {"run --clock virtual -q --duration 0.1s --csv DIR/l.log --lcm-url file://DIR/l.log", "--lcm-url"});
+  // The tables a loop file names are inputs too (loop.json names t.csv, sub/two.json ../t.csv).
+  c.push_back(
+      {run + "--loop DIR/loop.json --csv DIR/t.csv", "--csv: " + scratch() + "/t.csv is also the input"});
+  c.push_back({run + "--loop DIR/loop.json --json DIR/sub/../t.csv", "--loop's table"});
+  c.push_back({"run --clock virtual -q --duration 0.1s --loop DIR/sub/two.json --lcm-url file://DIR/t.csv",
+               "--lcm-url"});
+  c.push_back({"theory --loop DIR/loop.json --json DIR/t.csv", "--json"});
+  c.push_back({"require --max-error 1% --loop DIR/loop.json --json DIR/t.csv", "--json"});
+  c.push_back({"require --max-error 1% --loop DIR/loop.json --json DIR/loop.json", "--json"});
+  c.push_back({"sweep --loop DIR/sub/two.json --frame 1ms:4ms:x2 --csv DIR/t.csv", "--csv"});
+  // A .partial name that cannot be replaced (a directory).
+  c.push_back({run + "--csv DIR/pdir.csv", "pdir.csv.partial is a directory"});
   c.push_back({"theory --json /nonexistent/dir/t.json", "--json"});
   c.push_back({"require --max-error 1% --json /nonexistent/dir/r.json", "--json"});
   // Input files: missing, a directory, a FIFO, a device, damaged.
