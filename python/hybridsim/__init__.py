@@ -169,11 +169,23 @@ def _jsonable(x):
     raise TypeError(f"{type(x).__name__} is not a number, list or string")
 
 
+_DEFAULT = []
+
+
+def _default_loop():
+    """The built-in loop with its defaults, made once (a Loop is not changed by its use)."""
+    if not _DEFAULT:
+        _DEFAULT.append(Loop.builtin())
+    return _DEFAULT[0]
+
+
 def _loop_of(loop, described):
     """`loop` (None, a Loop, a path or a dict) with the built-in loop's keywords `described`."""
     given = {k: v for k, v in described.items() if v is not None}
     inputs = {k: given.pop(k) for k in _INPUT_KEYS if k in given}
     if loop is None:
+        if not given and not inputs:
+            return _default_loop()
         return Loop.builtin(**given, **inputs)
     if given:
         name = next(iter(given))

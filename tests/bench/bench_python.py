@@ -40,7 +40,11 @@ def main():
     # 1. theory: Python call vs C++ call
     n = 2000
     hybridsim.theory(aT=0.1, update=True)
-    py_us = best(lambda: [hybridsim.theory(aT=0.1, update=True) for _ in range(n)]) / n * 1e6
+    def calls():
+        for _ in range(n):
+            hybridsim.theory(aT=0.1, update=True)  # each result dropped, as a loop over cases does
+
+    py_us = best(calls) / n * 1e6
     p = subprocess.run([a.bench_study, "--benchmark_filter=BM_TheoryDocument", "--benchmark_format=json",
                         "--benchmark_repetitions=5", "--benchmark_report_aggregates_only=true"],
                        capture_output=True, text=True, check=True)
