@@ -67,9 +67,16 @@ void expect_complete_and_reproduced(const LoggedRun& r, std::int64_t frames) {
   // log must say the same.
   const bool ok = live["measured"]["ok"].get<bool>();
   ASSERT_EQ(a.json["measured"]["ok"].get<bool>(), ok) << live["measured"].dump();
+  // A fit whose dominant mode came out real (slips on a loaded machine) has no freq_ratio:
+  // null live, null in the log.
   if (ok)
-    for (const char* k : {"zeta_hat", "freq_ratio"})
+    for (const char* k : {"zeta_hat", "freq_ratio"}) {
+      if (live["measured"][k].is_null()) {
+        EXPECT_TRUE(a.json["measured"][k].is_null()) << k;
+        continue;
+      }
       EXPECT_LE(std::abs(a.json["measured"][k].get<double>() - live["measured"][k].get<double>()), 1e-9) << k;
+    }
   EXPECT_TRUE(a.json["timing_matches_live"].get<bool>());
 }
 

@@ -118,6 +118,7 @@ PyLoop builtin(const py::handle& freq, const py::handle& a, const py::handle& ze
     const std::string path = py::str(py::module_::import("os").attr("fspath")(table));
     use_table(l.spec, load_table_file(path));
     l.origin += " with table " + path;
+    l.table_file = path;
   }
   return l;
 }
@@ -131,6 +132,7 @@ PyLoop from_file(const py::handle& path_like, const py::handle& input, const py:
   load_loop_file(path, l.spec, &file);
   l.settings = settings_of(file);
   l.origin = "loop file " + path;
+  l.loop_file = path;
   return l;
 }
 

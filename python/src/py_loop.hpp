@@ -17,6 +17,8 @@ struct PyLoop {
   LoopSpec spec;
   LoopSettings settings;
   std::string origin;
+  /// The files it was read from (a loop file, a table file), which no output may overwrite.
+  std::string loop_file, table_file;
   bool builtin = false;
 };
 

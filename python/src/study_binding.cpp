@@ -22,6 +22,7 @@
 #include "hybridsim/analysis/loop_frame_rate.hpp"
 #include "hybridsim/analysis/loop_sweep.hpp"
 #include "hybridsim/analysis/sweep.hpp"
+#include "hybridsim/spec/distinct_files.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/frame_bounds.hpp"
 #include "hybridsim/spec/units.hpp"
@@ -151,6 +152,8 @@ py::tuple run(const PyLoop& loop, const py::dict& settings, const py::handle& op
     throw InputError("clock: '" + clock + "' is not one of virtual, realtime");
   const LoopSpec spec = spec_with(loop, settings, SettingsUse::Run);
   const PrepareOptions popt = prepare_options(loop, op, mode, channel);
+  // No output over what the loop is read from (its file, the tables it names).
+  check_distinct_files({{"csv", csv_path}}, loop_inputs(loop.loop_file, loop.table_file, "loop", "table"));
   const RealtimeOptions ro = realtime_options(rt);
   if (clock == "virtual" && !rt.empty())
     for (const auto& [k, v] : rt)

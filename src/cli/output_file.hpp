@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "hybridsim/spec/distinct_files.hpp"
 #include "hybridsim/telemetry/pending_file.hpp"
 
 namespace hybridsim::cli {
@@ -34,18 +35,6 @@ class OutputFile {
   std::ostringstream text_;
 };
 
-/// A flag and the path it names ("" or "-": none, or stdout).
-using FlagPath = std::pair<std::string, std::string>;
-
-/// The files a loop given by --loop FILE and --table FILE reads: those two, and each table
-/// the loop file names (loop_file_tables, labelled "--loop's table (FILE: functions[0].table)"),
-/// as check_distinct_files' inputs.
-std::vector<FlagPath> loop_inputs(const std::string& loop_file, const std::string& table_file = "");
-
-/// InputError "OUT: PATH is also INPUT" / "OUT: PATH is also OTHER" when an output names the
-/// same file as an input of the run or as another output (the same path, or links to one
-/// file): opening it for writing would destroy the input, or one output would overwrite the
-/// other. Call before opening any output.
-void check_distinct_files(const std::vector<FlagPath>& outputs, const std::vector<FlagPath>& inputs);
+// FlagPath, loop_inputs and check_distinct_files: hybridsim/spec/distinct_files.hpp.
 
 }  // namespace hybridsim::cli

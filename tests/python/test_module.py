@@ -183,6 +183,23 @@ def test_run_keeps_a_csv_the_caller_names(tmp_path):
     assert hybridsim.run(duration="0.5s", frames=False).frames is None
 
 
+def test_run_never_writes_over_what_the_loop_reads(tmp_path):
+    import shutil
+
+    for name in ("soft-spring.json", "soft-spring-table.csv"):
+        if (EXAMPLES / name).exists():
+            shutil.copy(EXAMPLES / name, tmp_path / name)
+    loop = tmp_path / "soft-spring.json"
+    tables = [t for t in tmp_path.iterdir() if t.suffix == ".csv"]
+    assert tables, "soft-spring.json names a CSV table"
+    before = tables[0].read_bytes()
+    with pytest.raises(hybridsim.InputError, match="^csv: .* is also the input loop's table"):
+        hybridsim.run(loop, duration="1s", csv=tables[0])
+    with pytest.raises(hybridsim.InputError, match="^csv: .* is also the input loop"):
+        hybridsim.run(loop, duration="1s", csv=loop)
+    assert tables[0].read_bytes() == before
+
+
 def test_require_is_the_cli_json():
     for flags in ({"freq": "1Hz", "zeta": 0.2, "max_error": "1%"},
                   {"freq": "1Hz", "zeta": 0.2, "max_error": 0.01, "damping_error": "absolute"},
