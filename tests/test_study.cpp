@@ -94,6 +94,12 @@ TEST(LoopSettings, UpdatingTurnedOffTakesTheFilesUpdatingDetailsWithIt) {
   LoopSpec again;
   load_loop_file(path, again, &none);
   EXPECT_THROW(apply_settings(again, file.overridden_by(wrong)), InputError);
+  // Also over a spec that already carries the file's settings (read_loop_file, then mine).
+  LoopSpec applied = read_loop_file(path);
+  EXPECT_THROW(apply_settings(applied, file.overridden_by(wrong)), InputError);
+  LoopSpec applied_off = read_loop_file(path);
+  apply_settings(applied_off, file.overridden_by(off));
+  EXPECT_FALSE(applied_off.update.enabled);
 }
 
 TEST(LoopSettings, ABadValueNamesWhereItCameFrom) {

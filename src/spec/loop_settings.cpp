@@ -60,7 +60,9 @@ int bits_of(const std::string& v, const std::string& where) {
 }
 
 void apply_checked(LoopSpec& spec, const LoopSettings& s, SettingsUse use) {
-  if (!(s.update && *s.update) && !spec.update.enabled) {
+  // Updating as it will be once these settings are applied (a spec may carry a file's already).
+  const bool updating = s.update ? *s.update : spec.update.enabled;
+  if (!updating) {
     // An updating setting without updating is a mistake, not a no-op.
     const auto refuse = [](const std::string& origin, const char* flag) {
       // A loop file's key is "PATH: section.key": point at the file's way of turning it on too.
