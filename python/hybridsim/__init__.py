@@ -205,17 +205,8 @@ def _loop_of(loop, described):
 _IGNORED_BY_THEORY = ("adc_bits", "dac_bits", "adc_range", "dac_range", "noise", "seed", "duration", "integrator",
                       "solver", "rtol", "atol", "input", "amplitude", "input_freq", "x0", "xdot0")
 
-_SETTINGS = ("frame", "aT", "duration", "dac_delay", "update", "derivative", "tf", "horizon", "sample_hold",
-             "conversion_time", "adc_bits", "adc_range", "noise", "seed", "dac_bits", "dac_range", "integrator",
-             "solver", "rtol", "atol")
-
-
 def _settings(s):
-    out = {k: v for k, v in s.items() if v is not None}
-    if out.get("update") is False:
-        # update=False is "no updating", as leaving it out is, unless a loop file turns it on.
-        pass
-    return out
+    return {k: v for k, v in s.items() if v is not None}
 
 
 def _refuse_outputs(json_path):

@@ -25,14 +25,6 @@ namespace hybridsim::python {
 
 namespace {
 
-const NamedValues<InputSpec::Kind>& input_names() {
-  static const NamedValues<InputSpec::Kind> v = {{"initial", InputSpec::Kind::Initial},
-                                                 {"step", InputSpec::Kind::Step},
-                                                 {"impulse", InputSpec::Kind::Impulse},
-                                                 {"sine", InputSpec::Kind::Sine}};
-  return v;
-}
-
 std::string type_name(const py::handle& v) { return py::str(py::type::of(v).attr("__name__")); }
 
 template <class E>

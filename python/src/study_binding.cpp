@@ -287,19 +287,12 @@ std::vector<int> modes_of(const py::handle& mode, std::size_t n) {
 }
 
 double fraction_of(const py::handle& v) {
-  double f;
-  const std::string text = py::str(v);
-  if (py::isinstance<py::str>(v)) {
-    std::string t = py::str(v);
-    while (!t.empty() && t.back() == ' ') t.pop_back();
-    const bool pct = !t.empty() && t.back() == '%';
-    if (pct) t.pop_back();
-    f = parse_number(t, "max_error") / (pct ? 100.0 : 1.0);
-  } else {
-    f = number_of(v, "max_error");
-  }
+  // A string as the CLI reads it ("1%"), a number as the fraction it is.
+  if (py::isinstance<py::str>(v)) return parse_fraction(py::str(v), "max_error");
+  const double f = number_of(v, "max_error");
   if (!(f > 0) || !(f < 1))
-    throw InputError("max_error: must be between 0 and 100% (e.g. 1% or 0.01), got '" + text + "'");
+    throw InputError("max_error: must be between 0 and 100% (e.g. 1% or 0.01), got '" +
+                     std::string(py::str(v)) + "'");
   return f;
 }
 

@@ -57,12 +57,7 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
   app.add_option("--xdot0", o.xdot0, "x'(0) of the built-in loop (default 0)")
       ->group(loop)
       ->type_name(kNumber);
-  add_choice<InputSpec::Kind>(app, "--input", o.input,
-                              {{"initial", InputSpec::Kind::Initial},
-                               {"step", InputSpec::Kind::Step},
-                               {"impulse", InputSpec::Kind::Impulse},
-                               {"sine", InputSpec::Kind::Sine}},
-                              "Forcing f(t) (default initial)")
+  add_choice<InputSpec::Kind>(app, "--input", o.input, input_names(), "Forcing f(t) (default initial)")
       ->group(loop);
   app.add_option("--amplitude", o.amplitude, "Step height, impulse area or sine amplitude (default 1)")
       ->group(loop)

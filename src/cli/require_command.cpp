@@ -15,17 +15,6 @@
 
 namespace hybridsim::cli {
 
-double parse_fraction(const std::string& text, const std::string& flag) {
-  std::string t = text;
-  while (!t.empty() && t.back() == ' ') t.pop_back();
-  const bool pct = !t.empty() && t.back() == '%';
-  if (pct) t.pop_back();
-  const double v = parse_number(t, flag) / (pct ? 100.0 : 1.0);
-  if (!(v > 0) || !(v < 1))
-    throw InputError(flag + ": must be between 0 and 100% (e.g. 1% or 0.01), got '" + text + "'");
-  return v;
-}
-
 namespace {
 
 std::string num(double v, const char* f) {

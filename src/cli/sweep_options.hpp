@@ -61,7 +61,4 @@ LoopSpec linear_loop_for(const std::string& loop_file, const std::string& op);
 /// Registers --op on require and sweep (with --loop; loops with equations).
 void add_operating_point_option(CLI::App& app, std::string& op);
 
-/// "1%" -> 0.01, "0.01" -> 0.01; throws InputError "FLAG: ..." unless 0 < value < 1.
-double parse_fraction(const std::string& text, const std::string& flag);
-
 }  // namespace hybridsim::cli

@@ -22,6 +22,14 @@ inline const NamedValues<Derivative>& derivative_names() {
 }
 
 /// --integrator / solver.integrator.
+inline const NamedValues<InputSpec::Kind>& input_names() {
+  static const NamedValues<InputSpec::Kind> v = {{"initial", InputSpec::Kind::Initial},
+                                                 {"step", InputSpec::Kind::Step},
+                                                 {"impulse", InputSpec::Kind::Impulse},
+                                                 {"sine", InputSpec::Kind::Sine}};
+  return v;
+}
+
 inline const NamedValues<SolverSpec::Integrator>& integrator_names() {
   static const NamedValues<SolverSpec::Integrator> v = {{"cvode", SolverSpec::Integrator::Cvode},
                                                         {"exact", SolverSpec::Integrator::Exact}};

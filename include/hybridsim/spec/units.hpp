@@ -39,4 +39,8 @@ std::string trim_blanks(const std::string& s);
 std::vector<std::pair<std::string, double>> parse_named_values(const std::string& text,
                                                                const std::string& flag);
 
+/// A bound as a fraction: "1%" or "0.01" -> 0.01, strictly between 0 and 1. Throws InputError
+/// naming `flag` and the text.
+double parse_fraction(const std::string& text, const std::string& flag);
+
 }  // namespace hybridsim
