@@ -200,7 +200,7 @@ TEST(CliOptions, VersionIsTheProjectVersion) {
 }
 
 TEST(CliOptions, HelpNamesWhatEachValueIs) {
-  const auto r = run_cli("--help");
+  const auto r = run_cli("run --help");
   ASSERT_EQ(r.code, 0) << r.err;
   for (const char* s : {"--frame DURATION", "--duration DURATION", "--tf DURATION", "--freq FREQUENCY",
                         "--input-freq FREQUENCY", "--loop FILE", "--table FILE", "--csv FILE", "--json FILE",
@@ -208,6 +208,28 @@ TEST(CliOptions, HelpNamesWhatEachValueIs) {
     EXPECT_NE(r.out.find(s), std::string::npos) << s;
   for (const char* s : {"--frame TEXT", "--freq TEXT", "--loop TEXT", "--csv TEXT"})
     EXPECT_EQ(r.out.find(s), std::string::npos) << s;
+  // No CLI11 validator text glued to a value's name, no "Excludes:" beside a flag: the
+  // exclusions are said in words after the description.
+  for (const char* s : {"INT:", "UINT", "POSITIVE", "Excludes:", "Needs:"})
+    EXPECT_EQ(r.out.find(s), std::string::npos) << s << " in:\n" << r.out;
+  EXPECT_NE(r.out.find("--publish-every N "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(not with --table, --freq, --a, --x0, --aT)"), std::string::npos) << r.out;
+}
+
+// `hybridsim --help` is an overview (subcommands first), `help all` adds every
+// subcommand's options (the man page is made from it), a wrong `help NAME` is refused.
+TEST(CliOptions, TopLevelHelpIsAnOverviewAndHelpAllHasEveryFlag) {
+  const auto r = run_cli("--help");
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_LT(r.out.find("Subcommands:"), r.out.find("Examples:")) << r.out;
+  EXPECT_LT(std::count(r.out.begin(), r.out.end(), '\n'), 40) << r.out;
+  const auto all = run_cli("help all");
+  ASSERT_EQ(all.code, 0) << all.err;
+  for (const char* s : {"--frame DURATION", "--mechanisms", "--max-error", "--lcm-url"})
+    EXPECT_NE(all.out.find(s), std::string::npos) << s;
+  const auto bad = run_cli("help thoery");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("help: no subcommand 'thoery'"), std::string::npos) << bad.err;
 }
 
 TEST(CliOptions, TopLevelHelpListsEverySubcommandOnALine) {

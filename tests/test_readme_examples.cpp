@@ -1,7 +1,7 @@
-// Every example in README.md marked `<!-- example: NAME [mode] -->` is run, and its output
-// compared with the README's, so the README cannot drift from the tool. Modes:
+// Every example in README.md and docs/*.md marked `<!-- example: NAME [mode] -->` is run, and
+// its output compared with the document's, so the documents cannot drift from the tool. Modes:
 //   (none)              run each `$ cmd` line and compare its output line for line;
-//   excerpt             the README's `  ...` lines stand for any number of lines;
+//   excerpt             the document's `  ...` lines stand for any number of lines;
 //   run-only: REASON    run the block's commands (a ```sh block: all its lines) and require
 //                       exit 0, without comparing the output (REASON says why not);
 //   not-run: REASON     not run at all (the test reports REASON as its skip message);
@@ -9,6 +9,10 @@
 // Wall-clock figures are masked on both sides (kMasks).
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <filesystem>
+#include <iterator>
+#include <sstream>
 #include <regex>
 #include <string>
 #include <vector>
@@ -26,15 +30,27 @@ struct Command {
 };
 
 struct Example {
+  std::string doc;  // README.md, docs/NAME.md
   std::string name, mode, reason;
   bool netns = false;
-  int line = 0;  // of the marker in README.md
+  int line = 0;  // of the marker in the document
   std::vector<Command> commands;
   std::vector<std::string> script;  // a ```sh block's lines (run-only)
 };
 
-std::vector<Example> parse_readme() {
-  const std::vector<std::string> lines = lines_of(slurp(kRoot + "/README.md"));
+// The documents whose examples are run: the README and every docs/*.md, so a new document
+// is under test without being listed.
+std::vector<std::string> documents() {
+  std::vector<std::string> docs;
+  for (const auto& f : std::filesystem::directory_iterator(kRoot + "/docs"))
+    if (f.path().extension() == ".md") docs.push_back("docs/" + f.path().filename().string());
+  std::sort(docs.begin(), docs.end());
+  docs.insert(docs.begin(), "README.md");
+  return docs;
+}
+
+std::vector<Example> parse_document(const std::string& doc) {
+  const std::vector<std::string> lines = lines_of(slurp(kRoot + "/" + doc));
   const std::regex marker(
       R"(^<!-- example: ([a-z0-9-]+)(?: (netns))?(?: (excerpt|run-only|not-run)(?:: (.*?))?)? -->$)");
   std::vector<Example> out;
@@ -42,11 +58,11 @@ std::vector<Example> parse_readme() {
     std::smatch m;
     if (lines[i].rfind("<!-- example:", 0) != 0) continue;
     if (!std::regex_match(lines[i], m, marker)) {
-      ADD_FAILURE() << "README.md:" << i + 1
-                    << ": unreadable example marker (name: a-z, 0-9, -): " << lines[i];
+      ADD_FAILURE() << doc << ":" << i + 1 << ": unreadable example marker (name: a-z, 0-9, -): " << lines[i];
       continue;
     }
     Example e;
+    e.doc = doc;
     e.name = m[1];
     e.netns = m[2].matched;
     e.mode = m[3];
@@ -54,7 +70,7 @@ std::vector<Example> parse_readme() {
     e.line = static_cast<int>(i + 1);
     std::size_t k = i + 1;
     if (k >= lines.size() || lines[k].rfind("```", 0) != 0) {
-      ADD_FAILURE() << "README.md:" << e.line << ": example " << e.name << " is not followed by a ``` block";
+      ADD_FAILURE() << doc << ":" << e.line << ": example " << e.name << " is not followed by a ``` block";
       continue;
     }
     const bool sh = lines[k] == "```sh";
@@ -122,7 +138,7 @@ CliResult run_script(const std::string& script, bool netns) {
   return r;
 }
 
-// The output against the README's lines; in an excerpt "  ..." matches any run of lines.
+// The output against the document's lines; in an excerpt "  ..." matches any run of lines.
 void compare(const std::string& where, const std::vector<std::string>& expected, const std::string& out,
              bool excerpt) {
   const std::vector<std::string> got = lines_of(out);
@@ -138,13 +154,13 @@ void compare(const std::string& where, const std::vector<std::string>& expected,
       continue;
     }
     if (g >= got.size()) {
-      ADD_FAILURE() << where << ": the README shows more output than the tool prints; missing line:\n"
+      ADD_FAILURE() << where << ": the document shows more output than the tool prints; missing line:\n"
                     << expected[k] << "\n--- the tool printed:\n"
                     << out;
       return;
     }
     if (mask(got[g]) != want) {
-      ADD_FAILURE() << where << ": output line " << g + 1 << " differs\n  README: " << expected[k]
+      ADD_FAILURE() << where << ": output line " << g + 1 << " differs\n  document: " << expected[k]
                     << "\n  tool:   " << got[g] << "\n--- the tool printed:\n"
                     << out;
       return;
@@ -152,19 +168,19 @@ void compare(const std::string& where, const std::vector<std::string>& expected,
     ++g;
   }
   if (!excerpt && g < got.size())
-    ADD_FAILURE() << where << ": the tool prints more than the README shows, from: " << got[g]
+    ADD_FAILURE() << where << ": the tool prints more than the document shows, from: " << got[g]
                   << "\n--- the tool printed:\n"
                   << out;
 }
 
 // gtest prints a failing parameter: its name, not its bytes.
-void PrintTo(const Example& e, std::ostream* os) { *os << e.name; }
+void PrintTo(const Example& e, std::ostream* os) { *os << e.doc << ":" << e.name; }
 
 class ReadmeExample : public ::testing::TestWithParam<Example> {};
 
 TEST_P(ReadmeExample, OutputMatchesTheReadme) {
   const Example& e = GetParam();
-  const std::string where = "README.md:" + std::to_string(e.line) + " (example " + e.name + ")";
+  const std::string where = e.doc + ":" + std::to_string(e.line) + " (example " + e.name + ")";
   if (e.mode == "not-run") GTEST_SKIP() << where << " not run: " << e.reason;
   if (e.mode == "run-only") {
     std::string script;
@@ -189,13 +205,16 @@ TEST_P(ReadmeExample, OutputMatchesTheReadme) {
 // alone (a loaded machine makes lcm-logger drop messages and the run exit 1).
 std::vector<Example> examples(bool netns) {
   std::vector<Example> out;
-  for (Example& e : parse_readme())
-    if (e.netns == netns) out.push_back(e);
+  for (const std::string& doc : documents())
+    for (Example& e : parse_document(doc))
+      if (e.netns == netns) out.push_back(e);
   return out;
 }
 
+// README examples keep their names; a document's are prefixed with its (docs_loop_file_...).
 std::string test_name(const ::testing::TestParamInfo<Example>& i) {
   std::string n = i.param.name;
+  if (i.param.doc != "README.md") n = "docs_" + std::filesystem::path(i.param.doc).stem().string() + "_" + n;
   for (char& c : n)
     if (c == '-') c = '_';
   return n;
@@ -204,29 +223,164 @@ std::string test_name(const ::testing::TestParamInfo<Example>& i) {
 INSTANTIATE_TEST_SUITE_P(Readme, ReadmeExample, ::testing::ValuesIn(examples(false)), test_name);
 INSTANTIATE_TEST_SUITE_P(HilReadmeRealtime, ReadmeExample, ::testing::ValuesIn(examples(true)), test_name);
 
-// The README has examples, and every ``` block with a `$ ` line is marked: an unmarked
-// one would drift unseen.
+// Every ``` block that shows a command (a `$ ` line, a ```sh block, or a line that starts
+// with `hybridsim `) is marked, in the README and in every document: an unmarked one would
+// drift unseen. The README has examples.
 TEST(Readme, EveryConsoleExampleIsMarked) {
-  const std::vector<std::string> lines = lines_of(slurp(kRoot + "/README.md"));
-  int marked = 0;
-  for (const auto& l : lines) marked += l.rfind("<!-- example: ", 0) == 0 ? 1 : 0;
-  bool in_block = false;
-  std::size_t start = 0;
-  for (std::size_t i = 0; i < lines.size(); ++i) {
-    if (lines[i].rfind("```", 0) != 0) continue;
-    if (!in_block) {
-      in_block = true;
-      start = i;
+  for (const std::string& doc : documents()) {
+    const std::vector<std::string> lines = lines_of(slurp(kRoot + "/" + doc));
+    int marked = 0;
+    for (const auto& l : lines) marked += l.rfind("<!-- example: ", 0) == 0 ? 1 : 0;
+    bool in_block = false;
+    std::size_t start = 0;
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      if (lines[i].rfind("```", 0) != 0) continue;
+      if (!in_block) {
+        in_block = true;
+        start = i;
+        continue;
+      }
+      in_block = false;
+      bool has_command = lines[start] == "```sh";
+      for (std::size_t k = start + 1; k < i; ++k)
+        has_command |= lines[k].rfind("$ ", 0) == 0 || lines[k].rfind("hybridsim ", 0) == 0;
+      const bool is_marked = start > 0 && lines[start - 1].rfind("<!-- example: ", 0) == 0;
+      EXPECT_TRUE(!has_command || is_marked)
+          << doc << ":" << start + 1 << ": a command example with no <!-- example: NAME --> marker before it";
+    }
+    if (doc == "README.md") EXPECT_GE(marked, 8);
+  }
+}
+
+// Example names are unique within a document (they name the tests).
+TEST(Readme, ExampleNamesAreUnique) {
+  for (const std::string& doc : documents()) {
+    std::vector<std::string> names;
+    for (const Example& e : parse_document(doc)) names.push_back(e.name);
+    std::sort(names.begin(), names.end());
+    const auto dup = std::adjacent_find(names.begin(), names.end());
+    EXPECT_TRUE(dup == names.end()) << doc << ": example name " << *dup << " used twice";
+  }
+}
+
+// Every `Examples:` line of every subcommand's --help is run as shown, from the repository's
+// top (through the scratch directory's links) and must exit 0: the help cannot name a file
+// that is not there or a flag that is refused. An example line is "  hybridsim ARGS", then two
+// or more spaces and its description; a later part that starts with `hybridsim ` (after `&` or
+// `;`) belongs to the command. A `plant` example without its digital side gets one, given the
+// plant's loop flags, so that it can run (in a private network namespace: udpm).
+struct HelpCase {
+  std::string command;  // "" for `hybridsim --help`, the overview
+  bool netns = false;
+};
+void PrintTo(const HelpCase& c, std::ostream* os) { *os << (c.command.empty() ? "overview" : c.command); }
+
+const std::vector<HelpCase> kHelpCases = {{""},        {"run"},     {"theory"},      {"sweep"},
+                                          {"require"}, {"analyze"}, {"plant", true}, {"digital", true}};
+
+std::vector<std::string> help_examples(const std::string& help) {
+  std::vector<std::string> out;
+  bool in = false;
+  for (const std::string& l : lines_of(help)) {
+    if (l.find("Examples:") != std::string::npos) {
+      in = true;
       continue;
     }
-    in_block = false;
-    bool has_command = lines[start] == "```sh";
-    for (std::size_t k = start + 1; k < i; ++k) has_command |= lines[k].rfind("$ ", 0) == 0;
-    const bool is_marked = start > 0 && lines[start - 1].rfind("<!-- example: ", 0) == 0;
-    EXPECT_TRUE(!has_command || is_marked) << "README.md:" << start + 1 << ": a command example with no "
-                                           << "<!-- example: NAME --> marker before it";
+    if (!in) continue;
+    if (l.rfind("Exit codes:", 0) == 0 || l.empty()) break;
+    if (l.rfind("  hybridsim ", 0) != 0) continue;  // a description's continuation
+    const std::regex gap(" {2,}");
+    std::string cmd;
+    std::sregex_token_iterator it(l.begin() + 2, l.end(), gap, -1), end;
+    for (bool first = true; it != end; ++it, first = false) {
+      const std::string part = *it;
+      if (first) {
+        cmd = part;
+      } else if (part.rfind("hybridsim ", 0) == 0) {
+        cmd += " " + part;
+      } else {
+        break;
+      }
+    }
+    out.push_back(cmd);
   }
-  EXPECT_GE(marked, 8);
+  return out;
+}
+
+// The digital side for a lone plant example: its loop flags, without the plant's own.
+std::string digital_side(const std::string& plant) {
+  static const std::vector<std::string> kPlantOnly = {"--csv", "--json", "--clock", "--dac-apply",
+                                                      "--duration"};
+  std::istringstream in(plant.substr(std::string("hybridsim plant").size()));
+  std::vector<std::string> words{std::istream_iterator<std::string>(in), {}};
+  std::string out = "hybridsim digital";
+  for (std::size_t k = 0; k < words.size(); ++k) {
+    if (std::find(kPlantOnly.begin(), kPlantOnly.end(), words[k]) != kPlantOnly.end()) {
+      ++k;  // and its value
+      continue;
+    }
+    out += " " + words[k];
+  }
+  return out;
+}
+
+class HelpExample : public ::testing::TestWithParam<HelpCase> {};
+
+TEST_P(HelpExample, RunsAsShown) {
+  const HelpCase& c = GetParam();
+  const CliResult help = run_cli(c.command + " --help");
+  ASSERT_EQ(help.code, 0) << help.err;
+  const std::vector<std::string> examples = help_examples(help.out);
+  ASSERT_FALSE(examples.empty()) << "hybridsim " << c.command << " --help has no Examples: lines:\n"
+                                 << help.out;
+  for (const std::string& e : examples) {
+    ASSERT_EQ(e.rfind("hybridsim ", 0), 0u) << e;
+    std::string script = e;
+    if (e.find('&') != std::string::npos) script += "; wait";
+    if (e.rfind("hybridsim plant", 0) == 0 && e.find('&') == std::string::npos)
+      script = digital_side(e) + " & " + e + "; wait";
+    const CliResult r = run_script("set -e; " + script, c.netns);
+    EXPECT_EQ(r.code, 0) << "hybridsim " << c.command << " --help example failed (exit " << r.code
+                         << "): " << e << "\n"
+                         << r.out;
+  }
+}
+
+std::string help_name(const ::testing::TestParamInfo<HelpCase>& i) {
+  return i.param.command.empty() ? "overview" : i.param.command;
+}
+
+std::vector<HelpCase> help_cases(bool netns) {
+  std::vector<HelpCase> out;
+  for (const HelpCase& c : kHelpCases)
+    if (c.netns == netns) out.push_back(c);
+  return out;
+}
+
+INSTANTIATE_TEST_SUITE_P(Help, HelpExample, ::testing::ValuesIn(help_cases(false)), help_name);
+// udpm examples: named Hil* so that ctest runs them alone, as the other real-time ones.
+INSTANTIATE_TEST_SUITE_P(HilHelp, HelpExample, ::testing::ValuesIn(help_cases(true)), help_name);
+
+// kHelpCases names every subcommand `hybridsim --help` lists: a new one's examples are run too.
+TEST(Help, EverySubcommandsExamplesAreRun) {
+  const CliResult help = run_cli("--help");
+  ASSERT_EQ(help.code, 0) << help.err;
+  const std::regex sub(R"(^  ([a-z]+)  )");
+  bool in = false;
+  int listed = 0;
+  for (const std::string& l : lines_of(help.out)) {
+    if (l.rfind("Subcommands", 0) == 0) {
+      in = true;
+      continue;
+    }
+    std::smatch m;
+    if (!in || !std::regex_search(l, m, sub)) continue;
+    ++listed;
+    const bool known = std::any_of(kHelpCases.begin(), kHelpCases.end(),
+                                   [&](const HelpCase& c) { return c.command == m[1].str(); });
+    EXPECT_TRUE(known) << "subcommand " << m[1] << " is not in kHelpCases";
+  }
+  EXPECT_GE(listed, 6) << help.out;
 }
 
 }  // namespace

@@ -2,7 +2,7 @@
 # commands are a static library (hybridsim_cli) so that the Python module runs the very
 # same code in-process (run_cli, cli_main.hpp); the executable is main.cpp over it.
 add_library(hybridsim_cli STATIC
-  analysis_report.cpp analyze_command.cpp cli_main.cpp commands.cpp digital_command.cpp frequency_options.cpp json_output.cpp
+  analysis_report.cpp analyze_command.cpp cli_main.cpp commands.cpp digital_command.cpp frequency_options.cpp help_formatter.cpp json_output.cpp
   lcm_options.cpp loop_options.cpp output_file.cpp plant_command.cpp plotting.cpp progress_sink.cpp realtime_options.cpp
   require_command.cpp run_plot.cpp
   require_loop.cpp run_command.cpp run_outcome.cpp sweep_command.cpp sweep_loop.cpp theory_command.cpp
@@ -33,7 +33,8 @@ if(HYBRIDSIM_HELP2MAN AND NOT "${CMAKE_CXX_FLAGS}" MATCHES "-fsanitize")
   add_custom_command(
     OUTPUT ${_man}
     COMMAND ${CMAKE_COMMAND} -E env LCM_DEFAULT_URL=memq:// ${HYBRIDSIM_HELP2MAN} --no-info
-            --name "real-time hybrid-loop emulator and its frame-rate theory" --output ${_man} $<TARGET_FILE:hybridsim>
+            --name "real-time hybrid-loop emulator and its frame-rate theory" "--help-option=help all"
+            --output ${_man} $<TARGET_FILE:hybridsim>
     DEPENDS hybridsim
     COMMENT "hybridsim.1 (help2man)"
     VERBATIM)

@@ -1,6 +1,8 @@
 #include "cli_main.hpp"
 
+#include <algorithm>
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -8,6 +10,7 @@
 
 #include "commands.hpp"
 #include "empty_value.hpp"
+#include "help_formatter.hpp"
 #include "unknown_argument.hpp"
 #include "hybridsim/spec/errors.hpp"
 
@@ -35,22 +38,63 @@ const CLI::App* parsed_subcommand(const CLI::App& app) {
   return &app;
 }
 
+// `hybridsim --help`: what the tool does and its subcommands first (run's own 100 flags are
+// `hybridsim run --help`); `all` adds every subcommand's help, for the man page.
+std::string overview(const CLI::App& app, bool all) {
+  std::string out = app.get_description() +
+                    "\n\n"
+                    "Usage: hybridsim [SUBCOMMAND] [OPTIONS]    without a SUBCOMMAND: run\n"
+                    "       hybridsim SUBCOMMAND --help         that subcommand's options\n"
+                    "       hybridsim help all                  every subcommand's options\n"
+                    "\nSubcommands:\n";
+  for (const CLI::App* s : app.get_subcommands([](const CLI::App*) { return true; })) {
+    std::string name = s->get_name();
+    name.resize(std::max<std::size_t>(name.size(), 10), ' ');
+    out += "  " + name + s->get_description() + "\n";
+  }
+  out +=
+      "\nExamples:\n"
+      "  hybridsim --frame 1.6ms --update                          the paper's loop with rate updating, in "
+      "real time\n"
+      "  hybridsim theory --aT 0.1 --update                        its damping and frequency, no run\n"
+      "  hybridsim require --freq 1Hz --zeta 0.2 --max-error 1%    the frame rate a loop needs\n"
+      "  hybridsim sweep --loop docs/examples/two-modes.json --frame 1ms:20ms:x2 --no-measure\n"
+      "Exit codes: 0 ok, 1 a run or a check failed (each subcommand's --help says which), 2 bad input.\n"
+      "Documentation: README.md and docs/ (docs/loop-file.md: your own loop).\n";
+  if (all)
+    for (const CLI::App* s : app.get_subcommands([](const CLI::App*) { return true; }))
+      out += "\n" + std::string(72, '-') + "\nhybridsim " + s->get_name() + "\n" + s->help();
+  return out;
+}
+
 }  // namespace
 
 int run_cli(const std::vector<std::string>& argv, std::string program) {
   CLI::App app{
       "hybridsim: real-time hybrid-loop emulator (analog CVODE plant, fixed-frame digital computer)"};
   app.require_subcommand(1);
+  app.formatter(std::make_shared<HelpFormatter>());  // before the subcommands: they copy it
   app.set_version_flag("-V,--version", std::string("hybridsim ") + HYBRIDSIM_VERSION);
   Commands commands(app);
 
-  // `hybridsim --frame 1.6ms` means `hybridsim run --frame 1.6ms`; `hybridsim help [NAME]`
-  // means `hybridsim NAME --help` (run's help, the default, lists the subcommands).
+  // `hybridsim --frame 1.6ms` means `hybridsim run --frame 1.6ms`; `hybridsim help NAME`
+  // means `hybridsim NAME --help`; `hybridsim --help` and `hybridsim help` print the overview.
   std::vector<std::string> args = argv;
   if (!args.empty() && args[0] == "help") {
     const bool named = args.size() > 1 && is_subcommand(app, args[1]);
-    args = {named ? args[1] : "run", "--help"};
+    if (!named) {
+      const bool all = args.size() > 1 && args[1] == "all";
+      if (args.size() > 1 && !all) {
+        std::fprintf(stderr, "hybridsim: error: help: no subcommand '%s' (see hybridsim --help)\n",
+                     args[1].c_str());
+        return 2;
+      }
+      return std::fputs(overview(app, all).c_str(), stdout) < 0 || std::fflush(stdout) != 0 ? 1 : 0;
+    }
+    args = {args[1], "--help"};
   }
+  if (args.size() == 1 && (args[0] == "--help" || args[0] == "-h"))
+    return std::fputs(overview(app, false).c_str(), stdout) < 0 || std::fflush(stdout) != 0 ? 1 : 0;
   if (!args.empty() && !is_subcommand(app, args[0])) {
     if (const std::string typo = explain_unknown_subcommand(args[0], subcommand_names(app)); !typo.empty()) {
       std::fprintf(stderr, "hybridsim: error: %s (see hybridsim --help)\n", typo.c_str());

@@ -38,6 +38,10 @@ CLI::App* add_digital_command(CLI::App& app, DigitalCommandOptions& o) {
   c->footer(
       "Ends at the plant's end of run, on SIGINT/SIGTERM/SIGHUP, or when the plant goes silent for\n"
       "--link-timeout.\n"
+      "Examples:\n"
+      "  hybridsim digital --frame 10ms --update &  hybridsim plant --frame 10ms --duration 5s --update\n"
+      "  hybridsim digital --loop docs/examples/soft-spring.json &  hybridsim plant --loop "
+      "docs/examples/soft-spring.json\n"
       "Exit codes: 0 the plant's run ended or a signal stopped it, 1 the plant was lost, 2 bad input or a\n"
       "loop that differs from the plant's.");
   return c;
