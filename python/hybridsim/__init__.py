@@ -34,7 +34,8 @@ from ._paths import DATA_DIR  # noqa: F401  (where the plotting tools are: build
 from ._results import Record, Result
 
 __version__ = _hybridsim.__version__
-__all__ = ["Loop", "theory", "run", "require", "sweep", "read_log", "analyze", "cli", "read_frames",
+__all__ = ["Loop", "theory", "run", "require", "sweep", "read_log", "analyze", "cli", "read_frames", "study",
+           "require_map", "monte_carlo", "RequireMap", "MonteCarlo",
            "Theory", "Run", "Measured", "Requirement", "Sweep", "Log", "Analysis", "Record", "Result",
            "InputError", "RunError", "HybridsimWarning"]
 
@@ -76,10 +77,17 @@ class Loop:
     also takes a path or a dict where it takes a Loop.
     """
 
-    __slots__ = ("_loop",)
+    __slots__ = ("_loop", "_source")
 
-    def __init__(self, _loop):
+    def __init__(self, _loop, _source=None):
         self._loop = _loop
+        # How to make it again elsewhere (a dask worker): see _portable.py.
+        self._source = _source
+
+    def __reduce__(self):
+        from ._portable import payload, rebuild
+
+        return rebuild, (payload(self),)
 
     @classmethod
     def builtin(cls, freq=None, a=None, zeta=0.2, table=None, *, x0=None, xdot0=None, input=None,
@@ -105,7 +113,10 @@ class Loop:
         input_freq : float or str, optional
             Sine frequency in Hz, or with a unit.
         """
-        return cls(_hybridsim._Loop.builtin(freq, a, zeta, table, x0, xdot0, input, amplitude, input_freq))
+        args = dict(freq=freq, a=a, zeta=zeta, table=table, x0=x0, xdot0=xdot0, input=input, amplitude=amplitude,
+                    input_freq=input_freq)
+        return cls(_hybridsim._Loop.builtin(freq, a, zeta, table, x0, xdot0, input, amplitude, input_freq),
+                   ("builtin", args))
 
     @classmethod
     def from_file(cls, path, *, input=None, amplitude=None, input_freq=None):
@@ -117,7 +128,8 @@ class Loop:
         input, amplitude, input_freq : optional
             The forcing, as for :meth:`builtin`.
         """
-        return cls(_hybridsim._Loop.from_file(path, input, amplitude, input_freq))
+        return cls(_hybridsim._Loop.from_file(path, input, amplitude, input_freq),
+                   ("file", _os.fspath(path), dict(input=input, amplitude=amplitude, input_freq=input_freq)))
 
     @classmethod
     def from_dict(cls, d, *, base_dir=None, input=None, amplitude=None, input_freq=None):
@@ -136,7 +148,30 @@ class Loop:
             raise InputError(f"Loop.from_dict: expected a dict, got {type(d).__name__}")
         text = _json.dumps(d, default=_jsonable, allow_nan=True)
         base = _os.fspath(base_dir) if base_dir is not None else _os.getcwd()
-        return cls(_hybridsim._Loop.from_text(text, "Loop.from_dict", base, input, amplitude, input_freq))
+        return cls(_hybridsim._Loop.from_text(text, "Loop.from_dict", base, input, amplitude, input_freq),
+                   ("text", text, "Loop.from_dict", base, dict(input=input, amplitude=amplitude, input_freq=input_freq)))
+
+    def held(self, values=None, **named):
+        """This loop with some parameters or states of its equations held at values, for a
+        trim there: a parameter takes its value, a state starts at its value, and the trim
+        solves for neither (they leave its ``free`` unknowns). ``loop.held(V=600)`` is the
+        F-16 trimmed at 600 ft/s. Values are numbers, or strings with an angle unit ("2deg").
+
+        Parameters
+        ----------
+        values : dict, optional
+            {name: value}; or give them as keywords.
+
+        Returns
+        -------
+        Loop
+        """
+        if values is not None and not isinstance(values, dict):
+            raise InputError(f"hold: expected a dict of name: value, got {type(values).__name__}")
+        values = {**(values or {}), **named}
+        if not values:
+            raise InputError("hold: expected {name: value, ...} of the loop's parameters or states")
+        return Loop(self._loop.held_at(values, "hold"), ("held", self, dict(values)))
 
     name = property(lambda self: self._loop.name, doc="The loop's name.")
     states = property(lambda self: list(self._loop.states), doc="The analog patch's state names.")
@@ -144,6 +179,8 @@ class Loop:
     functions = property(lambda self: list(self._loop.functions), doc="The function tables' names.")
     has_equations = property(lambda self: self._loop.has_equations,
                              doc="The analog side is written as equations (nonlinear; trimmed and linearised).")
+    parameters = property(lambda self: dict(self._loop.parameters),
+                          doc="The equations' parameters, {name: value} (empty for a linear loop).")
     a = property(lambda self: self._loop.a, doc="The built-in loop's natural frequency, rad/s (NaN for a file).")
     zeta = property(lambda self: self._loop.zeta, doc="The built-in loop's damping ratio (NaN for a file).")
 
@@ -200,6 +237,10 @@ def _loop_of(loop, described):
     if isinstance(loop, (str, _os.PathLike)):
         return Loop.from_file(loop, **inputs)
     raise InputError(f"loop: expected a Loop, a loop file's path or a dict, got {type(loop).__name__}")
+
+
+def _held(lp, hold):
+    return lp if hold is None else lp.held(hold)
 
 
 _IGNORED_BY_THEORY = ("adc_bits", "dac_bits", "adc_range", "dac_range", "noise", "seed", "duration", "integrator",
@@ -389,8 +430,8 @@ class Sweep(_Table):
 
 
 def theory(loop=None, *, frame=None, aT=None, update=None, derivative=None, tf=None, horizon=None,
-           dac_delay=None, sample_hold=None, conversion_time=None, op=None, freq=None, a=None, zeta=None,
-           table=None, no_sample_hold=None, json=None, quiet=True, **not_used):
+           dac_delay=None, sample_hold=None, conversion_time=None, op=None, hold=None, freq=None, a=None,
+           zeta=None, table=None, no_sample_hold=None, json=None, quiet=True, **not_used):
     """The Z-transform prediction for a loop (``hybridsim theory``): no run.
 
     Parameters
@@ -418,6 +459,9 @@ def theory(loop=None, *, frame=None, aT=None, update=None, derivative=None, tf=N
     op : dict or str, optional
         Operating point: {"alpha": 0.03} or "alpha=2deg,q=0" (states/parameters of a loop with
         equations; channel values of a linear loop's tables).
+    hold : dict, optional
+        Parameters or states of a loop with equations held at these values for its trim
+        ({"V": 600}: see :meth:`Loop.held`); the trim then solves for the rest.
     freq, a, zeta, table : optional
         The built-in loop (see :meth:`Loop.builtin`) when ``loop`` is None.
     no_sample_hold : bool, optional
@@ -449,7 +493,7 @@ def theory(loop=None, *, frame=None, aT=None, update=None, derivative=None, tf=N
             raise InputError(f"{key}: not used by theory (the prediction is the linear loop's, without "
                              f"quantization, noise, forcing or integrator); give it to run")
         raise TypeError(f"theory() got an unexpected keyword argument {key!r}")
-    lp = _loop_of(loop, dict(freq=freq, a=a, zeta=zeta, table=table))
+    lp = _held(_loop_of(loop, dict(freq=freq, a=a, zeta=zeta, table=table)), hold)
     s = _settings(dict(frame=frame, aT=aT, dac_delay=dac_delay, update=update, derivative=derivative, tf=tf,
                        horizon=horizon, sample_hold=_sample_hold(sample_hold, no_sample_hold),
                        conversion_time=conversion_time))
@@ -461,7 +505,7 @@ def theory(loop=None, *, frame=None, aT=None, update=None, derivative=None, tf=N
 def run(loop=None, *, frame=None, aT=None, duration=None, update=None, derivative=None, tf=None, horizon=None,
         dac_delay=None, sample_hold=None, conversion_time=None, adc_bits=None, adc_range=None, noise=None,
         seed=None, dac_bits=None, dac_range=None, integrator=None, solver=None, rtol=None, atol=None, mode=None,
-        channel=None, op=None, clock="virtual", frames=True, csv=None, json=None, rt_priority=None, cpu=None,
+        channel=None, op=None, hold=None, clock="virtual", frames=True, csv=None, json=None, rt_priority=None, cpu=None,
         analog_cpu=None, lock_memory=None, startup_grace=None, overrun=None, freq=None, a=None, zeta=None,
         table=None, x0=None, xdot0=None, input=None, amplitude=None, input_freq=None, no_sample_hold=None,
         measure_channel=None, quiet=True, plot=None, lcm_url=None, no_lcm=None):
@@ -499,6 +543,9 @@ def run(loop=None, *, frame=None, aT=None, duration=None, update=None, derivativ
         The channel whose samples are fitted: its name or index (default 0).
     op : dict or str, optional
         The operating point (as for :func:`theory`).
+    hold : dict, optional
+        Parameters or states of a loop with equations held at these values for its trim
+        ({"V": 600}: see :meth:`Loop.held`); the trim then solves for the rest.
     clock : {"virtual", "realtime"}
         virtual: frames as fast as they compute (deterministic); realtime: at the wall clock.
     frames : bool
@@ -545,6 +592,7 @@ def run(loop=None, *, frame=None, aT=None, duration=None, update=None, derivativ
         channel = measure_channel
     lp = _loop_of(loop, dict(freq=freq, a=a, zeta=zeta, table=table, x0=x0, xdot0=xdot0, input=input,
                              amplitude=amplitude, input_freq=input_freq))
+    lp = _held(lp, hold)
     s = _settings(dict(frame=frame, aT=aT, duration=duration, dac_delay=dac_delay, update=update,
                        derivative=derivative, tf=tf, horizon=horizon, sample_hold=_sample_hold(sample_hold,
                                                                                              no_sample_hold),
@@ -580,7 +628,7 @@ def _quiet(quiet):
 
 
 def require(loop=None, *, max_error="1%", damping_error="relative", mechanisms=None, tf_ratio=0.5, mode=None,
-            op=None, freq=None, a=None, zeta=None, json=None, quiet=True):
+            op=None, hold=None, freq=None, a=None, zeta=None, json=None, quiet=True):
     """The largest frame per updating mechanism that keeps the frequency and damping errors
     within a bound, and the stability limit (``hybridsim require``).
 
@@ -601,6 +649,9 @@ def require(loop=None, *, max_error="1%", damping_error="relative", mechanisms=N
         Loop files: the modes to answer for (default all).
     op : dict or str, optional
         Loop files with equations: the operating point (default the file's trim).
+    hold : dict, optional
+        Parameters or states of a loop with equations held at these values for its trim
+        ({"V": 600}: see :meth:`Loop.held`); the trim then solves for the rest.
     freq, a, zeta : optional
         The built-in loop.
     json : str or os.PathLike, optional
@@ -616,14 +667,14 @@ def require(loop=None, *, max_error="1%", damping_error="relative", mechanisms=N
     """
     _refuse_outputs(json)
     _quiet(quiet)
-    lp = _loop_of(loop, dict(freq=freq, a=a, zeta=zeta))
+    lp = _held(_loop_of(loop, dict(freq=freq, a=a, zeta=zeta)), hold)
     doc = _hybridsim._require(lp._loop, max_error, damping_error, mechanisms, float(tf_ratio), op,
                               None if mode == "all" else mode)
     _write_json(json, doc)
     return Requirement(doc)
 
 
-def sweep(loop=None, *, zeta=None, aT=None, frame=None, mechanisms=None, tf_ratio=0.5, mode=None, op=None,
+def sweep(loop=None, *, zeta=None, aT=None, frame=None, mechanisms=None, tf_ratio=0.5, mode=None, op=None, hold=None,
           measure=True, integrator="exact", threads=0, freq=None, a=None, no_measure=None, json=None, quiet=True):
     """Errors over a grid (``hybridsim sweep``): the built-in loop over zeta x aT, or a loop
     file's modes over frame times.
@@ -645,6 +696,9 @@ def sweep(loop=None, *, zeta=None, aT=None, frame=None, mechanisms=None, tf_rati
         Loop files: the modes (default all).
     op : dict or str, optional
         Loop files with equations: the operating point.
+    hold : dict, optional
+        Parameters or states of a loop with equations held at these values for its trim
+        ({"V": 600}: see :meth:`Loop.held`); the trim then solves for the rest.
     measure : bool
         The built-in loop: also run the emulator at every point and measure it.
     integrator : {"exact", "cvode"}
@@ -676,6 +730,7 @@ def sweep(loop=None, *, zeta=None, aT=None, frame=None, mechanisms=None, tf_rati
             zeta = "0.05:0.95:0.05"
     else:
         lp = _loop_of(loop, dict(freq=freq, a=a))
+    lp = _held(lp, hold)
     doc = _hybridsim._sweep(lp._loop, zeta, aT, frame, mechanisms, float(tf_ratio), op,
                             None if mode == "all" else mode, bool(measure), integrator, int(threads))
     _write_json(json, doc)
@@ -711,3 +766,5 @@ def read_frames(path):
 
 
 from ._log import Analysis, Log, analyze, read_log  # noqa: E402  (the LCM log reader)
+from ._study import study  # noqa: E402  (many cases, on threads or a dask cluster)
+from ._maps import MonteCarlo, RequireMap, monte_carlo, require_map  # noqa: E402

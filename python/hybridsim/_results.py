@@ -51,6 +51,15 @@ class Record:
     def get(self, key, default=None):
         return self._d.get(key, default)
 
+    def __reduce__(self):
+        # Sent between processes (a dask worker's result): every slot of the class and its
+        # bases, restored without __setattr__ (read-only).
+        state = {}
+        for cls in type(self).__mro__:
+            for name in getattr(cls, "__slots__", ()):
+                state[name] = object.__getattribute__(self, name)
+        return _restore, (type(self), state)
+
     def to_dict(self):
         """A deep copy of the document as plain dicts and lists."""
         return copy.deepcopy(self._d)
@@ -65,6 +74,13 @@ class Record:
     def __repr__(self):
         keys = ", ".join(list(self._d)[:8])
         return f"{type(self).__name__}({keys}{', ...' if len(self._d) > 8 else ''})"
+
+
+def _restore(cls, state):
+    obj = object.__new__(cls)
+    for name, value in state.items():
+        object.__setattr__(obj, name, value)
+    return obj
 
 
 class Result(Record):

@@ -2,6 +2,7 @@
 // Python (hybridsim.Loop wraps it), and the keyword arguments read into LoopSettings.
 #include <cmath>
 #include <filesystem>
+#include <memory>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -139,6 +140,63 @@ PyLoop from_text(const std::string& text, const std::string& origin, const std::
   return l;
 }
 
+// The states' and parameters' names of `m`, for messages.
+std::string names_of(const EquationModel& m) {
+  std::string known;
+  for (const auto& st : m.states) known += " " + st;
+  for (const auto& p : m.parameters) known += " " + p.first;
+  return known;
+}
+
+// `l` with `values` held: a parameter takes its value, a state starts at its value, and the
+// trim solves for neither (they leave trim.free, made explicit when the file gave none), so
+// that the trim finds the loop's rest at these values. A value is a number or a string with
+// an angle unit ("2deg"). Throws InputError naming `key` and the name.
+PyLoop held_at(const PyLoop& l, const py::dict& values, const std::string& key) {
+  if (!l.spec.patch.equations)
+    throw InputError(key + ": the loop is linear (no \"equations\"): it has no parameters or trim to hold");
+  PyLoop out = l;
+  auto model = std::make_shared<EquationModel>(*l.spec.patch.equations);
+  TrimSpec& trim = out.spec.trim;
+  if (trim.free.empty()) {
+    // The defaults (docs/loop-file.md): the held-still states, every state when none are named.
+    if (trim.zero.empty())
+      for (const auto& st : model->states) trim.free.push_back(st);
+    else
+      trim.free = trim.zero;
+  }
+  std::string text;
+  for (const auto& [k, v] : values) {
+    if (!py::isinstance<py::str>(k)) throw InputError(key + ": names must be strings");
+    const std::string name = py::str(k);
+    const double value = py::isinstance<py::str>(v)
+                             ? parse_named_values(name + "=" + std::string(py::str(v)), key).at(0).second
+                             : number_of(v, key + "[" + name + "]");
+    bool found = false;
+    for (std::size_t i = 0; i < model->states.size(); ++i)
+      if (model->states[i] == name) out.spec.patch.states[i].initial = value, found = true;
+    for (auto& p : model->parameters)
+      if (p.first == name) p.second = value, found = true;
+    if (!found)
+      throw InputError(key + ": '" + name + "' is not a state or parameter of the loop (names:" + names_of(*model) +
+                       ")");
+    std::erase(trim.free, name);
+    for (auto& [n, at] : trim.at)
+      if (n == name) at = value;
+    text += (text.empty() ? "" : ", ") + name + " = " + format_short(value);
+  }
+  out.spec.patch.equations = std::move(model);
+  out.origin = l.origin + " held at " + text;
+  return out;
+}
+
+py::list tables_named(const std::string& text, const std::string& base_dir) {
+  py::list out;
+  for (const auto& t : loop_file_tables(nlohmann::json::parse(text), base_dir))
+    out.append(py::make_tuple(t.where, t.path));
+  return out;
+}
+
 py::list names_of_states(const LoopSpec& s) {
   py::list l;
   for (const auto& st : s.patch.states) l.append(st.name);
@@ -230,6 +288,8 @@ LoopSpec spec_with(const PyLoop& loop, const py::dict& kw, SettingsUse use) {
 }
 
 void bind_loop(py::module_& m) {
+  m.def("_loop_file_tables", &tables_named, py::arg("text"), py::arg("base_dir"),
+        "The table files a loop-file document names: (key, path resolved as the loader resolves it).");
   py::class_<PyLoop>(m, "_Loop", "A loop description (hybridsim.Loop wraps it).")
       .def_static("builtin", &builtin, py::arg("freq") = py::none(), py::arg("a") = py::none(),
                   py::arg("zeta") = py::none(), py::arg("table") = py::none(), py::arg("x0") = py::none(),
@@ -241,7 +301,15 @@ void bind_loop(py::module_& m) {
                   py::arg("input") = py::none(), py::arg("amplitude") = py::none(),
                   py::arg("input_freq") = py::none())
       .def_property_readonly("name", [](const PyLoop& l) { return l.spec.name; })
-      .def_property_readonly("origin", [](const PyLoop& l) { return l.origin; })
+      .def_readwrite("origin", &PyLoop::origin)
+      .def("held_at", &held_at, py::arg("values"), py::arg("key"))
+      .def_property_readonly("parameters",
+                             [](const PyLoop& l) {
+                               py::dict d;
+                               if (l.spec.patch.equations)
+                                 for (const auto& [n, v] : l.spec.patch.equations->parameters) d[py::str(n)] = v;
+                               return d;
+                             })
       .def_property_readonly("is_builtin", [](const PyLoop& l) { return l.builtin; })
       .def_property_readonly("has_equations",
                              [](const PyLoop& l) { return l.spec.patch.equations != nullptr; })
