@@ -53,14 +53,23 @@ def payload(loop):
 _WHERE = re.compile(r"functions\[(\d+)\]\.table")
 
 
+# Loops made by rebuild() in this process (a worker's count shows each loop arrived once).
+REBUILDS = 0
+
+
 def rebuild(p):
     """The Loop that payload() described."""
+    global REBUILDS
+    REBUILDS += 1
+    return _make(p)
+
+
+def _make(p):
     from . import Loop
 
     kind = p["kind"]
     if kind == "held":
-        parent = rebuild(p["parent"])
-        return parent.held(p["values"])
+        return _make(p["parent"]).held(p["values"])
     with tempfile.TemporaryDirectory(prefix="hybridsim-loop-") as d:
         # The tables are read when the loop is made: the directory is not needed afterwards.
         if kind == "builtin":
