@@ -149,7 +149,8 @@ class Loop:
         text = _json.dumps(d, default=_jsonable, allow_nan=True)
         base = _os.fspath(base_dir) if base_dir is not None else _os.getcwd()
         return cls(_hybridsim._Loop.from_text(text, "Loop.from_dict", base, input, amplitude, input_freq),
-                   ("text", text, "Loop.from_dict", base, dict(input=input, amplitude=amplitude, input_freq=input_freq)))
+                   ("text", text, "Loop.from_dict", base,
+                    dict(input=input, amplitude=amplitude, input_freq=input_freq)))
 
     def held(self, values=None, **named):
         """This loop with some parameters or states of its equations held at values, for a

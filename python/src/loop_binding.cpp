@@ -178,8 +178,8 @@ PyLoop held_at(const PyLoop& l, const py::dict& values, const std::string& key) 
     for (auto& p : model->parameters)
       if (p.first == name) p.second = value, found = true;
     if (!found)
-      throw InputError(key + ": '" + name + "' is not a state or parameter of the loop (names:" + names_of(*model) +
-                       ")");
+      throw InputError(key + ": '" + name +
+                       "' is not a state or parameter of the loop (names:" + names_of(*model) + ")");
     std::erase(trim.free, name);
     for (auto& [n, at] : trim.at)
       if (n == name) at = value;
@@ -307,7 +307,8 @@ void bind_loop(py::module_& m) {
                              [](const PyLoop& l) {
                                py::dict d;
                                if (l.spec.patch.equations)
-                                 for (const auto& [n, v] : l.spec.patch.equations->parameters) d[py::str(n)] = v;
+                                 for (const auto& [n, v] : l.spec.patch.equations->parameters)
+                                   d[py::str(n)] = v;
                                return d;
                              })
       .def_property_readonly("is_builtin", [](const PyLoop& l) { return l.builtin; })

@@ -1,6 +1,6 @@
 """The Python examples of the documentation run as written and print what they show.
 
-Every ```python block of README.md and docs/python.md is run, each on its own (a fresh
+Every ```python block of README.md, docs/python.md and docs/studies.md is run, each on its own (a fresh
 namespace: a reader can paste any one of them), from a scratch directory that links the
 repository's docs/, tests/, examples/ and tools/, so that the blocks' relative paths
 (docs/examples/two-modes.json) resolve as they do from the repository's top while the files
@@ -13,7 +13,9 @@ they write (frames.csv, a figure) stay out of the source tree.
   TEXT there: the lines it prints must be those TEXTs, in order (a script without them
   only has to run).
 - ``<!-- python: not-run: REASON -->`` on the line before a block skips it; a block that
-  draws (matplotlib) or uses to_pandas() is skipped where that module is missing.
+  draws (matplotlib) or uses to_pandas() is skipped where that module is missing. A block
+  skipped as ``not-run: cluster: ...`` starts a dask cluster: test_study_cluster.py runs it,
+  inside a private network namespace.
 
 ctest runs this as part of Python.Module (tests/CMakeLists.txt: pytest on tests/python).
 """
@@ -29,7 +31,7 @@ import pytest
 os.environ.setdefault("MPLBACKEND", "Agg")  # a figure in a block is drawn off-screen
 
 SOURCE = pathlib.Path(os.environ.get("HYBRIDSIM_SOURCE_DIR", pathlib.Path(__file__).resolve().parents[2]))
-DOCUMENTS = ("README.md", "docs/python.md")
+DOCUMENTS = ("README.md", "docs/python.md", "docs/studies.md")
 LINKED = ("docs", "tests", "examples", "tools")
 SKIP = re.compile(r"^<!-- python: not-run: (.+) -->$")
 SHOWN = re.compile(r"#\s*->\s?(.*)$")

@@ -48,7 +48,8 @@ def plain(case):
 @pytest.fixture(scope="module")
 def client(tmp_path_factory):
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                       dashboard_address=None, local_directory=str(tmp_path_factory.mktemp("dask")))
+                                       dashboard_address="127.0.0.1:0", worker_dashboard_address="127.0.0.1:0",
+                                       local_directory=str(tmp_path_factory.mktemp("dask")))
     c = distributed.Client(cluster)
     try:
         yield c
@@ -57,9 +58,27 @@ def client(tmp_path_factory):
         cluster.close()
 
 
+def listening():
+    """(address, port) of every listening TCP socket in this network namespace."""
+    out = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with open(table) as f:
+            for line in f.readlines()[1:]:
+                local, state = line.split()[1], line.split()[3]
+                if state == "0A":  # LISTEN
+                    addr, port = local.split(":")
+                    out.append((addr, int(port, 16)))
+    return out
+
+
+LOOPBACK = ("0100007F", "00000000000000000000000001000000")  # 127.0.0.1, ::1 as /proc shows them
+
+
 def test_the_cluster_listens_on_the_loopback_only(client):
     assert client.scheduler.address.startswith("tcp://127.0.0.1:")
     assert all(w.startswith("tcp://127.0.0.1:") for w in client.scheduler_info()["workers"])
+    sockets = listening()
+    assert sockets and all(addr in LOOPBACK for addr, _ in sockets), sockets
 
 
 def test_study_on_the_cluster_gives_the_plain_calls_results_to_the_bit(client):
@@ -137,3 +156,57 @@ def test_require_map_and_monte_carlo_on_the_cluster_match_threads(client):
     kw = dict(frame="1.6ms", noise=2e-3, duration=3)
     assert (hybridsim.monte_carlo(seeds=4, client=client, **kw).to_dict()
             == hybridsim.monte_carlo(seeds=4, **kw).to_dict())
+
+
+def test_the_documents_cluster_examples(client, tmp_path, monkeypatch):
+    import test_docs
+
+    blocks = [(line, text) for line, text, skip in test_docs.python_blocks("docs/studies.md")
+              if skip and skip.startswith("cluster:")]
+    assert blocks, "docs/studies.md has no cluster example"
+    for d in test_docs.LINKED:
+        (tmp_path / d).symlink_to(SOURCE / d, target_is_directory=True)
+    monkeypatch.chdir(tmp_path)
+    for line, text in blocks:
+        test_docs.run_doctest(f"docs/studies.md:{line}", text, line)
+    assert (tmp_path / "studies-f16.svg").stat().st_size > 0
+
+
+def test_a_scheduler_and_a_worker_started_as_the_document_says(tmp_path):
+    """`dask scheduler` and `dask worker` (docs/studies.md), reached by the scheduler's address."""
+    import shutil
+    import subprocess
+    import sys
+
+    if shutil.which("dask") is None:
+        pytest.skip("no dask command (Debian's python3-distributed installs it)")
+    file = tmp_path / "scheduler.json"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    sched = subprocess.Popen(["dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
+                              "--dashboard-address", "127.0.0.1:0",
+                                     "--scheduler-file", str(file)], env=env, cwd=tmp_path,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = None
+    try:
+        deadline = time.monotonic() + 60
+        while not file.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(0.2)
+        address = json.loads(file.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        worker = subprocess.Popen(["dask", "worker", address, "--nworkers", "1",
+                                   "--nthreads", "1", "--host", "127.0.0.1", "--dashboard-address", "127.0.0.1:0"],
+                                  env=env, cwd=tmp_path,
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        with distributed.Client(address) as c:
+            c.wait_for_workers(1, timeout=60)
+        cases = [{"command": "theory", "loop": str(F16), "frame": "10ms", "hold": {"V": v}} for v in (450, 750)]
+        got = hybridsim.study(cases, address)
+        assert [doc(r) for r in got] == [doc(plain(c)) for c in cases]
+        sockets = listening()
+        assert sockets and all(addr in LOOPBACK for addr, _ in sockets), sockets
+    finally:
+        for p in (worker, sched):
+            if p is not None:
+                p.terminate()
+                p.wait(30)
