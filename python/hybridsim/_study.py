@@ -53,8 +53,11 @@ class _Failure:
     def exception(self):
         from . import InputError, RunError
 
-        e = (InputError if self.kind == "InputError" else RunError)(
-            f"cases[{self.index}] ({self.command}): {self.message}")
+        # A TypeError or ValueError of a keyword's value (tf_ratio="x") is bad input too.
+        kind = {"InputError": InputError, "RunError": RunError, "TypeError": InputError,
+                "ValueError": InputError}.get(self.kind, RuntimeError)
+        prefix = "" if self.kind in ("InputError", "RunError") else f"{self.kind}: "
+        e = kind(f"cases[{self.index}] ({self.command}): {prefix}{self.message}")
         e.result = self.result
         e.case = self.index
         return e
@@ -68,6 +71,8 @@ def _run_case(index, command, loop, kwargs):
         return _functions()[command](loop, **kwargs)
     except (InputError, RunError) as e:
         return _Failure(index, command, type(e).__name__, str(e), getattr(e, "result", None))
+    except Exception as e:  # any other: still named by its case, wherever it ran
+        return _Failure(index, command, type(e).__name__, str(e), None)
 
 
 def _loop_task(loop):
@@ -144,39 +149,38 @@ def _outcome(r, errors):
 
 
 def _on_threads(prepared, errors):
-    import concurrent.futures as cf
-
     with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
         futures = [pool.submit(_run_case, i, c, lp, kw) for i, (c, lp, kw) in enumerate(prepared)]
         try:
-            # A failing case is raised as soon as it is known, the rest cancelled.
-            for f in cf.as_completed(futures):
-                _outcome(f.result(), errors)
+            # In the cases' order: the first failing case is raised, the ones not begun cancelled.
+            return [_outcome(f.result(), errors) for f in futures]
         except BaseException:
             for f in futures:
                 f.cancel()
             raise
-        return [_outcome(f.result(), errors) for f in futures]
 
 
 def _on_cluster(prepared, client, errors):
-    from distributed import as_completed
-
     tag = uuid.uuid4().hex[:12]
     loop_futures = {}
-    futures = []
-    for i, (command, loop, kwargs) in enumerate(prepared):
+    for command, loop, kwargs in prepared:
         if loop is not None and id(loop) not in loop_futures:
             loop_futures[id(loop)] = client.submit(_loop_task, loop, key=f"hybridsim-loop-{tag}-{len(loop_futures)}")
-        arg = loop_futures[id(loop)] if loop is not None else None
-        futures.append(client.submit(_run_case, i, command, arg, kwargs, key=f"hybridsim-case-{tag}-{i}"))
-    index = {f.key: i for i, f in enumerate(futures)}
-    results = [None] * len(futures)
+    n = len(prepared)
+    # One message for all the cases; each carries its settings and its loop's key only.
+    futures = client.map(_run_case, range(n), [c for c, _, _ in prepared],
+                         [loop_futures[id(lp)] if lp is not None else None for _, lp, _ in prepared],
+                         [kw for _, _, kw in prepared], key=[f"hybridsim-case-{tag}-{i}" for i in range(n)])
+    results = []
     try:
-        # Each case's result once, whichever worker computed it (dask computes a lost
-        # worker's cases again elsewhere); placed by the case's index.
-        for f, r in as_completed(futures, with_results=True):
-            results[index[f.key]] = _outcome(r, errors)
+        # The results gathered in order, a sixteenth of the study at a time: a failing case
+        # is raised once its part is in (the rest cancelled), and the client asks the
+        # scheduler 16 times, not once a case (which costs a 2-core machine a third of its
+        # throughput). dask computes a lost worker's cases again elsewhere; each result is
+        # taken once, in its case's place.
+        step = max(1, -(-n // 16))
+        for k in range(0, n, step):
+            results += [_outcome(r, errors) for r in client.gather(futures[k:k + step])]
         return results
     finally:
         client.cancel(futures + list(loop_futures.values()))

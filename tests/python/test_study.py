@@ -172,6 +172,9 @@ def test_a_case_that_fails_is_raised_naming_it_or_kept_in_its_place():
     with pytest.raises(hybridsim.RunError, match=r"^cases\[0\] \(run\): diverged at frame 55") as e:
         hybridsim.study(cases[2:])
     assert e.value.case == 0 and e.value.result.measured.divergent
+    with pytest.raises(hybridsim.InputError,
+                       match=r"^cases\[0\] \(require\): ValueError: could not convert string to float: 'x'"):
+        hybridsim.study([{"command": "require", "tf_ratio": "x"}])
     kept = hybridsim.study(cases, errors="keep")
     assert isinstance(kept[0], hybridsim.Theory)
     assert isinstance(kept[1], hybridsim.InputError) and kept[1].case == 1
