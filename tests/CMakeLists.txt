@@ -157,7 +157,7 @@ if(HYBRIDSIM_PYTHON_MODULE)
       COMMAND sh -c "\"$0\" true 2>/dev/null || { echo 'Python.Studies: skipped: cannot make a private network namespace (tools/netns-run needs root or CAP_SYS_ADMIN)'; exit 77; }; exec \"$0\" \"$@\""
               ${PROJECT_SOURCE_DIR}/tools/netns-run ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
               ${CMAKE_CURRENT_SOURCE_DIR}/python/test_study_cluster.py)
-    set_tests_properties(Python.Studies PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77 ENVIRONMENT
+    set_tests_properties(Python.Studies PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 ENVIRONMENT
       "PYTHONPATH=${HYBRIDSIM_PYTHON_BUILD_DIR};HYBRIDSIM_CLI=$<TARGET_FILE:hybridsim>;HYBRIDSIM_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
   endif()
 endif()

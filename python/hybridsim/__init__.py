@@ -10,6 +10,8 @@ library's own types (pybind11), with numpy in and out.
     r.measured.zeta_hat, r.theory.zeta_hat, r.frames["x"]
     loop = hybridsim.Loop.from_file("docs/examples/two-modes.json")
     hybridsim.require(loop, max_error="1%").to_pandas()
+    hybridsim.study(cases, client)                     # many cases, on the cores or a dask cluster
+    hybridsim.require_map("f16.json", op={"V": [400, 600]}).plot("map.png")
 
 Every result keeps the document the command line writes with ``--json`` (``to_dict()``,
 and mapping access: ``r["measured"]["zeta_hat"]``). Durations are float seconds or strings

@@ -203,9 +203,10 @@ def study(cases, client=None, *, errors="raise"):
         texts and tables travel with it: the workers need no files). A string is a scheduler
         address (``"tcp://HOST:8786"``), connected to for this study.
     errors : {"raise", "keep"}
-        A case's InputError or RunError: raise it (naming the case: ``cases[3] (run): ...``;
-        ``e.case`` is its index, a RunError's ``e.result`` its result), or keep it in the
-        results in the case's place.
+        A case's InputError or RunError: raise the first in the cases' order (naming the
+        case: ``cases[3] (run): ...``; ``e.case`` is its index, a RunError's ``e.result`` its
+        result) and cancel the cases not begun, or keep each in the results in its case's
+        place.
 
     Returns
     -------
