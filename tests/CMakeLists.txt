@@ -10,6 +10,11 @@ if("${CMAKE_CXX_FLAGS}" MATCHES "-fsanitize=thread")
   list(FILTER HYBRIDSIM_TEST_SOURCES EXCLUDE REGEX "/test_rt_no_alloc\\.cpp$")
 endif()
 add_executable(hybridsim_tests ${HYBRIDSIM_TEST_SOURCES})
+# Compiled alone, outside the unity batches: a new file in a batch shifts the files after it
+# into other batches, where their file-local helpers (same names in an anonymous namespace)
+# collide.
+set_source_files_properties(test_input_size_limits.cpp test_plant_link_faults.cpp test_stop_signals_waits.cpp
+  PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_link_libraries(hybridsim_tests PRIVATE hybridsim_lib GTest::gtest GTest::gtest_main)
 target_compile_definitions(hybridsim_tests PRIVATE
   HYBRIDSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"

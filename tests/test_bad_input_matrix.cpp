@@ -132,6 +132,27 @@ std::vector<BadInputCase> cases() {
   c.push_back({lcm + "--lcm-batch -1", "--lcm-batch"});
   c.push_back({lcm + "--lcm-queue 1", "--lcm-queue"});
   c.push_back({lcm + "--lcm-url memq:// --lcm-channel ''", "--lcm-channel"});
+  // Issue 26, item 2: bounded before the publisher allocates (100000000 took 12.6 GB; 2147483647
+  // threw from std::vector); past a long long CLI11 said "Could not convert".
+  for (const char* v : {"10001", "100000000", "2147483647", "99999999999999999999", "1.5", "-0"})
+    c.push_back({lcm + "--lcm-batch " + v, "--lcm-batch: must be a whole number from 0 to 10000"});
+  // Issue 26, item 12: values that failed deep inside (a table breakpoint, CVODE, the
+  // eigen-solver) without naming the flag, or answered null.
+  c.push_back({run + "--x0 1e308", "--x0: 1e308 is too large (at most 1e150"});
+  c.push_back({run + "--xdot0 -1e200", "--xdot0: -1e200 is too large"});
+  c.push_back({run + "--noise 1e308", "--noise: 1e308 is too large"});
+  c.push_back({run + "--input step --amplitude 1e308", "--amplitude: 1e308 is too large"});
+  c.push_back({run + "--adc-range 1e308", "--adc-range: 1e308 is too large"});
+  c.push_back({run + "--update --horizon 1e308s", "--horizon: 1e308s is too large"});
+  c.push_back({run + "--freq 1e-320Hz", "--freq: too small (a^2 underflows to 0)"});
+  c.push_back({"require --max-error 1% --freq 1e-320Hz", "--freq: too small"});
+  c.push_back({"sweep --zeta 1e308 --aT 0.1 --no-measure", "--zeta: too large (2 zeta a overflows)"});
+  for (const char* flag : {"--adc-bits", "--dac-bits"})
+    c.push_back(
+        {run + flag + " 99999999999999999999", std::string(flag) + ": must be a whole number from 0 to 32"});
+  // Issue 26, item 12: CLI11's "Value 0 not in range 0.000000 to 1797693..." (309 digits).
+  for (const char* v : {"0", "-1", "99999999999999999999", "x"})
+    c.push_back({lcm + "--publish-every " + v, "--publish-every: must be a whole number from 1 to"});
   // Outputs: unwritable, a directory, the same as an input or another output.
   c.push_back({run + "--json /nonexistent/dir/f.json", "--json"});
   c.push_back({run + "--csv /nonexistent/dir/f.csv", "--csv"});

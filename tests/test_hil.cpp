@@ -339,6 +339,49 @@ TEST(HilFaults, SigtermEndsTheDigitalSideCleanly) {
   EXPECT_NE(s.file("dig.out").find("ended: stopped by a signal"), std::string::npos) << s.file("dig.out");
 }
 
+// Issue 26, item 3: a lock-step plant waiting for a DAC message that does not come (its
+// digital side SIGSTOPped), with a loss timeout that never fires, stops at SIGINT at once
+// and writes every frame it ran.
+TEST(HilFaults, ALockStepPlantWaitingForAStoppedDigitalSideStopsAtSigint) {
+  const auto s = in_netns(
+      "$B digital --frame 10ms --duration 2000s --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+      "$B plant --frame 10ms --duration 2000s --lcm $U --clock virtual --link-timeout 9.2e9s "
+      "--csv $D/plant.csv --json $D/plant.json -q 2>$D/plant.err & PLANT=$!\n"
+      "i=0; while [ $(stat -c %s $D/plant.csv.partial 2>/dev/null || echo 0) -lt 8000 ] && "
+      "[ $i -lt 1500 ]; do sleep 0.02; i=$((i+1)); done\n"
+      "kill -STOP $DIG; sleep 0.5; T0=$(date +%s%N); kill -INT $PLANT; wait $PLANT; echo $? > $D/plant.rc\n"
+      "echo $(( ($(date +%s%N) - T0) / 1000000 )) > $D/ms\n"
+      "kill -CONT $DIG; kill -TERM $DIG; wait $DIG\n");
+  SKIP_WITHOUT_NETNS(s);
+  EXPECT_EQ(s.file("plant.rc"), "130\n") << s.file("plant.err");
+  const long long ms = std::stoll(s.file("ms"));
+  EXPECT_LT(ms, 2000);
+  std::printf("  lock-step plant, its digital side stopped: %lld ms from SIGINT to the exit\n", ms);
+  const auto j = nlohmann::json::parse(s.file("plant.json"));
+  EXPECT_TRUE(j["run"]["stopped_by_signal"].get<bool>());
+  EXPECT_FALSE(j["link"]["digital_lost"].get<bool>());
+  EXPECT_EQ(data_rows(s.file("plant.csv")), j["run"]["frames"].get<long long>());
+}
+
+// Issue 26, item 11: a plant SIGSTOPped for 1 s said "digital computer lost at frame 140".
+// The time the plant itself did not run is its own stall, not the digital side's silence.
+TEST(HilFaults, APlantStoppedBySigstopDoesNotBlameTheDigitalSide) {
+  const auto s = in_netns(
+      "$B digital --frame 10ms --duration 4s --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+      "$B plant --frame 10ms --duration 4s --lcm $U --json $D/plant.json -q 2>$D/plant.err & PLANT=$!\n"
+      "handles_term $PLANT; sleep 1.5; kill -STOP $PLANT; sleep 1; kill -CONT $PLANT\n"
+      "wait $PLANT; echo $? > $D/plant.rc; wait $DIG; echo $? > $D/dig.rc\n");
+  SKIP_WITHOUT_NETNS(s);
+  EXPECT_EQ(s.file("plant.err").find("digital computer lost"), std::string::npos) << s.file("plant.err");
+  EXPECT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
+  EXPECT_EQ(s.file("dig.rc"), "0\n") << s.file("dig.err");
+  const auto j = nlohmann::json::parse(s.file("plant.json"));
+  EXPECT_FALSE(j["link"]["digital_lost"].get<bool>());
+  EXPECT_GE(j["link"]["plant_stalls"].get<long long>(), 1);
+  EXPECT_GE(j["link"]["plant_stall_max_ms"].get<double>(), 800.0);
+  EXPECT_TRUE(j["run"]["completed"].get<bool>());
+}
+
 TEST(HilFaults, LostMessagesAreCountedAsSlipsAndOverruns) {
   // 10% of the ADC and of the DAC messages lost on the way (the relay: this kernel has no
   // netem), each direction 300 +- 50 us late.

@@ -37,6 +37,13 @@ TEST(HilCli, BadFlagsAreRefusedBeforeTheHandshake) {
   expect_refused("digital --connect-timeout 0s", "--connect-timeout: must be > 0");
   expect_refused("digital --lcm 'bogus://x'", "--lcm: 'bogus://x': unknown LCM provider 'bogus'");
   expect_refused("digital --frame -1ms", "--frame");
+  // Issue 26, item 12: a long prefix printed LCM's own text and waited for the connect timeout.
+  const std::string long_prefix(300, 'P');
+  for (const char* side : {"plant", "digital"}) {
+    expect_refused(std::string(side) + " --channel " + long_prefix,
+                   "--channel: the channel prefix is 300 characters, longer than 50");
+    expect_refused(std::string(side) + " --channel 'A B'", "--channel: the channel prefix contains a space");
+  }
 }
 
 TEST(HilCli, HelpListsBothSubcommands) {

@@ -6,6 +6,9 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
 #include <cstdint>
 #include <cstring>
 #include <string>
@@ -284,3 +287,169 @@ TEST(LcmLogDamage, FramesPastTheEndMessagesCountAreLeftOut) {
 }
 
 }  // namespace
+
+// Issue 26, item 2: one problem per sync word made a 32 MB file of them 8M problems (1.61
+// GB, 14 s) and a valid log with 8 MB of them in the middle a 422 MB JSON of 2,094,621
+// problems. A run of damage between two whole events is one problem, naming its bytes.
+std::string sync_words(std::size_t bytes) {
+  std::string s;
+  s.reserve(bytes);
+  while (s.size() + 4 <= bytes) put_be(s, 0xEDA1DA01u, 4);
+  return s;
+}
+
+TEST(LcmLogDamage, AFileOfRepeatedSyncWordsIsOneProblem) {
+  const std::string bytes = sync_words(8u << 20);  // 2M sync words
+  const LcmLog log = parse_lcm_log(bytes, "syncs.lcmlog");
+  ASSERT_EQ(log.problems.size(), 1u);
+  EXPECT_EQ(log.problems_unlisted, 0);
+  EXPECT_EQ(log.events, 0);
+  // Every sync word is a header whose channel length (the next sync word) is absurd.
+  EXPECT_NE(log.problems[0].what.find("bytes 0 to " + std::to_string(bytes.size()) + ": damaged (" +
+                                      std::to_string(bytes.size() / 4 - 6) + " corrupt event headers"),
+            std::string::npos)
+      << log.problems[0].what;
+}
+
+TEST(LcmLogDamage, SyncWordsInTheMiddleOfAValidLogAreOneProblemAndTheFramesAroundAreKept) {
+  std::string head, tail;
+  for (int i = 0; i < 50; ++i) head += event(i, "HYBRIDSIM_FRAME", encoded(frame(i)));
+  for (int i = 50; i < 100; ++i) tail += event(i, "HYBRIDSIM_FRAME", encoded(frame(i)));
+  // A torn write: some garbage, then 1 MB of sync words, then more garbage.
+  const std::string junk = "xyz" + sync_words(1u << 20) + "abcdefg";
+  const LcmLog log = parse_lcm_log(head + junk + tail, "middle.lcmlog");
+  EXPECT_EQ(log.frames.size(), 100u);
+  EXPECT_EQ(log.events, 100);
+  EXPECT_EQ(log.missing, 0);
+  ASSERT_EQ(log.problems.size(), 1u) << log.problems[1].what;
+  EXPECT_EQ(log.problems[0].offset, head.size());
+  EXPECT_NE(log.problems[0].what.find("bytes " + std::to_string(head.size()) + " to " +
+                                      std::to_string(head.size() + junk.size()) + ": damaged ("),
+            std::string::npos)
+      << log.problems[0].what;
+}
+
+TEST(LcmLogDamage, ProblemsAreListedToACapAndTheRestCounted) {
+  // 3000 events that do not decode, each between two good ones: 3000 separate problems.
+  std::string bytes;
+  std::string bad = encoded(frame(1));
+  bad[8 + 6 * 8 + 2] = '\xff';  // nstates = -1
+  std::int64_t ev = 0;
+  for (int i = 0; i < 3000; ++i) {
+    bytes += event(ev++, "HYBRIDSIM_FRAME", encoded(frame(i)));
+    bytes += event(ev++, "HYBRIDSIM_FRAME", bad);
+  }
+  const LcmLog log = parse_lcm_log(bytes, "many.lcmlog");
+  EXPECT_EQ(log.frames.size(), 3000u);
+  ASSERT_EQ(log.problems.size(), LcmLog::kListedProblems + 1);
+  EXPECT_EQ(log.problems_unlisted, 3000 - static_cast<std::int64_t>(LcmLog::kListedProblems));
+  EXPECT_NE(log.problems.back().what.find("and 2000 more problems not listed (the first 1000 are)"),
+            std::string::npos)
+      << log.problems.back().what;
+  EXPECT_EQ(lcm_log_json(log)["problems_unlisted"], 2000);
+}
+
+// Issue 26, item 10: `analyze` exited 0 on content no run writes. Each is a named problem
+// (so analyze exits 1), and what is whole is still analysed.
+run_t run_message(const std::string& status, std::int64_t done) {
+  run_t m{};
+  m.status = status;
+  m.loop = "builtin";
+  m.clock = "virtual";
+  m.frame_s = 0.01;
+  m.a = 6.283185307179586;
+  m.zeta = 0.2;
+  m.frames_total = 100;
+  m.frames_done = done;
+  m.completed = status == "end";
+  m.publish_every = 1;
+  m.batch = 1;
+  m.config_json = "{}";
+  m.summary_json = "";
+  return m;
+}
+
+TEST(LcmLogDamage, NonFiniteOrAbsurdValuesAreDamageNotADivergedResponse) {
+  std::string bytes;
+  for (int i = 0; i < 40; ++i) {
+    frame_t f = frame(i);
+    if (i >= 10 && i < 15) f.raw = {std::nan("")};
+    if (i == 20) f.raw = {1e308};
+    if (i == 30) f.dac = {-std::numeric_limits<double>::infinity()};
+    bytes += event(i, "HYBRIDSIM_FRAME", encoded(f));
+  }
+  const LcmLog log = parse_lcm_log(bytes, "nan.lcmlog");
+  EXPECT_TRUE(
+      has_problem(log, "7 frames with a value no run produces (the first: seq 10, frame 10, raw[0] = nan"))
+      << (log.problems.empty() ? "" : log.problems.front().what);
+  EXPECT_EQ(log.frames.size(), 33u);
+  EXPECT_EQ(log.missing, 7);
+}
+
+TEST(LcmLogDamage, ARunMessageWithImpossibleFieldsIsNamedAndNotBelieved) {
+  struct Case {
+    run_t end;
+    std::string named;
+  };
+  std::vector<Case> cases;
+  cases.push_back({run_message("end", INT64_MIN), "frames_done -9223372036854775808 (a count is >= 0)"});
+  run_t zero = run_message("end", 100);
+  zero.frame_s = 0;
+  cases.push_back({zero, "frame_s 0 (a frame time is > 0)"});
+  run_t nan_frame = run_message("end", 100);
+  nan_frame.frame_s = std::nan("");
+  cases.push_back({nan_frame, "frame_s nan (a frame time is > 0)"});
+  run_t every = run_message("end", 100);
+  every.publish_every = 0;
+  cases.push_back({every, "publish_every 0"});
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.named);
+    std::string bytes = event(0, "HYBRIDSIM_RUN", encoded(run_message("start", 0)));
+    for (int i = 0; i < 100; ++i) bytes += event(i + 1, "HYBRIDSIM_FRAME", encoded(frame(i)));
+    bytes += event(101, "HYBRIDSIM_RUN", encoded(c.end));
+    const LcmLog log = parse_lcm_log(bytes, "run.lcmlog");
+    EXPECT_TRUE(has_problem(log, "event 101 on HYBRIDSIM_RUN: a run message with " + c.named + ", skipped"))
+        << (log.problems.empty() ? "" : log.problems.front().what);
+    ASSERT_TRUE(log.last_run.has_value());
+    EXPECT_EQ(log.last_run->status, "start");  // the damaged end message is not the run's end
+  }
+}
+
+TEST(LcmLogDamage, ASecondRunUnderTheSameSequenceNumbersIsNamedNotDroppedAsDuplicates) {
+  std::string bytes;
+  std::int64_t ev = 0;
+  for (int i = 0; i < 50; ++i) {
+    bytes += event(ev++, "HYBRIDSIM_FRAME", encoded(frame(i)));
+    frame_t other = frame(i);
+    other.raw = {0.5 + 0.001 * i};  // another run: other values under the same numbers
+    bytes += event(ev++, "HYBRIDSIM_FRAME", encoded(other));
+    if (i % 10 == 0) bytes += event(ev++, "HYBRIDSIM_FRAME", encoded(frame(i)));  // a true duplicate
+  }
+  const LcmLog log = parse_lcm_log(bytes, "two-runs.lcmlog");
+  EXPECT_EQ(log.frames.size(), 50u);
+  // frame(0)'s copy has the same values as frame(0): raw 0.5 (i = 0), so only 49 conflict;
+  // the 5 repeats of the first are duplicates.
+  EXPECT_TRUE(has_problem(
+      log, "49 frames under a sequence number another frame of other values has (the first: seq 1"))
+      << (log.problems.empty() ? "" : log.problems.front().what);
+  EXPECT_EQ(log.duplicates, 6);
+}
+
+// Issue 26, item 9: a stop request (a signal in `hybridsim analyze`) ends the reading
+// between events; what was read is kept and the log says where it stopped.
+TEST(LcmLogDamage, AStopRequestEndsTheReadingAndKeepsWhatWasRead) {
+  std::string bytes;
+  for (int i = 0; i < 20000; ++i) bytes += event(i, "HYBRIDSIM_FRAME", encoded(frame(i)));
+  const std::atomic<bool> stop{true};
+  const LcmLog log = parse_lcm_log(bytes, "stopped.lcmlog", "HYBRIDSIM", &stop);
+  EXPECT_TRUE(log.stopped);
+  // Looked at every 4096 events: the first 4095 were read, whole and in order.
+  EXPECT_EQ(log.frames.size(), 4095u);
+  EXPECT_EQ(log.frames.seq.back(), 4094);
+  const std::size_t one = bytes.size() / 20000;
+  EXPECT_EQ(log.stopped_at, 4095 * one);
+  EXPECT_TRUE(has_problem(log, "reading stopped by a signal at byte " + std::to_string(4095 * one) + " of " +
+                                   std::to_string(bytes.size())));
+  const std::atomic<bool> go{false};
+  EXPECT_EQ(parse_lcm_log(bytes, "whole.lcmlog", "HYBRIDSIM", &go).frames.size(), 20000u);
+}

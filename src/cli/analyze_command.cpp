@@ -10,6 +10,7 @@
 #include "json_output.hpp"
 #include "lcm_options.hpp"
 #include "output_file.hpp"
+#include "realtime_options.hpp"
 #include "value_types.hpp"
 
 namespace hybridsim::cli {
@@ -149,7 +150,11 @@ int analyze_command(const AnalyzeOptions& o) {
   if (!o.csv.empty()) csv_out.emplace(o.csv, "--csv");
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");
-  const LcmLog log = read_run_log(o.log, o.channel);  // InputError: not a log, no hybridsim messages
+  // A signal ends the reading between two events; what was read is analysed and written
+  // (issue 26, item 9: before, SIGINT lost it all and left 0-byte .partial files).
+  StopOnSignal signals;
+  const LcmLog log =
+      read_run_log(o.log, o.channel, signals.flag());  // InputError: not a log, no hybridsim messages
   const LogAnalysis a = analyze_lcm_log(log);
   // One failed output does not discard the other: each is tried, then the first error thrown.
   std::string lost;
@@ -167,6 +172,13 @@ int analyze_command(const AnalyzeOptions& o) {
   }
   if (!lost.empty()) throw RunError(lost);
   if (!o.quiet) print_report(o.json == "-" || o.csv == "-" ? stderr : stdout, log, a);
+  if (log.stopped) {
+    std::fprintf(stderr,
+                 "hybridsim: stopped by %s after %llu of %llu bytes; the outputs hold what was read\n",
+                 signal_name(signals.signal()).c_str(), static_cast<unsigned long long>(log.stopped_at),
+                 static_cast<unsigned long long>(log.bytes));
+    return 128 + signals.signal();
+  }
   const bool damaged =
       !log.problems.empty() || log.missing > 0 || !log.last_run || log.last_run->status != "end";
   return damaged ? 1 : 0;

@@ -46,6 +46,8 @@ CLI::App* add_digital_command(CLI::App& app, DigitalCommandOptions& o) {
 int digital_command(const DigitalCommandOptions& o) {
   // The plant's loop (study/prepared_loop.hpp): a loop with equations at its operating point,
   // so that both sides hold the same loop.
+  check_hil_prefix(o.link.channel);
+  StopOnSignal signals;  // from the start: the set-up and every wait look at it
   PrepareOptions popt;
   popt.loop_origin = loop_origin(o.loop);
   const LoopSpec spec = prepare(make_spec(o.loop), popt).run;
@@ -54,7 +56,6 @@ int digital_command(const DigitalCommandOptions& o) {
   d.prefix = o.link.channel;
   d.silence_timeout_s = parse_duration(o.link_timeout, "--link-timeout");
   d.connect_timeout_s = parse_duration(o.link.connect_timeout, "--connect-timeout");
-  StopOnSignal signals;
   d.stop = signals.flag();
   const DigitalSideReport r = run_digital_side(spec, d);
   if (!o.quiet) {

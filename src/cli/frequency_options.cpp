@@ -29,6 +29,10 @@ double parse_loop_frequency(const std::string& freq, const std::string& a) {
   if (!(w > 0)) throw InputError(std::string(flag) + ": must be positive");
   // The loop's stiffness is a^2: past ~1e154 rad/s it is not a number.
   if (!std::isfinite(w * w)) throw InputError(std::string(flag) + ": too large (a^2 overflows)");
+  // ... and below ~1e-154 a^2 is 0: the loop has no stiffness (1e-320Hz failed in the
+  // table's breakpoints, and require answered null).
+  if (!(w * w > 0) || !std::isnormal(w * w))
+    throw InputError(std::string(flag) + ": too small (a^2 underflows to 0), got " + (a.empty() ? freq : a));
   return w;
 }
 

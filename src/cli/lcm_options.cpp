@@ -1,9 +1,11 @@
 #include "lcm_options.hpp"
 
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "hybridsim/spec/errors.hpp"
+#include "whole_number.hpp"
 
 namespace hybridsim::cli {
 
@@ -28,13 +30,17 @@ void add_lcm_options(CLI::App& app, LcmOptions& o) {
       ->type_name("PREFIX");
   app.add_option("--publish-every", o.publish_every, "Publish every N-th frame (default 1: all)")
       ->group(g)
-      ->check(CLI::PositiveNumber);
-  app.add_option(
-         "--lcm-batch", o.batch,
-         "Frames per message; 0 (default): automatic, 1 per message up to 1000 messages/s in real time, "
-         "batches of several above (hybridsim.frame_batch_t), 100 in virtual runs")
+      ->type_name("N")
+      ->check(whole_number_in(1, std::numeric_limits<int>::max(), "1: every frame"));
+  // Bounded before anything is allocated: the publisher holds two batches of frames, and
+  // 100000000 took 12.6 GB (issue 26, item 2).
+  app.add_option("--lcm-batch", o.batch,
+                 "Frames per message; 0 (default): automatic, 1 per message up to 1000 messages/s in real "
+                 "time, batches of several above (hybridsim.frame_batch_t), 100 in virtual runs; at most " +
+                     std::to_string(kMaxLcmBatch))
       ->group(g)
-      ->check(CLI::NonNegativeNumber);
+      ->type_name("N")
+      ->check(whole_number_in(0, kMaxLcmBatch, "frames per message, 0: automatic"));
   app.add_option("--lcm-queue", o.queue, "Frames the queue to the publisher thread holds (default 16384)")
       ->group(g)
       ->check(CLI::Range(std::size_t{16}, std::size_t{1} << 24));
@@ -50,6 +56,10 @@ LcmSettings make_lcm_settings(const LcmOptions& o, Clock clock) {
   s.url = o.url;
   s.channel_prefix = o.channel;
   s.publish_every = o.publish_every;
+  // The flag's check bounds it; a caller that filled LcmOptions itself is held to the same.
+  if (o.batch < 0 || o.batch > kMaxLcmBatch)
+    throw InputError("--lcm-batch: must be a whole number from 0 to " + std::to_string(kMaxLcmBatch) +
+                     " (frames per message, 0: automatic), got '" + std::to_string(o.batch) + "'");
   s.batch = o.batch;
   s.queue_frames = o.queue;
   s.clock = clock;

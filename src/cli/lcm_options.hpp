@@ -10,6 +10,9 @@
 
 namespace hybridsim::cli {
 
+/// The largest --lcm-batch: frames per message (docs/robustness.md).
+inline constexpr int kMaxLcmBatch = 10000;
+
 /// Raw values of --lcm-url, --no-lcm, --lcm-channel, --publish-every, --lcm-batch, --lcm-queue.
 struct LcmOptions {
   std::string url;
@@ -17,7 +20,7 @@ struct LcmOptions {
   bool no_lcm = false;
   std::string channel = "HYBRIDSIM";
   int publish_every = 1;
-  int batch = 0;
+  int batch = 0;  ///< 0..kMaxLcmBatch
   std::size_t queue = 16384;
 };
 

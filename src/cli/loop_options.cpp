@@ -8,6 +8,7 @@
 #include "choice.hpp"
 #include "frequency_options.hpp"
 #include "value_types.hpp"
+#include "whole_number.hpp"
 
 #include "hybridsim/spec/builtin_loop.hpp"
 #include "hybridsim/spec/errors.hpp"
@@ -107,12 +108,16 @@ void add_loop_options(CLI::App& app, LoopOptions& o) {
       ->group(conv)
       ->type_name(kDuration);
   app.add_option("--adc-bits", o.adc_bits, "ADC resolution in bits (default 0: no quantization)")
-      ->group(conv);
+      ->group(conv)
+      ->type_name("BITS")
+      ->check(whole_number_in(0, 32, "bits, 0: no quantization"));
   app.add_option("--adc-range", o.adc_range, "ADC full scale: codes cover [-R, R) (default 10)")
       ->group(conv)
       ->type_name(kNumber);
   app.add_option("--dac-bits", o.dac_bits, "DAC resolution in bits (default 0: no quantization)")
-      ->group(conv);
+      ->group(conv)
+      ->type_name("BITS")
+      ->check(whole_number_in(0, 32, "bits, 0: no quantization"));
   app.add_option("--dac-range", o.dac_range, "DAC full scale (default 100)")->group(conv)->type_name(kNumber);
   app.add_option("--noise", o.noise, "RMS of Gaussian noise at the ADC input (default 0)")
       ->group(conv)
@@ -152,6 +157,19 @@ namespace {
 // without a parser (a program filling LoopOptions itself) every flag counts.
 bool given(const LoopOptions& o, const char* flag) { return !o.app || o.app->count(flag) > 0; }
 
+/// A value of the loop's own scale (an initial state, a forcing, a noise level, a full
+/// scale): past 1e150 its square overflows and the run fails deep inside (a table
+/// breakpoint, CVODE, the eigen-solver) without naming the flag (issue 26, item 12).
+constexpr double kMaxMagnitude = 1e150;
+
+double magnitude(const std::string& text, const char* flag) {
+  const double v = parse_number(text, flag);
+  if (!(std::abs(v) <= kMaxMagnitude))
+    throw InputError(std::string(flag) + ": " + text +
+                     " is too large (at most 1e150 in magnitude, past which its square overflows)");
+  return v;
+}
+
 /// The flags the command line gave, as settings named by their flags (spec: the loop, for
 /// the check of a frame without a unit).
 LoopSettings command_line_settings(const LoopOptions& o, const LoopSpec& spec) {
@@ -161,6 +179,10 @@ LoopSettings command_line_settings(const LoopOptions& o, const LoopSpec& spec) {
   };
   const auto number = [&](Setting<double>& to, const std::string& text, const char* flag) {
     if (given(o, flag) && !text.empty()) to.set(parse_number(text, flag), flag);
+  };
+  // Values of the loop's scale: bounded as magnitude() bounds them.
+  const auto scaled = [&](Setting<double>& to, const std::string& text, const char* flag) {
+    if (given(o, flag) && !text.empty()) to.set(magnitude(text, flag), flag);
   };
   if (given(o, "--aT") && !o.aT.empty()) s.aT.set(parse_number(o.aT, "--aT"), "--aT");
   duration(s.frame_s, o.frame, "--frame");
@@ -178,14 +200,17 @@ LoopSettings command_line_settings(const LoopOptions& o, const LoopSpec& spec) {
     s.derivative.set(o.derivative, "--derivative");
   duration(s.tf_s, o.tf, "--tf");
   duration(s.horizon_s, o.horizon, "--horizon");
+  if (s.horizon_s && !(std::abs(*s.horizon_s) <= kMaxMagnitude))
+    throw InputError("--horizon: " + o.horizon +
+                     " is too large (at most 1e150 s, past which h a^2 overflows)");
   if (given(o, "--no-sample-hold") && o.no_sample_hold) s.sample_hold.set(false, "--no-sample-hold");
   duration(s.conversion_time_s, o.conversion_time, "--conversion-time");
   if (given(o, "--adc-bits")) s.adc_bits.set(o.adc_bits, "--adc-bits");
-  number(s.adc_range, o.adc_range, "--adc-range");
-  number(s.noise, o.noise, "--noise");
+  scaled(s.adc_range, o.adc_range, "--adc-range");
+  scaled(s.noise, o.noise, "--noise");
   if (given(o, "--seed")) s.seed.set(o.seed, "--seed");
   if (given(o, "--dac-bits")) s.dac_bits.set(o.dac_bits, "--dac-bits");
-  number(s.dac_range, o.dac_range, "--dac-range");
+  scaled(s.dac_range, o.dac_range, "--dac-range");
   if (given(o, "--integrator")) s.integrator.set(o.integrator, "--integrator");
   if (given(o, "--solver")) s.solver.set(o.solver, "--solver");
   number(s.rtol, o.rtol, "--rtol");
@@ -198,7 +223,7 @@ LoopSettings command_line_settings(const LoopOptions& o, const LoopSpec& spec) {
 LoopSpec make_spec(const LoopOptions& o, bool runs) {
   InputSpec input;
   input.kind = o.input;
-  input.amplitude = parse_number(o.amplitude, "--amplitude");
+  input.amplitude = magnitude(o.amplitude, "--amplitude");
   if (!o.input_freq.empty()) input.freq_rad_s = parse_frequency(o.input_freq, "--input-freq");
   if (input.kind == InputSpec::Kind::Sine && o.input_freq.empty())
     throw InputError("--input-freq: a sine input needs a frequency");
@@ -218,8 +243,8 @@ LoopSpec make_spec(const LoopOptions& o, bool runs) {
     // The loop's coefficient 2 zeta a must be a number, or every frame computes inf.
     if (!std::isfinite(2 * p.zeta * p.a))
       throw InputError("--zeta: too large (2 zeta a overflows), got " + o.zeta);
-    p.x0 = o.x0.empty() ? (input.kind == InputSpec::Kind::Initial ? 1.0 : 0.0) : parse_number(o.x0, "--x0");
-    p.xdot0 = parse_number(o.xdot0, "--xdot0");
+    p.x0 = o.x0.empty() ? (input.kind == InputSpec::Kind::Initial ? 1.0 : 0.0) : magnitude(o.x0, "--x0");
+    p.xdot0 = magnitude(o.xdot0, "--xdot0");
     p.input = input;
     spec = make_builtin_loop(p);
     if (!o.table_file.empty()) use_table(spec, load_table_file(o.table_file));

@@ -59,7 +59,9 @@ nlohmann::json link_json(const LinkReport& l) {
           {"frames_missing", l.frames_missing},
           {"frames_late", l.frames_late},
           {"digital_lost", l.digital_lost},
-          {"lost_at_frame", l.lost_at_frame}};
+          {"lost_at_frame", l.lost_at_frame},
+          {"plant_stalls", l.plant_stalls},
+          {"plant_stall_max_ms", l.plant_stall_max_ms}};
 }
 
 void print_link(std::FILE* out, const LinkReport& l, bool lockstep) {
@@ -88,6 +90,12 @@ void print_link(std::FILE* out, const LinkReport& l, bool lockstep) {
   };
   list("without a DAC message", l.frames_missing, l.dac_missing);
   list("with a late DAC message", l.frames_late, l.dac_late);
+  if (l.plant_stalls > 0)
+    std::fprintf(out,
+                 "    the plant itself stalled %lld time%s (longest %.0f ms; not counted as the digital "
+                 "computer's silence)\n",
+                 static_cast<long long>(l.plant_stalls), l.plant_stalls == 1 ? "" : "s",
+                 l.plant_stall_max_ms);
   const auto& c = l.digital_compute_us;
   std::fprintf(out, "    digital compute     p50 %9.1f  p99 %9.1f  max %9.1f  mean %9.1f us  (%llu)\n", c.p50,
                c.p99, c.max, c.mean, static_cast<unsigned long long>(c.count));
@@ -182,6 +190,7 @@ int plant_command(const PlantCommandOptions& o) {
         "and "
         "--compute-load need --clock realtime");
   if (o.loop.duration == "inf") throw InputError("--duration: a plant runs a finite duration");
+  check_hil_prefix(o.link.channel);
   check_distinct_files({{"--csv", o.csv}, {"--json", o.json}},
                        loop_inputs(o.loop.loop_file, o.loop.table_file));
   PlantOptions po;
@@ -197,6 +206,9 @@ int plant_command(const PlantCommandOptions& o) {
         "--dac-apply: arrival needs the real-time clock (a lock-step plant has no arrival times)");
   if (o.rt.sample_at != RealtimeOptions::SampleAt::Frame)
     throw InputError("--sample-at: the plant samples at the frame clock (wake is not offered)");
+  // From here on a signal stops the command at its next look at the flag: the set-up, the
+  // hand-shake's wait and the run (every wait at most rt::kStopPollNs).
+  StopOnSignal signals;
   std::optional<OutputFile> json_out;
   if (!o.json.empty()) json_out.emplace(o.json, "--json");
   // The first step of every run (study/prepared_loop.hpp): a loop with equations starts at
@@ -216,9 +228,13 @@ int plant_command(const PlantCommandOptions& o) {
 
   LcmPlantLink link(o.link.url, o.link.channel, spec);
   RealtimeOptions rt = make_realtime_options(em, o.rt, o.quiet, false);
-  StopOnSignal signals;
   rt.stop = signals.flag();
-  link.connect(connect_s);
+  if (!link.connect(connect_s, signals.flag())) {
+    // No frame ran: no summary, no output left behind (the partial files are removed).
+    std::fprintf(stderr, "hybridsim: stopped by %s while waiting for the digital computer; no frame ran\n",
+                 signal_name(signals.signal()).c_str());
+    return 128 + signals.signal();
+  }
   PlantResult pr;
   try {
     pr = run_plant(em, &sinks, link, rt, po);

@@ -20,11 +20,13 @@
 #include "frequency_options.hpp"
 #include "output_file.hpp"
 #include "plotting.hpp"
+#include "realtime_options.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/frame_bounds.hpp"
 #include "hybridsim/analysis/sweep.hpp"
 #include "hybridsim/spec/units.hpp"
 #include "sweep_options.hpp"
+#include "sweep_until_stopped.hpp"
 #include "value_types.hpp"
 
 namespace hybridsim::cli {
@@ -195,6 +197,11 @@ int sweep_command(const SweepCommandOptions& o) {
     throw InputError("--threads: must be a whole number >= 0, got " + o.threads);
   so.threads = static_cast<unsigned>(threads);
   validate(so);
+  // As `run --zeta`: the loop's coefficient 2 zeta a must be a number (1e308 failed deep in
+  // the eigen-solver without naming the flag, issue 26, item 12).
+  for (double z : so.zetas)
+    if (!std::isfinite(2 * z * so.a))
+      throw InputError("--zeta: too large (2 zeta a overflows), got " + format_double(z));
   if (o.csv == "-" && o.json == "-")
     throw InputError("--csv: --csv - and --json - cannot both write to stdout");
   check_distinct_files({{"--csv", o.csv}, {"--json", o.json}, {"--plot", o.plot}}, {});
@@ -207,18 +214,32 @@ int sweep_command(const SweepCommandOptions& o) {
 
   ProgressBar bar(!o.quiet && isatty(STDERR_FILENO));
   so.progress = [&](std::size_t done, std::size_t total) { bar.update(done, total); };
-  const std::vector<SweepPoint> pts = run_sweep(so);
+  // A signal stops the sweep between points; the points computed are written (issue 26, item 9).
+  StopOnSignal signals;
+  const PartialSweep swept = run_sweep_until(so, signals.flag());
+  const std::vector<SweepPoint>& pts = swept.points;
   bar.finish();
 
+  nlohmann::json doc = sweep_json(so, pts);
+  if (swept.stopped)
+    doc["stopped"] = {{"signal", signal_name(signals.signal())},
+                      {"points_done", pts.size()},
+                      {"points_total", swept.total}};
   if (csv_out) {
     write_sweep_csv(csv_out->stream(), pts);
     csv_out->finish();
   }
   if (json_out) {
-    json_out->stream() << sweep_json(so, pts).dump(2) << '\n';
+    json_out->stream() << doc.dump(2) << '\n';
     json_out->finish();
   }
   if (!o.quiet) print_table(o.json == "-" || o.csv == "-" ? stderr : stdout, so, pts);
+  if (swept.stopped) {
+    std::fprintf(stderr,
+                 "hybridsim: stopped by %s after %zu of %zu points; the outputs hold those, no plot\n",
+                 signal_name(signals.signal()).c_str(), pts.size(), swept.total);
+    return 128 + signals.signal();
+  }
 
   if (!o.plot.empty()) {
     fs::path csv = o.csv;

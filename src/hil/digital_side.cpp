@@ -50,6 +50,7 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
   validate(spec);
   if (!(o.silence_timeout_s > 0)) throw InputError("--link-timeout: must be > 0");
   if (!(o.connect_timeout_s > 0)) throw InputError("--connect-timeout: must be > 0");
+  check_hil_prefix(o.prefix);
   auto lcm = open_hil_lcm(o.url);
   const HilChannels ch = HilChannels::of(o.prefix);
   const std::string digest = loop_digest_hex(spec);
@@ -110,8 +111,8 @@ DigitalSideReport run_digital_side(const LoopSpec& spec, const DigitalSideOption
       say("hello", "");
       next_hello = now + 100000000;
     }
-    // At most 100 ms blocked: the stop flag is looked at between waits.
-    std::int64_t until = std::min(deadline_after(last_heard, limit), now + 100000000);
+    // The stop flag is looked at between waits, each at most kStopPollNs.
+    std::int64_t until = std::min(deadline_after(last_heard, limit), now + rt::kStopPollNs);
     if (!started) until = std::min(until, next_hello);
     handle_until(*lcm, until);
 

@@ -22,6 +22,7 @@ namespace hybridsim {
 namespace {
 
 using rt::deadline_after;
+using rt::kStopPollNs;
 using rt::mono_ns;
 using rt::realtime_ns;
 using rt::timeout_ns;
@@ -40,6 +41,16 @@ HilPeer peer_of(const hil_run_t& m) {
   p.completed = m.completed;
   p.frame_s = m.frame_s;
   return p;
+}
+
+void check_hil_prefix(const std::string& prefix) {
+  if (prefix.empty()) throw InputError("--channel: the channel prefix is empty");
+  if (prefix.size() > 50)
+    throw InputError("--channel: the channel prefix is " + std::to_string(prefix.size()) +
+                     " characters, longer than 50 (LCM's channel names are at most 63)");
+  for (char c : prefix)
+    if (static_cast<unsigned char>(c) <= ' ' || c == 127)
+      throw InputError("--channel: the channel prefix contains a space or control character");
 }
 
 std::shared_ptr<lcm::LCM> open_hil_lcm(const std::string& url) {
@@ -76,9 +87,15 @@ bool handle_until(lcm::LCM& lcm, std::int64_t until_ns) {
 std::string digest_mismatch(const std::string& mine, const std::string& my_loop, const HilPeer& other) {
   const std::string me = other.role == "plant" ? "digital computer" : "plant";
   const std::string them = other.role == "plant" ? "plant" : "digital computer";
+  // The built-in loop's table spans a range that follows the initial state and the
+  // forcing (builtin_loop.cpp), so there those are not the plant's alone: say so, not just
+  // "a mismatch" (`plant --input step --x0 1` against a default `digital`, issue 26, item 11).
+  const bool builtin = my_loop == "builtin" && other.loop == "builtin";
   return "loop digest mismatch: this " + me + " runs loop '" + my_loop + "' (digest " + mine + "), the " +
-         them + " runs loop '" + other.loop + "' (digest " + other.digest +
-         "); give both the same loop flags or loop file";
+         them + " runs loop '" + other.loop + "' (digest " + other.digest + "); " +
+         (builtin ? "the built-in loop's table range follows --x0, --xdot0, --input and --amplitude, so give "
+                    "both sides the same ones (or a loop file, whose tables are its own)"
+                  : "give both the same loop flags or loop file");
 }
 
 struct LcmPlantLink::Handlers {
@@ -104,7 +121,7 @@ struct LcmPlantLink::Handlers {
 };
 
 LcmPlantLink::LcmPlantLink(const std::string& url, const std::string& prefix, const LoopSpec& spec)
-    : lcm_(open_hil_lcm(url)),
+    : lcm_((check_hil_prefix(prefix), open_hil_lcm(url))),
       h_(std::make_unique<Handlers>()),
       ch_(HilChannels::of(prefix)),
       spec_(spec),
@@ -131,10 +148,11 @@ void LcmPlantLink::say(const std::string& status, const std::string& message, st
   lcm_->publish(ch_.hil, &m);
 }
 
-void LcmPlantLink::connect(double timeout_s) {
+bool LcmPlantLink::connect(double timeout_s, const std::atomic<bool>* stop) {
   const std::int64_t give_up = deadline_after(mono_ns(), timeout_ns(timeout_s));  // saturated: never
   std::int64_t next_hello = 0;
   for (;;) {
+    if (stop && stop->load(std::memory_order_relaxed)) return false;
     const std::int64_t now = mono_ns();
     if (now >= give_up) {
       char buf[32];
@@ -146,7 +164,7 @@ void LcmPlantLink::connect(double timeout_s) {
       say("hello");
       next_hello = now + 100000000;
     }
-    handle_until(*lcm_, std::min(next_hello, give_up));
+    handle_until(*lcm_, std::min({next_hello, give_up, now + kStopPollNs}));
     while (!h_->peers.empty()) {
       const HilPeer p = h_->peers.front();
       h_->peers.pop_front();
@@ -157,7 +175,7 @@ void LcmPlantLink::connect(double timeout_s) {
       if (p.status == "hello") {
         h_->dacs.clear();  // anything from an earlier run
         say("start");
-        return;
+        return true;
       }
     }
   }

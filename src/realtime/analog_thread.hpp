@@ -233,7 +233,13 @@ class AnalogThread {
         }
         if (n >= sh_.opt.startup_grace) {
           sh_.dac_holds.fetch_add(1, relaxed);
-          if (sh_.opt.overrun == RealtimeOptions::Overrun::Stop) sh_.stop_overrun.store(true, release);
+          if (sh_.opt.overrun == RealtimeOptions::Overrun::Stop) {
+            if (sh_.overrun_frame.load(relaxed) < 0) {  // the first (this thread alone writes it)
+              sh_.overrun_deadline_ns.store(deadline, relaxed);
+              sh_.overrun_frame.store(n, release);
+            }
+            sh_.stop_overrun.store(true, release);
+          }
         }
       }
     }

@@ -82,6 +82,7 @@ class DigitalThread {
           ++sh_.grace_overruns;
         }
       }
+      sh_.judged_through = n;
       if (sh_.opt.keep_log) sh_.log.push_back({n, target, woke, ready, deadline, true, !in_time});
       last_timing_ = {};
       last_timing_.wake_latency_us = wake_us;

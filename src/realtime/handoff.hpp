@@ -2,6 +2,7 @@
 // What the real-time threads share: the seqlock rings of the sample-hold latch (analog ->
 // digital), the DAC register (digital -> analog) and the applied DAC values (analog ->
 // digital), their futexes, and the run's live counters. Internal to the realtime layer.
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdint>
@@ -82,7 +83,12 @@ struct Shared {
   std::atomic<bool> digital_done{false};
   std::atomic<std::int64_t> end_frame{std::numeric_limits<std::int64_t>::max()};
   std::atomic<bool> analog_failed{false};
-  std::atomic<bool> stop_overrun{false};    // --overrun stop: set by the analog at a missed deadline
+  std::atomic<bool> stop_overrun{false};  // --overrun stop: set by the analog at a missed deadline
+  // ... of this frame (the first), whose result was due at overrun_deadline_ns; the digital
+  // side counts it when it stops before judging that frame itself.
+  std::atomic<std::int64_t> overrun_frame{-1};
+  std::atomic<std::int64_t> overrun_deadline_ns{0};
+  std::int64_t judged_through = -1;         // digital side: the last frame whose overrun it has counted
   std::string analog_error, digital_error;  // each written by its thread, read after join
   std::vector<std::string> analog_warnings, digital_warnings;
 
@@ -112,6 +118,14 @@ struct Shared {
       if (!stopped_by_overrun) {
         stopped_by_overrun = true;
         if (digital_error.empty()) digital_error = "a frame missed its DAC deadline (--overrun stop)";
+        // The frame that stopped the run is an overrun even when its result never came:
+        // "stopped_by_overrun" beside "overruns 0" said otherwise (issue 26, item 11).
+        const std::int64_t f = overrun_frame.load(acquire);
+        if (f > judged_through && f >= opt.startup_grace) {
+          overruns.store(overruns.load(relaxed) + 1, relaxed);
+          const double late_us = static_cast<double>(mono_ns() - overrun_deadline_ns.load(relaxed)) * 1e-3;
+          max_overrun_us = std::max(max_overrun_us, late_us);
+        }
       }
       return true;
     }

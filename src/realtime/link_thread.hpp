@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <exception>
 #include <limits>
 #include <string>
@@ -81,6 +82,8 @@ class LinkThread {
     return sh_.lockstep ? sent_ns_[static_cast<std::size_t>(n) % kRing] : sample_wall(n);
   }
   static constexpr std::int64_t kNever = std::numeric_limits<std::int64_t>::max();
+  static constexpr std::int64_t kStallNs = 4 * kStopPollNs;
+  static constexpr double kMaxDacValue = 1e150;
 
   void loop() {
     last_heard_ = sh_.t0;
@@ -124,7 +127,22 @@ class LinkThread {
   bool pump(std::int64_t until_ns, bool first_only = false) {
     for (;;) {
       if (sh_.analog_failed.load(acquire)) return false;
+      // A signal (or --overrun stop) ends the wait too, whatever the timeouts: no wait is longer
+      // than kStopPollNs (a long frame, a lock-step peer that stopped answering).
+      if (sh_.digital_should_stop()) return false;
       const std::int64_t now = mono_ns();
+      // This thread not running (the plant SIGSTOPped, descheduled, paging) is not the
+      // digital computer's silence: the time it did not listen is left out of the loss
+      // timeout, and counted as the plant's own stall. A stopped plant was blamed as
+      // "digital computer lost" (issue 26, item 11). No wait here is longer than
+      // kStopPollNs, so a gap of kStallNs is a stall.
+      if (last_look_ > 0 && now - last_look_ > kStallNs) {
+        const std::int64_t gap = now - last_look_;
+        last_heard_ = std::min(now, deadline_after(last_heard_, gap));
+        ++counts_.plant_stalls;
+        counts_.plant_stall_max_ms = std::max(counts_.plant_stall_max_ms, static_cast<double>(gap) * 1e-6);
+      }
+      last_look_ = now;
       const std::int64_t lost_at = deadline_after(last_heard_, timeout_ns(po_.link_timeout_s));  // saturated
       if (published_ >= 0 && now >= lost_at && (sh_.lockstep || now >= deadline(0))) {
         counts_.digital_lost = true;
@@ -136,7 +154,7 @@ class LinkThread {
         return false;
       }
       if (now >= until_ns) return true;
-      if (link_.receive(std::min(until_ns, std::max(lost_at, now + 1000)), msg_)) {
+      if (link_.receive(std::min({until_ns, std::max(lost_at, now + 1000), now + kStopPollNs}), msg_)) {
         on_dac(msg_, mono_ns());
         if (first_only) return true;
       }
@@ -158,6 +176,16 @@ class LinkThread {
     if (!m.function.empty() && m.function.size() != sh_.M)
       throw RunError("DAC message of frame " + std::to_string(f) + ": " + std::to_string(m.function.size()) +
                      " function values, the loop has " + std::to_string(sh_.M) + " functions");
+    // A value no DAC holds is a fault named as such, not a CVODE failure frames later
+    // (NaN or 1e300 from a faulty or forged digital side, issue 26, item 4).
+    for (std::size_t j = 0; j < m.values.size(); ++j)
+      if (!(std::abs(m.values[j]) <= kMaxDacValue)) {
+        char v[32];
+        std::snprintf(v, sizeof v, "%.6g", m.values[j]);
+        throw RunError(
+            "DAC message of frame " + std::to_string(f) + ": DAC " + std::to_string(j) + " = " + v +
+            " is not a DAC value (finite, at most 1e150 in magnitude): the digital side is faulty");
+      }
     last_heard_ = arrival;
     last_result_ = f;
     counts_.adc_lost = std::max(counts_.adc_lost, m.slips);
@@ -241,6 +269,7 @@ class LinkThread {
         ++sh_.grace_overruns;
       }
     }
+    sh_.judged_through = k;
     FrameTiming timing;
     timing.computed = got;
     timing.overrun = !got || !P.in_time;
@@ -303,6 +332,7 @@ class LinkThread {
   LinkReport counts_;
   LatencyHistogram s2d_, remote_compute_;
   std::int64_t published_ = -1, last_result_ = -1, next_emit_ = 0, last_heard_ = 0;
+  std::int64_t last_look_ = 0;  // when pump last looked at the clock
 };
 
 }  // namespace hybridsim::rt

@@ -156,6 +156,10 @@ class CsvParser {
   void header(std::string_view t, std::size_t line_no) {
     header_line_ = line_no;
     const auto fields = split_fields(t);
+    // The count first: the duplicate check below is quadratic (300k columns took 52 s).
+    if (fields.size() > FunctionTable::kMaxInputs + 1)
+      fail(line_no,
+           "header has " + std::to_string(fields.size() - 1) + " input columns (at most 4 are supported)");
     for (std::size_t k = 0; k < fields.size(); ++k) {
       double dummy;
       if (parse_number(fields[k], dummy) != NumParse::NotNumber)
@@ -168,9 +172,6 @@ class CsvParser {
     }
     if (fields.size() < 2)
       fail(line_no, "header needs at least one input column and the output column, found " + squote(t));
-    if (fields.size() > FunctionTable::kMaxInputs + 1)
-      fail(line_no,
-           "header has " + std::to_string(fields.size() - 1) + " input columns (at most 4 are supported)");
     for (auto f : fields) names_.emplace_back(f);
     d_ = names_.size() - 1;
     bp_.assign(d_, {});

@@ -12,6 +12,7 @@
 #include <new>
 #include <numeric>
 #include <stdexcept>
+#include <utility>
 
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/input_file.hpp"
@@ -118,7 +119,47 @@ std::int64_t frames_offered(const std::optional<run_t>& last_run) {
   return offered >= 0 ? offered : -1;
 }
 
+/// What makes a run message impossible ("" when nothing does): a damaged field would be
+/// believed ("completed" with frames_done INT64_MIN; a frame time of 0 in the measurement).
+std::string impossible_run(const run_t& m) {
+  auto num = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.6g", v);
+    return std::string(b);
+  };
+  if (!(std::isfinite(m.frame_s) && m.frame_s > 0))
+    return "frame_s " + num(m.frame_s) + " (a frame time is > 0)";
+  if (m.frames_done < 0) return "frames_done " + std::to_string(m.frames_done) + " (a count is >= 0)";
+  if (m.frames_total < 0) return "frames_total " + std::to_string(m.frames_total) + " (a count is >= 0)";
+  if (m.publish_every < 1) return "publish_every " + std::to_string(m.publish_every) + " (it is >= 1)";
+  for (const auto& [name, v] : {std::pair<const char*, double>{"a", m.a}, {"zeta", m.zeta}})
+    if (std::isinf(v)) return std::string(name) + " " + num(v) + " (NaN when not known, else finite)";
+  return "";
+}
+
+/// "raw[0]": the message field and index of the i-th value of a packed row.
+std::string part_name(const FrameLayout& L, std::size_t i) {
+  static const char* const names[FrameLayout::kParts] = {"state",          "raw", "adc", "updated",
+                                                         "function_value", "dac"};
+  int p = FrameLayout::State;
+  while (p + 1 < FrameLayout::kParts && i >= L.offset(static_cast<FrameLayout::Part>(p + 1))) ++p;
+  return std::string(names[p]) + "[" + std::to_string(i - L.offset(static_cast<FrameLayout::Part>(p))) + "]";
+}
+
+/// Beyond this a value cannot come from a run: its square overflows, and the emulator's
+/// divergence bound stops a run long before (measurement.hpp).
+constexpr double kMaxLoggedValue = 1e150;
+
 std::string offset_text(std::uint64_t o) { return "byte " + std::to_string(o); }
+
+/// Lists a problem, the first LcmLog::kListedProblems of them; the others are counted
+/// (problems_unlisted) and named in one last problem at the end of the parse.
+void add_problem(LcmLog& log, LogProblem p) {
+  if (log.problems.size() < LcmLog::kListedProblems)
+    log.problems.push_back(std::move(p));
+  else
+    ++log.problems_unlisted;
+}
 
 /// One decoded frame before ordering.
 struct RawFrame {
@@ -131,12 +172,13 @@ struct RawFrame {
 
 }  // namespace
 
-LcmLog read_lcm_log(const std::string& path, const std::string& prefix) {
-  return parse_lcm_log(read_input_file(path, "recording", InputCaps::kRecording), path, prefix);
+LcmLog read_lcm_log(const std::string& path, const std::string& prefix, const std::atomic<bool>* stop) {
+  return parse_lcm_log(read_input_file(path, "recording", InputCaps::kRecording), path, prefix, stop);
 }
 
-LcmLog read_run_log(const std::string& path, const std::string& prefix) {
-  LcmLog log = read_lcm_log(path, prefix);
+LcmLog read_run_log(const std::string& path, const std::string& prefix, const std::atomic<bool>* stop) {
+  LcmLog log = read_lcm_log(path, prefix, stop);
+  if (log.stopped) return log;  // what was read is the caller's, whatever it holds
   if (log.events == 0 && log.bytes > 0)
     throw InputError(path + ": not an LCM log (no event found: " +
                      (log.problems.empty() ? "?" : log.problems.front().what) + ")");
@@ -145,7 +187,8 @@ LcmLog read_run_log(const std::string& path, const std::string& prefix) {
   return log;
 }
 
-LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std::string& prefix) {
+LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std::string& prefix,
+                     const std::atomic<bool>* stop) {
   LcmLog log;
   log.path = path;
   if (bytes.size() > InputCaps::kRecording)
@@ -154,7 +197,7 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
   const auto* buf = reinterpret_cast<const unsigned char*>(bytes.data());
   log.bytes = bytes.size();
   if (bytes.empty()) {
-    log.problems.push_back({0, -1, "the file is empty"});
+    add_problem(log, {0, -1, "the file is empty"});
     return log;
   }
   const LcmChannels ch(prefix);
@@ -172,28 +215,81 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
   const std::size_t n = bytes.size();
   std::size_t o = 0;
   std::int64_t index = 0;
+  // Damage is reported by runs: the bytes skipped between two whole events (garbage,
+  // corrupt headers) are one problem however many sync words they hold. One problem per
+  // sync word made a 32 MB file of them 8M problems, 1.6 GB and 14 s (issue 26, item 2).
+  struct Damage {
+    bool open = false;
+    std::size_t from = 0, to = 0;
+    std::int64_t headers = 0;  // corrupt event headers inside
+    std::size_t first_header = 0;
+    std::uint32_t clen = 0, dlen = 0;
+  } dmg;
+  auto skipped = [&](std::size_t from, std::size_t to) {
+    if (!dmg.open) dmg = Damage{true, from, to, 0, 0, 0, 0};
+    dmg.to = to;
+  };
+  auto corrupt_header = [&](std::size_t at, std::size_t next, std::uint32_t clen, std::uint32_t dlen) {
+    skipped(at, next);
+    if (dmg.headers++ == 0) dmg.first_header = at, dmg.clen = clen, dmg.dlen = dlen;
+  };
+  // at_end: the run reaches the end of the file (no event after it).
+  auto close_damage = [&](bool at_end) {
+    if (!dmg.open) return;
+    dmg.open = false;
+    const std::string span = "bytes " + std::to_string(dmg.from) + " to " + std::to_string(dmg.to);
+    const std::string then = at_end ? ", skipped" : ", skipped to the next event";
+    const std::string header =
+        "channel " + std::to_string(dmg.clen) + " bytes, data " + std::to_string(dmg.dlen) + " bytes";
+    if (dmg.headers == 0)
+      add_problem(log, {dmg.from, -1,
+                        span + ": not an LCM event (" +
+                            (at_end ? std::to_string(dmg.to - dmg.from) +
+                                          " bytes of garbage or a cut-off event at the end"
+                                    : std::string("corrupt")) +
+                            ")" + then});
+    else if (dmg.headers == 1 && dmg.first_header == dmg.from && !at_end)
+      add_problem(log, {dmg.from, index,
+                        offset_text(dmg.from) + ": event " + std::to_string(index) +
+                            " has a corrupt header (" + header + ")" + then});
+    else
+      add_problem(log, {dmg.from, index,
+                        span + ": damaged (" + std::to_string(dmg.headers) + " corrupt event header" +
+                            (dmg.headers == 1 ? "" : "s") + ", the first at byte " +
+                            std::to_string(dmg.first_header) + ": " + header + ")" + then});
+  };
+  std::int64_t loops = 0;
   while (o < n) {
+    // A look at the stop flag every 4096 steps: microseconds apart, even on damage.
+    if (stop && (++loops & 4095) == 0 && stop->load(std::memory_order_relaxed)) {
+      close_damage(false);
+      log.stopped = true;
+      log.stopped_at = o;
+      add_problem(log, {o, index,
+                        "reading stopped by a signal at byte " + std::to_string(o) + " of " +
+                            std::to_string(n) + ": the rest of the log was not read"});
+      break;
+    }
     // Find an event header at o; garbage is skipped up to the next sync word.
     if (n - o < 4 || be32(&buf[o]) != kSync) {
       std::size_t s = o + 1;
       while (s + 4 <= n && be32(&buf[s]) != kSync) ++s;
       if (s + 4 > n) {
-        log.problems.push_back({o, -1,
-                                "bytes " + std::to_string(o) + " to " + std::to_string(n) +
-                                    ": not an LCM event (" + std::to_string(n - o) +
-                                    " bytes of garbage or a cut-off event at the end), skipped"});
+        skipped(o, n);
         break;
       }
-      log.problems.push_back({o, -1,
-                              "bytes " + std::to_string(o) + " to " + std::to_string(s) +
-                                  ": not an LCM event (corrupt), skipped to the next event"});
+      skipped(o, s);
       o = s;
     }
     if (n - o < kHeader) {
-      log.problems.push_back({o, index,
-                              offset_text(o) + ": event " + std::to_string(index) +
-                                  " is truncated (header cut off, " + std::to_string(n - o) + " of " +
-                                  std::to_string(kHeader) + " bytes)"});
+      if (dmg.open) {  // the last bytes of a damaged run, not an event of their own
+        skipped(o, n);
+        break;
+      }
+      add_problem(log,
+                  {o, index,
+                   offset_text(o) + ": event " + std::to_string(index) + " is truncated (header cut off, " +
+                       std::to_string(n - o) + " of " + std::to_string(kHeader) + " bytes)"});
       break;
     }
     const std::uint32_t clen = be32(&buf[o + 20]), dlen = be32(&buf[o + 24]);
@@ -205,19 +301,17 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
       std::size_t s = o + 1;
       while (s + 4 <= n && be32(&buf[s]) != kSync) ++s;
       if (sane_channel && s + 4 > n) {
-        log.problems.push_back({o, index,
-                                offset_text(o) + ": event " + std::to_string(index) +
-                                    " is truncated (needs " + std::to_string(need) + " bytes, " +
-                                    std::to_string(n - o) + " left)"});
+        close_damage(false);
+        add_problem(log, {o, index,
+                          offset_text(o) + ": event " + std::to_string(index) + " is truncated (needs " +
+                              std::to_string(need) + " bytes, " + std::to_string(n - o) + " left)"});
         break;
       }
-      log.problems.push_back({o, index,
-                              offset_text(o) + ": event " + std::to_string(index) +
-                                  " has a corrupt header (channel " + std::to_string(clen) + " bytes, data " +
-                                  std::to_string(dlen) + " bytes), skipped to the next event"});
+      corrupt_header(o, std::min(s, n), clen, dlen);
       o = s;
       continue;
     }
+    close_damage(false);
     const std::string channel(reinterpret_cast<const char*>(&buf[o + kHeader]), clen);
     const unsigned char* data = &buf[o + kHeader + clen];
     const std::size_t at = o;
@@ -225,10 +319,9 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
     const std::int64_t ev = index++;
     ++log.events;
     auto undecodable = [&](const char* type) {
-      log.problems.push_back({at, ev,
-                              offset_text(at) + ": event " + std::to_string(ev) + " on " + channel +
-                                  " does not decode as hybridsim." + type +
-                                  " (corrupt or another type), skipped"});
+      add_problem(log, {at, ev,
+                        offset_text(at) + ": event " + std::to_string(ev) + " on " + channel +
+                            " does not decode as hybridsim." + type + " (corrupt or another type), skipped"});
     };
     if (channel == ch.frame) {
       frame_t m;
@@ -272,6 +365,12 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
         undecodable("run_t");
         continue;
       }
+      if (const std::string why = impossible_run(m); !why.empty()) {
+        add_problem(log, {at, ev,
+                          offset_text(at) + ": event " + std::to_string(ev) + " on " + channel +
+                              ": a run message with " + why + ", skipped"});
+        continue;
+      }
       if (!log.first_run) log.first_run = m;
       log.clock = parse_clock(m.clock);
       log.last_run = std::move(m);
@@ -280,6 +379,8 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
     }
   }
 
+  close_damage(true);
+
   // Frames whose numbering cannot be right are damaged: they are reported and left out,
   // so that one corrupt sequence number cannot claim billions of missing frames.
   const std::int64_t offered = frames_offered(log.last_run);
@@ -287,15 +388,43 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
   order.reserve(raw.size());
   std::int64_t damaged = 0;
   std::size_t first_damaged = 0;
+  // A value no run produces (NaN, 1e308) is damage too, not a response that diverged.
+  std::int64_t absurd = 0;
+  std::size_t first_absurd = 0, absurd_at = 0;
+  auto absurd_value = [&](const RawFrame& r, std::size_t& where) {
+    where = 0;  // 0: t; k + 1: the k-th value of the frame's row
+    if (!(std::abs(r.t) <= kMaxLoggedValue)) return true;
+    for (std::size_t k = 0; k < r.layout.width(); ++k)
+      if (!(std::abs(pool[r.first + k]) <= kMaxLoggedValue)) {
+        where = k + 1;
+        return true;
+      }
+    return false;
+  };
   for (std::size_t i = 0; i < raw.size(); ++i) {
-    if (plausible(raw[i].seq, raw[i].frame, offered)) {
+    std::size_t where = 0;
+    if (!plausible(raw[i].seq, raw[i].frame, offered)) {
+      if (damaged++ == 0) first_damaged = i;
+    } else if (absurd_value(raw[i], where)) {
+      if (absurd++ == 0) first_absurd = i, absurd_at = where;
+    } else {
       order.push_back(i);
-    } else if (damaged++ == 0) {
-      first_damaged = i;
     }
   }
+  if (absurd > 0) {
+    const RawFrame& r = raw[first_absurd];
+    char v[32];
+    std::snprintf(v, sizeof v, "%.6g", absurd_at == 0 ? r.t : pool[r.first + absurd_at - 1]);
+    add_problem(log, {0, -1,
+                      std::to_string(absurd) + " frame" + (absurd == 1 ? "" : "s") +
+                          " with a value no run produces (the first: seq " + std::to_string(r.seq) +
+                          ", frame " + std::to_string(r.frame) + ", " +
+                          (absurd_at == 0 ? std::string("t") : part_name(r.layout, absurd_at - 1)) + " = " +
+                          v + "; a logged value is finite and at most 1e150 in magnitude), skipped"});
+  }
   if (damaged > 0)
-    log.problems.push_back(
+    add_problem(
+        log,
         {0, -1,
          std::to_string(damaged) + " frame" + (damaged == 1 ? "" : "s") +
              " with impossible numbering (the first: seq " + std::to_string(raw[first_damaged].seq) +
@@ -312,6 +441,8 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
     static_cast<FrameLayout&>(F) = raw[order[0]].layout;
   }
   const std::size_t w = F.width();
+  std::int64_t conflicts = 0, conflict_seq = 0;
+  std::pair<std::int64_t, std::int64_t> conflict_frames{0, 0};
   for (std::size_t idx : order) {
     const RawFrame& r = raw[idx];
     if (!r.layout.same_shape(F)) {
@@ -319,7 +450,15 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
       continue;
     }
     if (!F.seq.empty() && r.seq == F.seq.back()) {
-      ++log.duplicates;
+      // A copy of the kept frame is a duplicate (a message sent twice); another frame under
+      // the same number is a second run in the log, not to be dropped in silence.
+      const double* kept = F.values.data() + (F.seq.size() - 1) * w;
+      if (r.frame == F.frame.back() && r.t == F.t.back() &&
+          std::equal(kept, kept + w, pool.begin() + static_cast<std::ptrdiff_t>(r.first))) {
+        ++log.duplicates;
+      } else if (conflicts++ == 0) {
+        conflict_seq = r.seq, conflict_frames = {F.frame.back(), r.frame};
+      }
       continue;
     }
     if (!F.seq.empty() && r.seq != F.seq.back() + 1) {
@@ -333,6 +472,13 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
     F.values.insert(F.values.end(), pool.begin() + static_cast<std::ptrdiff_t>(r.first),
                     pool.begin() + static_cast<std::ptrdiff_t>(r.first + w));
   }
+  if (conflicts > 0)
+    add_problem(log, {0, -1,
+                      std::to_string(conflicts) + " frame" + (conflicts == 1 ? "" : "s") +
+                          " under a sequence number another frame of other values has (the first: seq " +
+                          std::to_string(conflict_seq) + ", frame " + std::to_string(conflict_frames.first) +
+                          " and frame " + std::to_string(conflict_frames.second) +
+                          "): two runs in one log? Only the first of each number is kept"});
   if (!F.seq.empty() && F.seq.front() > 0) {
     log.gaps.insert(log.gaps.begin(), SeqGap{-1, F.seq.front(), -1, F.frame.front()});
     log.missing += F.seq.front();
@@ -346,6 +492,11 @@ LcmLog parse_lcm_log(std::string_view bytes, const std::string& path, const std:
       log.missing += offered - last - 1;
     }
   }
+  if (log.problems_unlisted > 0)
+    log.problems.push_back({0, -1,
+                            "and " + std::to_string(log.problems_unlisted) + " more problem" +
+                                (log.problems_unlisted == 1 ? "" : "s") + " not listed (the first " +
+                                std::to_string(LcmLog::kListedProblems) + " are)"});
   return log;
 }
 

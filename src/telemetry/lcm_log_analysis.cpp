@@ -52,7 +52,8 @@ nlohmann::json lcm_log_json(const LcmLog& log) {
           {"gaps", gaps},
           {"duplicates", log.duplicates},
           {"mixed_shapes", log.mixed_shapes},
-          {"problems", problems}};
+          {"problems", problems},
+          {"problems_unlisted", log.problems_unlisted}};
 }
 
 LogAnalysis analyze_lcm_log(const LcmLog& log) {

@@ -39,6 +39,12 @@ struct HilPeer {
 /// A received run message as a HilPeer.
 HilPeer peer_of(const hil_run_t& m);
 
+/// InputError "--channel: ..." for a prefix LCM cannot take: longer than 50 characters
+/// (LCM's channel names are at most 63, with _ADC, _DAC, _HIL after it), empty, or with a
+/// space or control character. A 300-character prefix printed 10 lines of LCM's own text
+/// and then waited for the connect timeout (issue 26, item 12).
+void check_hil_prefix(const std::string& prefix);
+
 /// Opens `url` for a hil side (InputError "--lcm: URL: ..." on a bad or unopenable URL).
 std::shared_ptr<lcm::LCM> open_hil_lcm(const std::string& url);
 
@@ -57,8 +63,8 @@ class LcmPlantLink final : public DigitalLink {
 
   /// Says hello until the digital computer's hello arrives, then "start". InputError on a
   /// digest mismatch (after saying "refuse"); RunError when no digital computer answers
-  /// within timeout_s.
-  void connect(double timeout_s);
+  /// within timeout_s. false: `stop` (may be null) was set first, looked at every 50 ms at most.
+  bool connect(double timeout_s, const std::atomic<bool>* stop = nullptr);
   /// The plant's end of run: the digital side ends on it.
   void send_end(std::int64_t frames_done, bool completed, const std::string& message);
 

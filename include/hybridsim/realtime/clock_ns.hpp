@@ -20,6 +20,11 @@ inline std::int64_t realtime_ns() {
   return static_cast<std::int64_t>(ts.tv_sec) * 1000000000 + ts.tv_nsec;
 }
 
+/// The longest a waiting thread is blocked between two looks at its stop flag: a signal
+/// may land on any thread (no EINTR where the wait is), and every wait of every command
+/// stops within 100 ms of one (docs/robustness.md).
+inline constexpr std::int64_t kStopPollNs = 50000000;
+
 /// "Never": a deadline or timeout past the end of int64 nanoseconds (~292 years).
 inline constexpr std::int64_t kNeverNs = std::numeric_limits<std::int64_t>::max();
 

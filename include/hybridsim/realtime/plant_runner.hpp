@@ -78,6 +78,10 @@ struct LinkReport {
   LatencySummary digital_compute_us;  ///< the digital side's own compute times
   bool digital_lost = false;
   std::int64_t lost_at_frame = -1;
+  /// Times the plant's link thread itself did not run for 200 ms or more (SIGSTOP, a
+  /// descheduled machine), and the longest: left out of the digital computer's silence.
+  std::int64_t plant_stalls = 0;
+  double plant_stall_max_ms = 0;
   /// The frames without a DAC message by their record, and those whose message came after
   /// its deadline: the first kListed of each.
   std::vector<std::int64_t> frames_missing, frames_late;

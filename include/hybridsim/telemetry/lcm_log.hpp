@@ -3,6 +3,7 @@
 // event by event with byte offsets (corrupt or truncated regions are reported and
 // skipped), its hybridsim frames reconstructed and checked by sequence number, and the
 // run measured again exactly as the live run measured itself.
+#include <atomic>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -53,31 +54,42 @@ struct LcmLog {
   std::int64_t events = 0;          ///< whole events read
   std::int64_t frame_messages = 0;  ///< frame_t and frame_batch_t messages decoded
   std::int64_t other_events = 0;    ///< events on channels other than PREFIX_*
+  /// At most kListedProblems, then one that counts the rest (problems_unlisted); a run of
+  /// damaged bytes between two events is one problem, however many sync words it holds.
   std::vector<LogProblem> problems;
+  std::int64_t problems_unlisted = 0;
+  static constexpr std::size_t kListedProblems = 1000;
   std::optional<run_t> first_run, last_run;  ///< first and last run_t (last: "end" when whole)
   std::optional<Clock> clock;  ///< the last run_t's clock; nullopt: no run_t, or a clock not known here
   LoggedFrames frames;
   std::vector<SeqGap> gaps;
   std::int64_t missing = 0;  ///< frames missing by sequence number (sum of gaps)
   std::int64_t duplicates = 0;
-  bool mixed_shapes = false;  ///< frames of different sizes (several runs in one log?)
+  bool mixed_shapes = false;     ///< frames of different sizes (several runs in one log?)
+  bool stopped = false;          ///< a stop request ended the reading before the end
+  std::uint64_t stopped_at = 0;  ///< ... at this byte
 };
 
 /// Reads `path`. Throws InputError when it cannot be opened, is not a regular file or is
 /// over InputCaps::kRecording; everything wrong inside the file is reported in problems
 /// and the rest is read.
-LcmLog read_lcm_log(const std::string& path, const std::string& channel_prefix = "HYBRIDSIM");
+/// `stop` (may be null; set from a signal handler) ends the scan between two events: what
+/// was read is kept, and a problem says where the reading stopped.
+LcmLog read_lcm_log(const std::string& path, const std::string& channel_prefix = "HYBRIDSIM",
+                    const std::atomic<bool>* stop = nullptr);
 
 /// The same from the file's bytes (`path` names it). Every length in the log is bounded
 /// by the bytes present: a damaged event costs no more memory than its own bytes.
 LcmLog parse_lcm_log(std::string_view bytes, const std::string& path,
-                     const std::string& channel_prefix = "HYBRIDSIM");
+                     const std::string& channel_prefix = "HYBRIDSIM",
+                     const std::atomic<bool>* stop = nullptr);
 
 /// read_lcm_log, then the checks `hybridsim analyze` makes before it analyses: InputError
 /// "PATH: not an LCM log (no event found: ...)" when a non-empty file holds no event, and
 /// "PATH: no hybridsim messages on PREFIX_* (see --lcm-channel)" when it holds neither a
 /// run message nor a frame on the prefix's channels.
-LcmLog read_run_log(const std::string& path, const std::string& channel_prefix = "HYBRIDSIM");
+LcmLog read_run_log(const std::string& path, const std::string& channel_prefix = "HYBRIDSIM",
+                    const std::atomic<bool>* stop = nullptr);
 
 /// One column of a log's frames as write_frames_csv (`hybridsim analyze --csv`) writes
 /// them and the Python module's read_log returns them: its name and where its values are.
