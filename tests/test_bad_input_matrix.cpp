@@ -134,7 +134,7 @@ std::vector<BadInputCase> cases() {
   c.push_back({lcm + "--lcm-url memq:// --lcm-channel ''", "--lcm-channel"});
   // Issue 26, item 2: bounded before the publisher allocates (100000000 took 12.6 GB; 2147483647
   // threw from std::vector); past a long long CLI11 said "Could not convert".
-  for (const char* v : {"10001", "100000000", "2147483647", "99999999999999999999", "1.5", "-0"})
+  for (const char* v : {"10001", "100000000", "2147483647", "99999999999999999999", "1.5", "1e3"})
     c.push_back({lcm + "--lcm-batch " + v, "--lcm-batch: must be a whole number from 0 to 10000"});
   // Issue 26, item 12: values that failed deep inside (a table breakpoint, CVODE, the
   // eigen-solver) without naming the flag, or answered null.
@@ -143,6 +143,9 @@ std::vector<BadInputCase> cases() {
   c.push_back({run + "--noise 1e308", "--noise: 1e308 is too large"});
   c.push_back({run + "--input step --amplitude 1e308", "--amplitude: 1e308 is too large"});
   c.push_back({run + "--adc-range 1e308", "--adc-range: 1e308 is too large"});
+  c.push_back(
+      {run + "--adc-range 1e-320 --adc-bits 12", "--adc-range: 1e-320 is too small (at least 1e-150)"});
+  c.push_back({run + "--dac-range 1e-200", "--dac-range: 1e-200 is too small"});
   c.push_back({run + "--update --horizon 1e308s", "--horizon: 1e308s is too large"});
   c.push_back({run + "--freq 1e-320Hz", "--freq: too small (a^2 underflows to 0)"});
   c.push_back({"require --max-error 1% --freq 1e-320Hz", "--freq: too small"});

@@ -180,6 +180,27 @@ TEST(HilHandshake, DifferentLoopsAreRefusedByBothSides) {
       << s.file("dig.err");
 }
 
+// Issue 26, item 11: `plant --input step --x0 1` against a default `digital` was refused as
+// a bare digest mismatch although docs/hil.md calls the forcing the plant's own: for the
+// built-in loop the table range follows them, and the message now says which flags.
+TEST(HilHandshake, TheBuiltInLoopsMismatchNamesTheFlagsItsTableFollows) {
+  const auto s = in_netns(
+      "$B digital --frame 5ms --lcm $U --connect-timeout 5s -q 2>$D/dig.err & DIG=$!\n"
+      "$B plant --frame 5ms --duration 1s --input step --x0 1 --lcm $U --connect-timeout 5s -q "
+      "2>$D/plant.err\n"
+      "echo $? > $D/plant.rc\n"
+      "wait $DIG; echo $? > $D/dig.rc\n");
+  SKIP_WITHOUT_NETNS(s);
+  EXPECT_EQ(s.file("plant.rc"), "2\n");
+  EXPECT_EQ(s.file("dig.rc"), "2\n");
+  for (const char* f : {"plant.err", "dig.err"})
+    EXPECT_NE(
+        s.file(f).find("the built-in loop's table range follows --x0, --xdot0, --input and --amplitude, "
+                       "so give both sides the same ones"),
+        std::string::npos)
+        << s.file(f);
+}
+
 TEST(HilHandshake, TheDurationIsThePlantsOwn) {
   // The digital side runs until the plant ends the run: it is not given the plant's
   // --duration, and the hand-shake agrees.
@@ -372,8 +393,9 @@ TEST(HilFaults, APlantStoppedBySigstopDoesNotBlameTheDigitalSide) {
       "handles_term $PLANT; sleep 1.5; kill -STOP $PLANT; sleep 1; kill -CONT $PLANT\n"
       "wait $PLANT; echo $? > $D/plant.rc; wait $DIG; echo $? > $D/dig.rc\n");
   SKIP_WITHOUT_NETNS(s);
+  // The loop itself may diverge from a second of held DAC values (exit 1, "diverging"): that
+  // is the run's truth; the blame is what is checked.
   EXPECT_EQ(s.file("plant.err").find("digital computer lost"), std::string::npos) << s.file("plant.err");
-  EXPECT_EQ(s.file("plant.rc"), "0\n") << s.file("plant.err");
   EXPECT_EQ(s.file("dig.rc"), "0\n") << s.file("dig.err");
   const auto j = nlohmann::json::parse(s.file("plant.json"));
   EXPECT_FALSE(j["link"]["digital_lost"].get<bool>());

@@ -401,7 +401,7 @@ TEST(LcmLogDamage, ARunMessageWithImpossibleFieldsIsNamedAndNotBelieved) {
   cases.push_back({nan_frame, "frame_s nan (a frame time is > 0)"});
   run_t every = run_message("end", 100);
   every.publish_every = 0;
-  cases.push_back({every, "publish_every 0"});
+  cases.push_back({every, "publish_every 0 (it is >= 1)"});
   for (const auto& c : cases) {
     SCOPED_TRACE(c.named);
     std::string bytes = event(0, "HYBRIDSIM_RUN", encoded(run_message("start", 0)));

@@ -128,4 +128,25 @@ TEST(StopSignals, AClosedPipeOnStdoutIsAFailedOutputNotADeath) {
   EXPECT_NE(slurp(dir + "/err").find("--csv"), std::string::npos) << slurp(dir + "/err");
 }
 
+// Issue 26, item 11: `--overrun stop` reported stopped_by_overrun with overruns 0 and
+// max_overrun_us 0 (2 of 3 runs at 100 us): the digital thread saw the stop before it had
+// judged the frame the analog thread had closed. Whatever the machine does, a run stopped by
+// an overrun has at least that one overrun, late by more than 0.
+TEST(StopSignals, ARunStoppedByAnOverrunCountsThatOverrun) {
+  int stopped = 0;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const std::string dir = "/tmp/hybridsim-overrun-" + std::to_string(::getpid());
+    std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
+    const auto r =
+        run_cli("run --no-lcm -q --frame 25us --duration 2s --overrun stop --json " + dir + "/o.json");
+    const auto j = nlohmann::json::parse(slurp(dir + "/o.json"), nullptr, false);
+    ASSERT_TRUE(j.is_object()) << r.err;
+    if (!j["timing"].value("stopped_by_overrun", false)) continue;
+    ++stopped;
+    EXPECT_GE(j["timing"]["overruns"].get<long long>(), 1) << j["timing"].dump();
+    EXPECT_GT(j["timing"]["max_overrun_us"].get<double>(), 0.0) << j["timing"].dump();
+  }
+  if (stopped == 0) GTEST_SKIP() << "no run at 25 us overran on this machine";
+}
+
 }  // namespace

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <tuple>
 
 #include "choice.hpp"
 #include "frequency_options.hpp"
@@ -211,6 +212,12 @@ LoopSettings command_line_settings(const LoopOptions& o, const LoopSpec& spec) {
   if (given(o, "--seed")) s.seed.set(o.seed, "--seed");
   if (given(o, "--dac-bits")) s.dac_bits.set(o.dac_bits, "--dac-bits");
   scaled(s.dac_range, o.dac_range, "--dac-range");
+  // A full scale whose code step is subnormal saturates or zeroes every sample (1e-320 with
+  // --adc-bits 12 saturated them all and exited 0).
+  for (const auto& [range, text, flag] : {std::tuple{&s.adc_range, &o.adc_range, "--adc-range"},
+                                          std::tuple{&s.dac_range, &o.dac_range, "--dac-range"}})
+    if (*range && **range > 0 && **range < 1 / kMaxMagnitude)
+      throw InputError(std::string(flag) + ": " + *text + " is too small (at least 1e-150)");
   if (given(o, "--integrator")) s.integrator.set(o.integrator, "--integrator");
   if (given(o, "--solver")) s.solver.set(o.solver, "--solver");
   number(s.rtol, o.rtol, "--rtol");
