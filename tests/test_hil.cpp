@@ -180,6 +180,27 @@ TEST(HilHandshake, DifferentLoopsAreRefusedByBothSides) {
       << s.file("dig.err");
 }
 
+// Issue 26, item 11: `plant --input step --x0 1` against a default `digital` was refused as
+// a bare digest mismatch although docs/hil.md calls the forcing the plant's own: for the
+// built-in loop the table range follows them, and the message now says which flags.
+TEST(HilHandshake, TheBuiltInLoopsMismatchNamesTheFlagsItsTableFollows) {
+  const auto s = in_netns(
+      "$B digital --frame 5ms --lcm $U --connect-timeout 5s -q 2>$D/dig.err & DIG=$!\n"
+      "$B plant --frame 5ms --duration 1s --input step --x0 1 --lcm $U --connect-timeout 5s -q "
+      "2>$D/plant.err\n"
+      "echo $? > $D/plant.rc\n"
+      "wait $DIG; echo $? > $D/dig.rc\n");
+  SKIP_WITHOUT_NETNS(s);
+  EXPECT_EQ(s.file("plant.rc"), "2\n");
+  EXPECT_EQ(s.file("dig.rc"), "2\n");
+  for (const char* f : {"plant.err", "dig.err"})
+    EXPECT_NE(
+        s.file(f).find("the built-in loop's table range follows --x0, --xdot0, --input and --amplitude, "
+                       "so give both sides the same ones"),
+        std::string::npos)
+        << s.file(f);
+}
+
 TEST(HilHandshake, TheDurationIsThePlantsOwn) {
   // The digital side runs until the plant ends the run: it is not given the plant's
   // --duration, and the hand-shake agrees.
@@ -337,6 +358,50 @@ TEST(HilFaults, SigtermEndsTheDigitalSideCleanly) {
   SKIP_WITHOUT_NETNS(s);
   EXPECT_EQ(s.file("dig.rc"), "0\n") << s.file("dig.err");
   EXPECT_NE(s.file("dig.out").find("ended: stopped by a signal"), std::string::npos) << s.file("dig.out");
+}
+
+// Issue 26, item 3: a lock-step plant waiting for a DAC message that does not come (its
+// digital side SIGSTOPped), with a loss timeout that never fires, stops at SIGINT at once
+// and writes every frame it ran.
+TEST(HilFaults, ALockStepPlantWaitingForAStoppedDigitalSideStopsAtSigint) {
+  const auto s = in_netns(
+      "$B digital --frame 10ms --duration 2000s --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+      "$B plant --frame 10ms --duration 2000s --lcm $U --clock virtual --link-timeout 9.2e9s "
+      "--csv $D/plant.csv --json $D/plant.json -q 2>$D/plant.err & PLANT=$!\n"
+      "i=0; while [ $(stat -c %s $D/plant.csv.partial 2>/dev/null || echo 0) -lt 8000 ] && "
+      "[ $i -lt 1500 ]; do sleep 0.02; i=$((i+1)); done\n"
+      "kill -STOP $DIG; sleep 0.5; T0=$(date +%s%N); kill -INT $PLANT; wait $PLANT; echo $? > $D/plant.rc\n"
+      "echo $(( ($(date +%s%N) - T0) / 1000000 )) > $D/ms\n"
+      "kill -CONT $DIG; kill -TERM $DIG; wait $DIG\n");
+  SKIP_WITHOUT_NETNS(s);
+  EXPECT_EQ(s.file("plant.rc"), "130\n") << s.file("plant.err");
+  const long long ms = std::stoll(s.file("ms"));
+  EXPECT_LT(ms, 2000);
+  std::printf("  lock-step plant, its digital side stopped: %lld ms from SIGINT to the exit\n", ms);
+  const auto j = nlohmann::json::parse(s.file("plant.json"));
+  EXPECT_TRUE(j["run"]["stopped_by_signal"].get<bool>());
+  EXPECT_FALSE(j["link"]["digital_lost"].get<bool>());
+  EXPECT_EQ(data_rows(s.file("plant.csv")), j["run"]["frames"].get<long long>());
+}
+
+// Issue 26, item 11: a plant SIGSTOPped for 1 s said "digital computer lost at frame 140".
+// The time the plant itself did not run is its own stall, not the digital side's silence.
+TEST(HilFaults, APlantStoppedBySigstopDoesNotBlameTheDigitalSide) {
+  const auto s = in_netns(
+      "$B digital --frame 10ms --duration 4s --lcm $U -q 2>$D/dig.err & DIG=$!\n"
+      "$B plant --frame 10ms --duration 4s --lcm $U --json $D/plant.json -q 2>$D/plant.err & PLANT=$!\n"
+      "handles_term $PLANT; sleep 1.5; kill -STOP $PLANT; sleep 1; kill -CONT $PLANT\n"
+      "wait $PLANT; echo $? > $D/plant.rc; wait $DIG; echo $? > $D/dig.rc\n");
+  SKIP_WITHOUT_NETNS(s);
+  // The loop itself may diverge from a second of held DAC values (exit 1, "diverging"): that
+  // is the run's truth; the blame is what is checked.
+  EXPECT_EQ(s.file("plant.err").find("digital computer lost"), std::string::npos) << s.file("plant.err");
+  EXPECT_EQ(s.file("dig.rc"), "0\n") << s.file("dig.err");
+  const auto j = nlohmann::json::parse(s.file("plant.json"));
+  EXPECT_FALSE(j["link"]["digital_lost"].get<bool>());
+  EXPECT_GE(j["link"]["plant_stalls"].get<long long>(), 1);
+  EXPECT_GE(j["link"]["plant_stall_max_ms"].get<double>(), 800.0);
+  EXPECT_TRUE(j["run"]["completed"].get<bool>());
 }
 
 TEST(HilFaults, LostMessagesAreCountedAsSlipsAndOverruns) {
