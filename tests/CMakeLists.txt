@@ -10,9 +10,12 @@ if("${CMAKE_CXX_FLAGS}" MATCHES "-fsanitize=thread")
   list(FILTER HYBRIDSIM_TEST_SOURCES EXCLUDE REGEX "/test_rt_no_alloc\\.cpp$")
 endif()
 add_executable(hybridsim_tests ${HYBRIDSIM_TEST_SOURCES})
+add_subdirectory(fmi)  # the test FMUs (HYBRIDSIM_TEST_FMU_DIR)
+add_dependencies(hybridsim_tests hybridsim_test_fmus)
 target_link_libraries(hybridsim_tests PRIVATE hybridsim_lib GTest::gtest GTest::gtest_main)
 target_compile_definitions(hybridsim_tests PRIVATE
   HYBRIDSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  HYBRIDSIM_TEST_FMU_DIR="${HYBRIDSIM_TEST_FMU_DIR}" HYBRIDSIM_TEST_FMU_SRC="${CMAKE_CURRENT_SOURCE_DIR}/fmi"
   HYBRIDSIM_CLI="$<TARGET_FILE:hybridsim>")
 add_dependencies(hybridsim_tests hybridsim)
 # The headers most test files parse, parsed once per build: the test files are over half of

@@ -25,6 +25,10 @@
 //
 // The headers need C++20.
 
+// fmi: an FMU (FMI 2.0 / 3.0 Model Exchange) as the analog plant.
+#include "hybridsim/fmi/fmu_instance.hpp"
+#include "hybridsim/fmi/fmu_model.hpp"
+
 // spec: the loop description, loop files, tables, units, errors.
 #include "hybridsim/spec/builtin_loop.hpp"
 #include "hybridsim/spec/choice_names.hpp"

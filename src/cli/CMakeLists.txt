@@ -2,7 +2,7 @@
 # commands are a static library (hybridsim_cli) so that the Python module runs the very
 # same code in-process (run_cli, cli_main.hpp); the executable is main.cpp over it.
 add_library(hybridsim_cli STATIC
-  analysis_report.cpp analyze_command.cpp cli_main.cpp commands.cpp digital_command.cpp frequency_options.cpp json_output.cpp
+  analysis_report.cpp analyze_command.cpp cli_main.cpp commands.cpp digital_command.cpp fmu_command.cpp frequency_options.cpp json_output.cpp
   lcm_options.cpp loop_options.cpp output_file.cpp plant_command.cpp plotting.cpp progress_sink.cpp realtime_options.cpp
   require_command.cpp run_plot.cpp
   require_loop.cpp run_command.cpp run_outcome.cpp sweep_command.cpp sweep_loop.cpp theory_command.cpp

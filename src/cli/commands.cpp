@@ -98,6 +98,7 @@ Commands::Commands(CLI::App& app) {
   require_ = add_require_command(app, require_opts_);
   plant_ = add_plant_command(app, plant_opts_);
   digital_ = add_digital_command(app, digital_opts_);
+  fmu_ = add_fmu_command(app, fmu_opts_);
 
   // run's help is also the top-level help (`hybridsim --help`): it lists every subcommand.
   run_footer += "Subcommands (hybridsim SUBCOMMAND --help for each):\n";
@@ -121,6 +122,7 @@ int Commands::execute() {
   if (require_->parsed()) return require_command(require_opts_);
   if (plant_->parsed()) return plant_command(plant_opts_);
   if (digital_->parsed()) return digital_command(digital_opts_);
+  if (fmu_->parsed()) return fmu_command(fmu_opts_);
   return 2;
 }
 

@@ -2,6 +2,7 @@
 // Registration and execution of hybridsim's subcommands.
 #include <CLI/CLI.hpp>
 
+#include "fmu_command.hpp"
 #include "hil_options.hpp"
 #include "lcm_options.hpp"
 #include "loop_options.hpp"
@@ -52,6 +53,8 @@ class Commands {
   PlantCommandOptions plant_opts_;
   CLI::App* digital_ = nullptr;
   DigitalCommandOptions digital_opts_;
+  CLI::App* fmu_ = nullptr;
+  FmuCommandOptions fmu_opts_;
 };
 
 /// `hybridsim run`.

@@ -105,8 +105,8 @@ int theory_command(const TheoryCommandOptions& o) {
     if (!o.json.empty()) write_json_output(o.json, j);
     if (!o.quiet) {
       std::fprintf(
-          out, "hybridsim theory: loop %s (equations), frame T = %.6g s, %s\n", spec.name.c_str(),
-          spec.frame(),
+          out, "hybridsim theory: loop %s (%s), frame T = %.6g s, %s\n", spec.name.c_str(),
+          spec.patch.equations->fmu ? "FMU" : "equations", spec.frame(),
           spec.update.enabled
               ? (std::string("updating, ") + to_string(spec.update.derivative) + " derivative").c_str()
               : "no updating");

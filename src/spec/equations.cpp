@@ -6,6 +6,7 @@
 
 #include <muParser.h>
 
+#include "hybridsim/fmi/fmu_instance.hpp"
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/json_keys.hpp"
 #include "hybridsim/spec/units.hpp"
@@ -128,7 +129,8 @@ void check_expression(const EquationModel& m, const std::string& expr, const std
 struct EquationEvaluator::Impl {
   std::vector<double> vars;
   std::vector<mu::Parser> rhs;
-  std::vector<mu::Parser> channels;  // empty parser for a linear channel
+  std::vector<mu::Parser> channels;       // empty parser for a linear channel
+  std::unique_ptr<fmi::FmuInstance> fmu;  // a loop file's "fmu" instead of the parsers
 };
 
 EquationEvaluator::EquationEvaluator(std::shared_ptr<const EquationModel> model, double frame_s)
@@ -137,6 +139,14 @@ EquationEvaluator::EquationEvaluator(std::shared_ptr<const EquationModel> model,
   const Layout L = layout_of(m);
   impl_->vars.assign(L.size(), 0.0);
   for (std::size_t i = 0; i < L.np; ++i) impl_->vars[L.param(i)] = m.parameters[i].second;
+  if (m.fmu) {
+    try {
+      impl_->fmu = std::make_unique<fmi::FmuInstance>(m.fmu);
+    } catch (const fmi::FmuError& e) {
+      throw InputError(m.origin + ": fmu: " + e.what());
+    }
+    return;
+  }
   // The parsers keep the addresses of vars: it is sized once and never reallocated.
   impl_->rhs.resize(m.rhs.size());
   impl_->channels.resize(m.channels.size());
@@ -165,6 +175,7 @@ bool EquationEvaluator::rhs(double t, const double* x, const double* u, double f
   for (std::size_t j = 0; j < L.m; ++j) v[L.n + j] = u[j];
   v[L.t()] = t;
   v[L.f()] = f;
+  if (impl_->fmu) return fmu_rhs(t, x, u, f, xdot);
   bool ok = true;
   for (std::size_t i = 0; i < L.n; ++i) {
     xdot[i] = impl_->rhs[i].Eval();
@@ -190,13 +201,39 @@ bool EquationEvaluator::channel(std::size_t k, double t, const double* x, double
   const Layout L = layout_of(*model_);
   double* v = impl_->vars.data();
   for (std::size_t i = 0; i < L.n; ++i) v[i] = x[i];
-  (void)t;
-  value = impl_->channels[k].Eval();
+  if (impl_->fmu) {
+    if (!impl_->fmu->channel(k, x, value)) {
+      fmu_fail(impl_->fmu->error(), t);
+      return false;
+    }
+  } else {
+    value = impl_->channels[k].Eval();
+  }
   if (value - value != 0.0) {
     fail("channels[" + std::to_string(k) + "].reads", t, value);
     return false;
   }
   return true;
+}
+
+bool EquationEvaluator::fmu_rhs(double t, const double* x, const double* u, double f, double* xdot) {
+  if (!impl_->fmu->derivatives(t, x, u, f, xdot)) {
+    fmu_fail(impl_->fmu->error(), t);
+    return false;
+  }
+  for (std::size_t i = 0; i < model_->states.size(); ++i)
+    if (xdot[i] - xdot[i] != 0.0) {
+      fail("fmu: derivative of " + model_->states[i], t, xdot[i]);
+      return false;
+    }
+  return true;
+}
+
+void EquationEvaluator::fmu_fail(const std::string& what, double t) {
+  if (!failure_.empty()) return;
+  failure_ = model_->origin + ": " + what + " at t = " + format_double(t) + " s";
+  if (frame_s_ > 0)
+    failure_ += " (frame " + std::to_string(static_cast<long long>(std::floor(t / frame_s_))) + ")";
 }
 
 void EquationEvaluator::fail(const std::string& what, double t, double value) {

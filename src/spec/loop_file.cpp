@@ -13,6 +13,7 @@
 #include "hybridsim/spec/input_file.hpp"
 #include "hybridsim/spec/json_keys.hpp"
 #include "hybridsim/spec/table_io.hpp"
+#include "loop_file_fmu.hpp"
 
 namespace hybridsim {
 
@@ -135,7 +136,7 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
   if (!j.is_object()) c.fail("top level", "expected an object");
   check_keys(j, origin, "",
              {"name", "description", "states", "A", "input", "parameters", "equations", "channels",
-              "functions", "trim", "timing", "update", "adc", "dac", "solver"});
+              "functions", "trim", "timing", "update", "adc", "dac", "solver", "fmu"});
   // Checked whether or not the caller takes them: a bad section is a bad file.
   std::vector<LoopFileSetting> flags = loop_file_settings(j, origin);
   LoopSpec out = spec;
@@ -149,6 +150,13 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
     c.fail("description", "expected a string");
   out.a = out.zeta = std::numeric_limits<double>::quiet_NaN();
   out.trim = TrimSpec{};
+  if (j.contains("fmu")) {  // the analog patch is an FMU (loop_file_fmu.cpp)
+    fmu_loop_from_json(j, origin, base_dir, out);
+    if (const auto it = j.find("trim"); it != j.end()) trim_from_json(c, *it, *out.patch.equations, out.trim);
+    spec = std::move(out);
+    if (settings) *settings = std::move(flags);
+    return;
+  }
 
   const json& states = member(c, j, "states", "top level");
   if (!states.is_array() || states.empty()) c.fail("states", "expected a non-empty array");
@@ -333,6 +341,7 @@ void load_loop_file(const std::string& path, LoopSpec& spec, std::vector<LoopFil
 std::vector<LoopFileTable> loop_file_tables(const json& j, const std::string& base_dir) {
   std::vector<LoopFileTable> out;
   if (!j.is_object()) return out;
+  if (const std::string fmu = loop_file_fmu_path(j, base_dir); !fmu.empty()) out.push_back({fmu, "fmu.path"});
   const auto funcs = j.find("functions");
   if (funcs == j.end() || !funcs->is_array()) return out;
   for (std::size_t i = 0; i < funcs->size(); ++i) {

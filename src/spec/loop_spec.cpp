@@ -163,9 +163,8 @@ void validate(const LoopSpec& s) {
   for (double v : s.dac.initial)
     if (!std::isfinite(v)) fail("dac.initial: not a finite number");
   if (s.solver.integrator == SolverSpec::Integrator::Exact && p.equations)
-    fail(
-        "--integrator: exact needs a linear patch; this loop's analog side is \"equations\" "
-        "(use cvode, the default)");
+    fail(std::string("--integrator: exact needs a linear patch; this loop's analog side is ") +
+         (p.equations->fmu ? "an FMU" : "\"equations\"") + " (use cvode, the default)");
   if (p.equations && s.input.kind == InputSpec::Kind::Impulse)
     fail(
         "--input: an impulse is a jump of the states along a linear input column; this loop's input "

@@ -14,3 +14,8 @@ endforeach()
 # bench_hil runs the hybridsim executable (the split loop's two processes).
 target_compile_definitions(bench_hil PRIVATE HYBRIDSIM_CLI="$<TARGET_FILE:hybridsim>")
 add_dependencies(bench_hil hybridsim)
+# bench_emulator's FMU plant: the test FMUs (tests/fmi), when the tests are built.
+if(TARGET hybridsim_fmu_paper2)
+  target_compile_definitions(bench_emulator PRIVATE HYBRIDSIM_BENCH_FMU_DIR="${CMAKE_BINARY_DIR}/tests/fmi/fmus")
+  add_dependencies(bench_emulator hybridsim_fmu_paper2 hybridsim_fmu_paper3)
+endif()

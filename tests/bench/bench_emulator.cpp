@@ -8,8 +8,9 @@
 #include <memory>
 #include <vector>
 
-#include "hybridsim/spec/builtin_loop.hpp"
 #include "hybridsim/emulator/emulator.hpp"
+#include "hybridsim/fmi/fmu_instance.hpp"
+#include "hybridsim/spec/builtin_loop.hpp"
 
 using namespace hybridsim;
 
@@ -41,6 +42,27 @@ LoopSpec as_equations(LoopSpec s) {
   return s;
 }
 
+#ifdef HYBRIDSIM_BENCH_FMU_DIR
+// The same loop with its analog side the project's paper-plant FMU (tests/fmi, FMI 2 or 3):
+// what an FMU plant costs against the equations path, side by side.
+LoopSpec as_fmu(LoopSpec s, bool v3) {
+  auto setup = std::make_shared<fmi::FmuSetup>();
+  setup->model =
+      fmi::FmuModel::load(std::string(HYBRIDSIM_BENCH_FMU_DIR) + (v3 ? "/paper3.fmu" : "/paper2.fmu"), true);
+  setup->inputs = {std::optional<fmi::FmuElement>(setup->model->element("u"))};
+  setup->forcing = setup->model->element("f");
+  setup->channels = {setup->model->element(v3 ? "x[1]" : "x"), setup->model->element(v3 ? "x[2]" : "xdot")};
+  auto eq = std::make_shared<EquationModel>();
+  eq->origin = "bench";
+  eq->states = {"x", "xdot"};
+  eq->dacs = {"u"};
+  eq->channels = {"x", "xdot"};
+  eq->fmu = setup;
+  s.patch.equations = eq;
+  return s;
+}
+#endif
+
 struct Xs final : FrameSink {
   std::vector<double> x;
   void on_frame(const FrameRecord& r) override { x.push_back(r.state[0]); }
@@ -59,10 +81,15 @@ double deviation_from_exact(const LoopSpec& s) {
 }
 
 void BM_Loop(benchmark::State& st, SolverSpec::Integrator integ, double aT, bool update, double rtol = 1e-10,
-             SolverSpec::Method method = SolverSpec::Method::Adams, bool equations = false) {
+             SolverSpec::Method method = SolverSpec::Method::Adams, bool equations = false, int fmi = 0) {
   LoopSpec s = spec_for(aT, integ, update, rtol);
   s.solver.method = method;
   if (equations) s = as_equations(s);
+#ifdef HYBRIDSIM_BENCH_FMU_DIR
+  if (fmi) s = as_fmu(s, fmi == 3);
+#else
+  if (fmi) return st.SkipWithError("built without the test FMUs (tests/fmi)");
+#endif
   std::int64_t frames = 0;
   for (auto _ : st) {
     Emulator em(s);
@@ -95,6 +122,18 @@ BENCHMARK_CAPTURE(BM_Loop, equations_aT0 .01, SolverSpec::Integrator::Cvode, 0.0
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Loop, equations_update_aT0 .01, SolverSpec::Integrator::Cvode, 0.01, true, 1e-10,
                   SolverSpec::Method::Adams, true)
+    ->Unit(benchmark::kMillisecond);
+
+// The paper loop's plant as an FMU (FMI 2 and 3), beside equations_aT0.01 and
+// equations_update_aT0.01 (issue 23: at least half their frames per second).
+BENCHMARK_CAPTURE(BM_Loop, fmu2_aT0 .01, SolverSpec::Integrator::Cvode, 0.01, false, 1e-10,
+                  SolverSpec::Method::Adams, false, 2)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, fmu3_aT0 .01, SolverSpec::Integrator::Cvode, 0.01, false, 1e-10,
+                  SolverSpec::Method::Adams, false, 3)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Loop, fmu2_update_aT0 .01, SolverSpec::Integrator::Cvode, 0.01, true, 1e-10,
+                  SolverSpec::Method::Adams, false, 2)
     ->Unit(benchmark::kMillisecond);
 
 // A tighter tolerance for comparison.

@@ -11,6 +11,10 @@
 
 namespace hybridsim {
 
+namespace fmi {
+struct FmuSetup;
+}
+
 /// The text of a nonlinear analog patch, immutable once loaded (copies of a LoopSpec share
 /// it). Each user of it (one per analog model, so one per thread) makes its own
 /// EquationEvaluator.
@@ -22,6 +26,9 @@ struct EquationModel {
   std::vector<std::string> rhs;                            ///< one expression per state
   std::vector<std::string> channels;                       ///< per channel; "" = linear row
   std::vector<std::string> rhs_where;                      ///< key path of each rhs, for messages
+  /// A loop file's "fmu": the FMU evaluates x' and the channels instead of rhs and channels
+  /// (which then hold the FMU variables' names); no parameters (the FMU's are set in it).
+  std::shared_ptr<const fmi::FmuSetup> fmu;
 
   bool channel_is_expression(std::size_t k) const { return k < channels.size() && !channels[k].empty(); }
 };
@@ -63,6 +70,8 @@ class EquationEvaluator {
  private:
   struct Impl;
   void fail(const std::string& what, double t, double value);
+  bool fmu_rhs(double t, const double* x, const double* u, double f, double* xdot);
+  void fmu_fail(const std::string& what, double t);
   std::shared_ptr<const EquationModel> model_;
   std::unique_ptr<Impl> impl_;
   double frame_s_;
