@@ -11,6 +11,9 @@ if("${CMAKE_CXX_FLAGS}" MATCHES "-fsanitize=thread")
 endif()
 add_executable(hybridsim_tests ${HYBRIDSIM_TEST_SOURCES})
 add_subdirectory(fmi)  # the test FMUs (HYBRIDSIM_TEST_FMU_DIR)
+# The FMU tests compile on their own: in the unity batches they would move the others'
+# batch boundaries (and put files defining the same helpers in one batch).
+set_source_files_properties(test_fmu_loop.cpp test_hil_fmu.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 add_dependencies(hybridsim_tests hybridsim_test_fmus)
 target_link_libraries(hybridsim_tests PRIVATE hybridsim_lib GTest::gtest GTest::gtest_main)
 target_compile_definitions(hybridsim_tests PRIVATE

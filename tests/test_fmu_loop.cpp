@@ -296,7 +296,9 @@ TEST(FmuLoop, BadFmusAndNamesAreOneLineErrors) {
 }
 
 TEST(FmuLoop, TheCliRunsTheoryAndRequireOnAnFmuLoop) {
-  Scratch s;
+  Scratch s, tmp;
+  // The FMU's unpack directories go under TMPDIR and are gone when each command ends.
+  setenv("TMPDIR", tmp.dir.c_str(), 1);
   const std::string loop = s.write("duffing.json", duffing_fmu_loop("duffing3.fmu", 0.5));
   const std::string eq = kSrc + "/duffing-equations.json";
   const auto run_fmu =
@@ -318,6 +320,10 @@ TEST(FmuLoop, TheCliRunsTheoryAndRequireOnAnFmuLoop) {
   EXPECT_NEAR(ta / tb, 1.0, 1e-9);
   const auto sw = run_cli("sweep --loop " + loop + " --frame 10ms,20ms --json - -q");
   EXPECT_EQ(sw.code, 0) << sw.err;
+  const auto bad = run_cli("run --loop " + loop + " --integrator exact --clock virtual --no-lcm -q");
+  EXPECT_EQ(bad.code, 2);
+  unsetenv("TMPDIR");
+  EXPECT_TRUE(std::filesystem::is_empty(tmp.dir)) << "an unpack directory was left in " << tmp.dir;
 }
 
 TEST(FmuLoop, TheFmuCommandShowsTheDescription) {
