@@ -14,10 +14,13 @@ add_executable(hybridsim_tests ${HYBRIDSIM_TEST_SOURCES})
 # into other batches, where their file-local helpers (same names in an anonymous namespace)
 # collide.
 set_source_files_properties(test_input_size_limits.cpp test_plant_link_faults.cpp test_stop_signals_waits.cpp
-  PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+  test_fmu_loop.cpp test_hil_fmu.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
+add_subdirectory(fmi)  # the test FMUs (HYBRIDSIM_TEST_FMU_DIR)
+add_dependencies(hybridsim_tests hybridsim_test_fmus)
 target_link_libraries(hybridsim_tests PRIVATE hybridsim_lib GTest::gtest GTest::gtest_main)
 target_compile_definitions(hybridsim_tests PRIVATE
   HYBRIDSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  HYBRIDSIM_TEST_FMU_DIR="${HYBRIDSIM_TEST_FMU_DIR}" HYBRIDSIM_TEST_FMU_SRC="${CMAKE_CURRENT_SOURCE_DIR}/fmi"
   HYBRIDSIM_CLI="$<TARGET_FILE:hybridsim>")
 add_dependencies(hybridsim_tests hybridsim)
 # The headers most test files parse, parsed once per build: the test files are over half of
