@@ -95,6 +95,13 @@ LoopFrameRate required_frame_rate(const LoopSpec& spec, const LoopFrameRateQuery
     std::vector<LoopModeAnswer> ans(asked.size());
     std::vector<bool> open(asked.size(), false);
     std::vector<std::size_t> cross(asked.size(), grid.size());
+    // Each mode is judged from the grid point where its own |s| T reaches aT_min: before
+    // it the frame is the continuous loop for that mode (a stiff loop's slow mode while
+    // the scan starts at aT_min of the fast one), its errors below what the theory resolves.
+    std::vector<std::size_t> first(asked.size(), 0);
+    for (std::size_t j = 0; j < asked.size(); ++j)
+      while (first[j] + 1 < grid.size() && modes[asked[j]].a * grid[first[j]] < q.aT_min * (1 - 1e-12))
+        ++first[j];
     for (std::size_t j = 0; j < asked.size(); ++j) {
       const LoopMode& m = modes[asked[j]];
       ans[j].mode = m.number;
@@ -121,7 +128,9 @@ LoopFrameRate required_frame_rate(const LoopSpec& spec, const LoopFrameRateQuery
       bool all_done = stab_cross < grid.size();
       for (std::size_t j = 0; j < asked.size(); ++j) {
         if (!open[j] || cross[j] < grid.size()) continue;
-        if (!scan.within(p, asked[j]))
+        if (i < first[j]) {
+          all_done = false;
+        } else if (!scan.within(p, asked[j]))
           cross[j] = i;
         else
           all_done = false;
@@ -139,6 +148,19 @@ LoopFrameRate required_frame_rate(const LoopSpec& spec, const LoopFrameRateQuery
     else
       limit = detail::bisect_log(grid[stab_cross - 1], grid[stab_cross],
                                  [&](double T) { return scan.stable(tracker.step(pts[stab_cross - 1], T)); });
+    // keeps_stability() does not blame the frame for a mode the continuous loop already
+    // grows: say so, or "stable" would read as the loop's verdict.
+    std::string growing;
+    for (const LoopMode& m : modes)
+      if (m.s.real() > 0)
+        growing += (growing.empty() ? "" : ", ") + m.name() + " (Re s = " + format_short(m.s.real()) + " 1/s)";
+    if (!growing.empty())
+      limit_note = "the continuous loop is unstable (" + growing +
+                   " grows): the hybrid loop is unstable at every frame; its other roots: " +
+                   (limit_note.empty() ? "inside the unit circle up to the frame under 'unstable at'"
+                                       : limit_note.rfind("stable over", 0) == 0
+                                           ? "inside the unit circle" + limit_note.substr(6)
+                                           : limit_note);
 
     for (std::size_t j = 0; j < asked.size(); ++j) {
       LoopModeAnswer& a = ans[j];
@@ -146,7 +168,7 @@ LoopFrameRate required_frame_rate(const LoopSpec& spec, const LoopFrameRateQuery
       const LoopMode& m = modes[k];
       a.stability_limit_frame_s = limit;
       a.stability_note = limit_note;
-      if (!open[j] || cross[j] == 0) {
+      if (!open[j] || cross[j] <= first[j]) {
         out.answers.push_back(a);
         continue;
       }

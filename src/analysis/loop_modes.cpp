@@ -28,6 +28,11 @@ constexpr double kConverged = 1e-3;
 constexpr double kMinStep = 1 + 1e-6;
 // At most 2^kMaxDepth analyses for one step of the grid.
 constexpr int kMaxDepth = 8;
+// A mode whose hybrid root has fallen below this |z| decays by a factor of a million
+// within one frame: the digital side never sees it, and its s = ln z / T is no longer
+// resolved (an eigenvalue that small is known only to ~eps |Psi| absolute). It has no
+// root from there on, rather than taking some extraneous root's.
+constexpr double kGone = 1e-6;
 
 }  // namespace
 
@@ -114,7 +119,14 @@ double ModeTracker::tiny_frame() const {
 TrackedPoint ModeTracker::analyse_at(double T) const {
   TrackedPoint p;
   p.T = T;
-  p.theory = analyze(loop_(T), opt_);
+  // The frames of a continuation are nobody's question (TheoryOptions::frame_asked).
+  TheoryOptions opt = opt_;
+  opt.frame_asked = false;
+  // Nothing runs: a duration of many frames is no concern here (a stiff loop's tiny frame
+  // against the file's 20 s would exceed the frame count a run may have).
+  LoopSpec s = loop_(T);
+  s.timing.duration_s = 2 * T;
+  p.theory = analyze(s, opt);
   p.root.assign(modes_.size(), -1);
   return p;
 }
@@ -167,15 +179,29 @@ void ModeTracker::match(const TrackedPoint* from, TrackedPoint& to) const {
       pred[k] = {r.sigma, r.omega};
     }
   }
+  // A mode gone at `from` stays gone (its root only shrinks further as T grows).
+  std::vector<bool> gone(modes_.size(), false);
+  for (std::size_t k = 0; k < modes_.size(); ++k)
+    gone[k] = (from && from->root[k] < 0) || std::exp(pred[k].real() * to.T) < kGone;
   // Greedy, nearest pairs first; a root (and its conjugate) serves one mode.
   std::vector<bool> taken(to.theory.roots.size(), false);
   for (const Candidate& c : candidates(modes_, pred, to.theory)) {
-    if (to.root[c.mode] >= 0 || taken[static_cast<std::size_t>(c.root)]) continue;
+    if (gone[c.mode] || to.root[c.mode] >= 0 || taken[static_cast<std::size_t>(c.root)]) continue;
     to.root[c.mode] = c.root;
     taken[static_cast<std::size_t>(c.root)] = true;
     const int cj = conjugate_of(to.theory, c.root);
     if (cj >= 0) taken[static_cast<std::size_t>(cj)] = true;
   }
+  for (std::size_t k = 0; k < modes_.size(); ++k)
+    if (to.root[k] >= 0 && to.theory.roots[static_cast<std::size_t>(to.root[k])].abs < kGone) to.root[k] = -1;
+}
+
+void ModeTracker::refine(TrackedPoint& p) const {
+  TheoryOptions opt = opt_;
+  opt.frame_asked = false;
+  LoopSpec s = loop_(p.T);
+  s.timing.duration_s = 2 * p.T;
+  refine_roots(s, opt, p.theory, p.root);
 }
 
 TrackedPoint ModeTracker::start(double T) const {
@@ -328,8 +354,9 @@ TrackedPoint track_modes(const LoopSpec& spec, const std::vector<LoopMode>& mode
   };
   const ModeTracker tracker(at, modes, opt);
   const double tiny = tracker.tiny_frame();
-  if (T0 <= tiny) return tracker.start(T0);
-  return tracker.walk(tracker.start(tiny), T0).back();
+  TrackedPoint p = T0 <= tiny ? tracker.start(T0) : tracker.walk(tracker.start(tiny), T0).back();
+  tracker.refine(p);
+  return p;
 }
 
 }  // namespace hybridsim

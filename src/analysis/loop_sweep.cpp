@@ -76,7 +76,7 @@ std::vector<LoopSweepPoint> run_loop_sweep(const LoopSpec& spec, const std::vect
 
   // Per mechanism, one continuation through every frame of the grid.
   std::vector<std::vector<TrackedPoint>> tracked;
-  for (Mechanism mech : o.mechanisms) {
+  for (const Mechanism& mech : o.mechanisms) {
     const double tf = o.tf_ratio;
     const ModeTracker tracker(
         [&spec, mech, tf](double T) {
@@ -89,8 +89,17 @@ std::vector<LoopSweepPoint> run_loop_sweep(const LoopSpec& spec, const std::vect
     const double tiny = tracker.tiny_frame();
     TrackedPoint cur = tracker.start(std::min(tiny, frames.front()));
     for (double T : frames) {
+      // An asked frame is checked as theory checks it (the ones on the way are not).
+      if (&mech == &o.mechanisms.front()) {
+        LoopSpec s = spec;
+        apply_mechanism(s, T, mech, tf);
+        s.timing.duration_s = 2 * T;  // nothing runs
+        (void)analyze(s, o.theory);
+      }
       if (T > cur.T) cur = tracker.walk(cur, T).back();
-      pts.push_back(cur);
+      TrackedPoint asked = cur;
+      tracker.refine(asked);
+      pts.push_back(std::move(asked));
     }
     tracked.push_back(std::move(pts));
   }

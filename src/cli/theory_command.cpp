@@ -101,7 +101,7 @@ int theory_command(const TheoryCommandOptions& o) {
     const LinearisationReport& rep = prepared.linearisation;
     const LoopSpec& lin = prepared.linear;
     const TheoryResult& t = prepared.full_theory;
-    const auto modes = pair_modes(t);
+    const auto modes = pair_modes(prepared);
     if (!o.json.empty()) write_json_output(o.json, j);
     if (!o.quiet) {
       std::fprintf(

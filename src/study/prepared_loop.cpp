@@ -1,5 +1,7 @@
 #include "hybridsim/study/prepared_loop.hpp"
 
+#include <cmath>
+#include <complex>
 #include <string>
 
 #include "hybridsim/analysis/loop_frame_rate.hpp"
@@ -33,6 +35,26 @@ TheoryResult analyse_naming(const LoopSpec& spec, const TheoryOptions& topt, con
     throw RunError(std::string(e.what()) + " for the loop of " + origin +
                    " (are its values finite and of sane size?)");
   }
+}
+
+// analyze() picks its principal root by its own continuation (from the frame down, halving
+// where the nearest root is not clear-cut); where that and the modes' continuation from T ->
+// 0 disagree (roots that meet on the way), the modes' continuation is the rule.
+void adopt_dominant_root(TheoryResult& t, const std::vector<LoopMode>& modes, const TrackedPoint& tp) {
+  const int d = dominant_mode(modes, t);
+  if (d < 1 || t.principal < 0) return;
+  const int i = tp.root[static_cast<std::size_t>(d - 1)];
+  if (i < 0) return;
+  const std::complex<double> z = tp.theory.roots[static_cast<std::size_t>(i)].z;
+  const std::complex<double> zp = t.roots[static_cast<std::size_t>(t.principal)].z;
+  const double tol = 1e-9 * std::max(1.0, std::abs(z));
+  if (std::abs(z - zp) <= tol) return;
+  bool same = false;
+  for (int r : t.real_roots) same = same || std::abs(t.roots[static_cast<std::size_t>(r)].z - z) <= tol;
+  if (same) return;  // a split pair: its slower real root is principal, the other is the pair's too
+  const std::string message = t.message;
+  t = focus_on_mode(tp.theory, modes[static_cast<std::size_t>(d - 1)], i);
+  t.message = message;
 }
 
 OperatingPoint operating_point(const LoopSpec& spec, const std::vector<std::pair<std::string, double>>& op,
@@ -99,6 +121,10 @@ PreparedLoop prepare(const LoopSpec& spec, const PrepareOptions& opt) {
   p.channel = channel_index(opt.channel, p.run, opt.channel_origin);
   if (p.op) p.channel_offset = p.op->channels.at(p.channel);
   p.modes = continuous_modes(p.full_theory);
+  if (!std::isfinite(spec.a) || !opt.mode.empty()) {
+    p.tracked = track_modes(p.linear, p.modes, topt);
+    adopt_dominant_root(p.full_theory, p.modes, p.tracked);
+  }
   p.theory = p.full_theory;
   if (!opt.mode.empty()) {
     if (opt.mode == "all")
@@ -108,9 +134,8 @@ PreparedLoop prepare(const LoopSpec& spec, const PrepareOptions& opt) {
     const LoopMode& m = p.modes[static_cast<std::size_t>(k.at(0) - 1)];
     if (m.kind == LoopMode::Kind::Neutral)
       throw InputError(opt.mode_origin + ": " + m.name() + " has no frequency or damping to measure");
-    const TrackedPoint tp = track_modes(p.linear, p.modes);
     p.mode = m;
-    p.theory = focus_on_mode(p.full_theory, m, tp.root[static_cast<std::size_t>(k[0] - 1)]);
+    p.theory = focus_on_mode(p.tracked.theory, m, p.tracked.root[static_cast<std::size_t>(k[0] - 1)]);
   }
   return p;
 }

@@ -10,20 +10,27 @@
 
 namespace hybridsim {
 
-// The hybrid s-root nearest each continuous mode (the sampled loop moves each mode a
-// little; the extraneous roots lie far away, near the sample frequency or on the real axis
-// far left).
-std::vector<ModePair> pair_modes(const TheoryResult& t) {
+// Each mode's hybrid root is the continuation's (PreparedLoop::tracked), not the root
+// nearest e^{sT}: past a few per cent of error an extraneous root (a filter pole, a root
+// near -1) can sit nearer than the mode's own.
+std::vector<ModePair> pair_modes(const PreparedLoop& p) {
   std::vector<ModePair> out;
-  for (const auto& s : t.ideal_roots) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const auto& s : p.full_theory.ideal_roots) {
     if (s.imag() < 0) continue;  // one of each conjugate pair
+    ModePair mp{s, {nan, nan}, nan};
+    // The mode of this root: modes hold the same roots (real ones with Im cut to 0).
+    std::size_t k = 0;
     double best = std::numeric_limits<double>::infinity();
-    ModePair p{s, {std::numeric_limits<double>::quiet_NaN(), 0}, 0};
-    for (const auto& r : t.roots) {
-      const std::complex<double> sh(r.sigma, std::abs(r.omega));
-      if (const double d = std::abs(sh - s); d < best) best = d, p.s_hat = sh, p.z_abs = r.abs;
+    for (std::size_t i = 0; i < p.modes.size(); ++i)
+      if (const double d = std::abs(p.modes[i].s - s); d < best) best = d, k = i;
+    const int r = k < p.tracked.root.size() ? p.tracked.root[k] : -1;
+    if (r >= 0) {
+      const ZRoot& z = p.tracked.theory.roots[static_cast<std::size_t>(r)];
+      mp.s_hat = {z.sigma, std::abs(z.omega)};
+      mp.z_abs = z.abs;
     }
-    out.push_back(p);
+    out.push_back(mp);
   }
   return out;
 }
@@ -71,15 +78,17 @@ nlohmann::json exact_json(const TheoryResult& t) {
 nlohmann::json modes_json(const std::vector<ModePair>& modes) {
   nlohmann::json a = nlohmann::json::array();
   for (const auto& m : modes) {
+    nlohmann::json hybrid;  // null: no root left for the mode
+    if (std::isfinite(m.s_hat.real()))
+      hybrid = {{"sigma", m.s_hat.real()},
+                {"omega", m.s_hat.imag()},
+                {"wn", std::abs(m.s_hat)},
+                {"zeta", mode_zeta(m.s_hat)},
+                {"abs_z", m.z_abs}};
     a.push_back(
         {{"continuous",
           {{"sigma", m.s.real()}, {"omega", m.s.imag()}, {"wn", std::abs(m.s)}, {"zeta", mode_zeta(m.s)}}},
-         {"hybrid",
-          {{"sigma", m.s_hat.real()},
-           {"omega", m.s_hat.imag()},
-           {"wn", std::abs(m.s_hat)},
-           {"zeta", mode_zeta(m.s_hat)},
-           {"abs_z", m.z_abs}}}});
+         {"hybrid", hybrid}});
   }
   return a;
 }
@@ -131,7 +140,7 @@ nlohmann::json theory_document(const LoopSpec& spec, const PreparedLoop& p) {
                         {"max_relative_error", p.linearisation.max_relative_error},
                         {"warnings", p.linearisation.warnings}};
   for (const auto& c : lin.channels) j["linearisation"]["channels"][c.name] = matrix_json(c.row)[0];
-  j["modes"] = modes_json(pair_modes(p.full_theory));
+  j["modes"] = modes_json(pair_modes(p));
   j["theory"] = theory_json(lin, p.full_theory);
   return j;
 }

@@ -643,7 +643,7 @@ RootSet principal_set(const LoopSpec& spec, const TheoryOptions& opt, const Fram
 TheoryResult analyze(const LoopSpec& spec, const TheoryOptions& opt) {
   FrameAnalysis fa = analyse_frame(spec, opt);
   // A loop with a single a was bounded by validate(); a loop file by its dominant ideal root.
-  if (!std::isfinite(spec.a) && std::abs(fa.s_ideal) * spec.frame() < kMinAT)
+  if (opt.frame_asked && !std::isfinite(spec.a) && std::abs(fa.s_ideal) * spec.frame() < kMinAT)
     throw InputError("--frame: " + format_short(spec.frame()) + " s is " +
                      format_short(std::abs(fa.s_ideal) * spec.frame()) +
                      " of the time constant of the loop's mode (" + format_short(std::abs(fa.s_ideal)) +
@@ -710,6 +710,17 @@ TheoryResult analyze(const LoopSpec& spec, const TheoryOptions& opt) {
     R.figures = figures_of(p.sigma, p.omega, R.a, R.zeta);
   }
   return std::move(R);
+}
+
+void refine_roots(const LoopSpec& spec, const TheoryOptions& opt, TheoryResult& r, const std::vector<int>& which) {
+  std::vector<std::size_t> todo;
+  for (int i : which)
+    if (i >= 0 && static_cast<std::size_t>(i) < r.roots.size() &&
+        needs_refining(r.roots[static_cast<std::size_t>(i)].z))
+      todo.push_back(static_cast<std::size_t>(i));
+  if (todo.empty()) return;
+  const auto B = build_map<long double>(analyse_frame(spec, opt).parts);
+  for (std::size_t i : todo) set_refined(r.roots[i], refine_root(B, r.roots[i].z), spec.frame());
 }
 
 std::vector<double> root_conditions(const TheoryResult& r) {

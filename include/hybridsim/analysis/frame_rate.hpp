@@ -8,6 +8,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "hybridsim/spec/frame_bounds.hpp"
 #include "hybridsim/spec/loop_spec.hpp"
 
 namespace hybridsim {
@@ -64,7 +65,7 @@ struct FrameRateQuery {
   double tf_ratio = 0.5;
   std::vector<Mechanism> mechanisms = all_mechanisms();
   /// The search range of aT: the log-grid scan starts at aT_min and goes up to aT_max.
-  double aT_min = 1e-5;
+  double aT_min = kMinAT;  ///< the shortest frame the theory resolves (spec/frame_bounds.hpp)
   double aT_max = 20.0;
   int points_per_decade = 48;
 };

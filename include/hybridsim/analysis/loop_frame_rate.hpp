@@ -12,6 +12,7 @@
 
 #include "hybridsim/analysis/frame_rate.hpp"
 #include "hybridsim/analysis/loop_modes.hpp"
+#include "hybridsim/spec/frame_bounds.hpp"
 #include "hybridsim/spec/loop_spec.hpp"
 
 namespace hybridsim {
@@ -23,8 +24,10 @@ struct LoopFrameRateQuery {
   double tf_ratio = 0.5;
   std::vector<Mechanism> mechanisms = all_mechanisms();
   std::vector<int> modes;  ///< mode numbers (1-based); empty: every mode
-  /// The scan: T from aT_min / (fastest |s|) to aT_max / (slowest |s|), log grid.
-  double aT_min = 1e-5;
+  /// The scan: T from aT_min / (fastest |s|) to aT_max / (slowest |s|), log grid; each
+  /// mode is judged from the frame where its own |s| T reaches aT_min (the frames before
+  /// only carry its continuation). aT_min: as short a frame as the theory resolves.
+  double aT_min = kMinAT;
   double aT_max = 20.0;
   int points_per_decade = 48;
   TheoryOptions theory;  ///< the operating point the tables are linearised at

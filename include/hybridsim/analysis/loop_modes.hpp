@@ -45,7 +45,8 @@ struct TrackedPoint {
   double T = 0;
   TheoryResult theory;
   /// Per mode: the index in theory.roots of its hybrid root (Im z >= 0 for a pair), -1
-  /// when no root is left for it.
+  /// when no root is left for it: its root has fallen under |z| = 1e-6 (the mode decays
+  /// a millionfold within one frame) or into the delays at z = 0.
   std::vector<int> root;
 };
 
@@ -65,6 +66,9 @@ class ModeTracker {
   /// the way, the last at T).
   std::vector<TrackedPoint> walk(const TrackedPoint& from, double T, int points_per_decade = 48) const;
   const std::vector<LoopMode>& modes() const { return modes_; }
+  /// Refines p's modes' roots in long double where the frame is short against them
+  /// (refine_roots): for the points a user asked for, not the ones on the way.
+  void refine(TrackedPoint& p) const;
   /// The smallest frame start() trusts: 1e-5 / (the fastest mode's |s|).
   double tiny_frame() const;
 
@@ -105,7 +109,7 @@ bool keeps_stability(const TrackedPoint& p, const std::vector<LoopMode>& modes, 
 TheoryResult focus_on_mode(const TheoryResult& t, const LoopMode& mode, int root);
 
 /// Continues the modes of `spec` (its own frame, updating and timing) from a tiny frame
-/// up to spec.frame(): the returned point is at spec.frame().
+/// up to spec.frame(): the returned point is at spec.frame(), its modes' roots refined.
 TrackedPoint track_modes(const LoopSpec& spec, const std::vector<LoopMode>& modes,
                          const TheoryOptions& opt = {});
 

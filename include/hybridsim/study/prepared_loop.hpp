@@ -45,9 +45,15 @@ struct PreparedLoop {
   LoopSpec linear;
   std::optional<OperatingPoint> op;   ///< for a loop with equations
   LinearisationReport linearisation;  ///< for a loop with equations
-  TheoryResult full_theory;           ///< of `linear`, its dominant mode as principal root
+  /// Of `linear`, its dominant mode's root (by the continuation, `tracked`) as principal.
+  TheoryResult full_theory;
   /// The modes of the continuous loop (slowest first).
   std::vector<LoopMode> modes;
+  /// Every mode's hybrid root at the loop's frame by continuation in T (track_modes): the
+  /// one rule, in theory, sweep, require and run --mode, for which root is a mode's. For a
+  /// loop file or when a mode was asked for; empty (T = 0) for the built-in loop, whose
+  /// single mode is full_theory's principal root.
+  TrackedPoint tracked;
   /// PrepareOptions::mode's mode, when one was asked for.
   std::optional<LoopMode> mode;
   /// The theory the run is judged against: full_theory, or re-expressed for `mode` (its

@@ -11,16 +11,18 @@
 
 namespace hybridsim {
 
-/// A continuous mode (T -> 0) beside the hybrid root nearest it (sigma + i omega of its
-/// z-root), as theory --loop lists them.
+/// A continuous mode (T -> 0) beside its hybrid root, followed by continuation in T from
+/// the continuous loop (sigma + i omega of its z-root; NaN when no root is left for it),
+/// as theory --loop lists them.
 struct ModePair {
   std::complex<double> s;      ///< continuous
   std::complex<double> s_hat;  ///< hybrid
   double z_abs = 0;
 };
 
-/// One ModePair per continuous pair (Im s >= 0) of `t`.
-std::vector<ModePair> pair_modes(const TheoryResult& t);
+/// One ModePair per continuous pair (Im s >= 0) of p.full_theory, in its order, each
+/// mode's hybrid root from p.tracked.
+std::vector<ModePair> pair_modes(const PreparedLoop& p);
 
 /// -Re s / |s| (1 at s = 0).
 double mode_zeta(std::complex<double> s);

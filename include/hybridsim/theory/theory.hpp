@@ -41,6 +41,12 @@ struct TheoryOptions {
   /// Channel values at which the function tables are linearised (their Jacobian);
   /// empty: all zero. Exact for the built-in loop (F is linear).
   std::vector<double> operating_point;
+  /// Whether a user asked for this frame. analyze() refuses an asked frame under kMinAT
+  /// of the dominant mode (its roots cannot be resolved there); the frames a continuation
+  /// or a scan passes through on the way (a stiff loop's slow mode at 1e-11 of its time
+  /// constant while the fast one is at 1e-5) are nobody's question, and their roots only
+  /// label the modes: false for those.
+  bool frame_asked = true;
 };
 
 /// |max|z| - 1| below which the theory gives no stability verdict ("marginal").
@@ -100,6 +106,12 @@ inline TheoryResult analyse(const LoopSpec& spec, const TheoryOptions& opt = {})
 /// the factor z^delay_roots removed (computed from the Hessenberg form, not from the
 /// roots, so that it is accurate where roots cluster near z = 1).
 std::vector<double> characteristic_polynomial(const TheoryResult& r);
+
+/// Refines the roots `which` (indices into r.roots, as analyze() returned them for `spec`)
+/// where a short frame needs it (|ln|z|| or |arg z| under 1e-3): on the frame map rebuilt
+/// in long double, as analyze() refines its principal root, so that every mode's s is good
+/// to ~1e-10 and not only the dominant one's. The others are left as they are.
+void refine_roots(const LoopSpec& spec, const TheoryOptions& opt, TheoryResult& r, const std::vector<int>& which);
 
 /// The condition number of every root in r.roots (same order), from the balanced map.
 std::vector<double> root_conditions(const TheoryResult& r);
