@@ -137,6 +137,15 @@ if(NOT "${CMAKE_CXX_FLAGS}" MATCHES "-fsanitize")
             --hybridsim $<TARGET_FILE:hybridsim> --theory 150 --run 30 --seed 20261217)
   set_tests_properties(Reference.TheoryAndFitAgainstIndependentFrameMap PROPERTIES
     TIMEOUT 200 SKIP_RETURN_CODE 77)
+  # Loop files (reference/loop_map.py: their own frame map and continuation): every mode's
+  # hybrid root of sweep/theory/run --mode to 1e-9 on the grid of reference/loop_grid.py
+  # (linear and equations, 1-4 tables, stiff to 1e6, a split pair, an unstable operating
+  # point), require on stiff and unstable loops, the principal root at a meeting.
+  add_test(NAME Reference.LoopFilesAgainstIndependentFrameMap
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/reference/loop_check.py
+            --hybridsim $<TARGET_FILE:hybridsim>)
+  set_tests_properties(Reference.LoopFilesAgainstIndependentFrameMap PROPERTIES
+    TIMEOUT 200 SKIP_RETURN_CODE 77)
 endif()
 
 # The Python module (tests/python, pytest), against the build tree's package and executable.

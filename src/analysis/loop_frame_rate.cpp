@@ -153,14 +153,15 @@ LoopFrameRate required_frame_rate(const LoopSpec& spec, const LoopFrameRateQuery
     std::string growing;
     for (const LoopMode& m : modes)
       if (m.s.real() > 0)
-        growing += (growing.empty() ? "" : ", ") + m.name() + " (Re s = " + format_short(m.s.real()) + " 1/s)";
+        growing +=
+            (growing.empty() ? "" : ", ") + m.name() + " (Re s = " + format_short(m.s.real()) + " 1/s)";
     if (!growing.empty())
-      limit_note = "the continuous loop is unstable (" + growing +
-                   " grows): the hybrid loop is unstable at every frame; its other roots: " +
-                   (limit_note.empty() ? "inside the unit circle up to the frame under 'unstable at'"
-                                       : limit_note.rfind("stable over", 0) == 0
-                                           ? "inside the unit circle" + limit_note.substr(6)
-                                           : limit_note);
+      limit_note =
+          "the continuous loop is unstable (" + growing +
+          " grows): the hybrid loop is unstable at every frame; its other roots: " +
+          (limit_note.empty() ? "inside the unit circle up to the frame under 'unstable at'"
+           : limit_note.rfind("stable over", 0) == 0 ? "inside the unit circle" + limit_note.substr(6)
+                                                     : limit_note);
 
     for (std::size_t j = 0; j < asked.size(); ++j) {
       LoopModeAnswer& a = ans[j];

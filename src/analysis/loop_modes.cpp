@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/frame_bounds.hpp"
 #include "hybridsim/spec/units.hpp"
 
 namespace hybridsim {
@@ -28,11 +29,12 @@ constexpr double kConverged = 1e-3;
 constexpr double kMinStep = 1 + 1e-6;
 // At most 2^kMaxDepth analyses for one step of the grid.
 constexpr int kMaxDepth = 8;
-// A mode whose hybrid root has fallen below this |z| decays by a factor of a million
-// within one frame: the digital side never sees it, and its s = ln z / T is no longer
-// resolved (an eigenvalue that small is known only to ~eps |Psi| absolute). It has no
+// A mode whose hybrid root has fallen below this |z| decays ten-thousandfold within
+// one frame: the digital side never sees it, and its s = ln z / T is no longer
+// resolved (an eigenvalue that small is known only to ~eps |Psi| absolute, and roots
+// near z = 0 crowd: +-2.5e-5 of a stiff mode with updating are 0.3% apart in s). It has no
 // root from there on, rather than taking some extraneous root's.
-constexpr double kGone = 1e-6;
+constexpr double kGone = 1e-4;
 
 }  // namespace
 
@@ -179,7 +181,8 @@ void ModeTracker::match(const TrackedPoint* from, TrackedPoint& to) const {
       pred[k] = {r.sigma, r.omega};
     }
   }
-  // A mode gone at `from` stays gone (its root only shrinks further as T grows).
+  // A mode gone at `from` stays gone: the roots crowd near z = 0, and which of them it
+  // would be when one comes back out (digital updating lifts them again) is not resolved.
   std::vector<bool> gone(modes_.size(), false);
   for (std::size_t k = 0; k < modes_.size(); ++k)
     gone[k] = (from && from->root[k] < 0) || std::exp(pred[k].real() * to.T) < kGone;
@@ -297,6 +300,18 @@ bool keeps_stability(const TrackedPoint& p, const std::vector<LoopMode>& modes, 
   std::vector<bool> tracked(t.roots.size(), false);
   for (std::size_t k = 0; k < modes.size(); ++k) {
     if (!(modes[k].s.real() < 0) || p.root[k] < 0) continue;
+    // A mode under kMinAT of its time constant (a stiff loop's slow mode while a scan
+    // starts at the fast one's) is the continuous loop there: its root is e^{sT} = 1 -
+    // 1e-13 to rounding, which may land on either side of 1 (a pair may even come out as
+    // two real roots, one of them above 1: a near-double root moves by ~sqrt(eps)). The
+    // continuous loop decides it: its root and every root as near it as the pair's members
+    // and that rounding allow (4 |s| T + 1e-7) are exempt.
+    if (modes[k].a * p.T < kMinAT) {
+      const std::complex<double> z = t.roots[static_cast<std::size_t>(p.root[k])].z;
+      for (std::size_t i = 0; i < t.roots.size(); ++i)
+        if (std::abs(t.roots[i].z - z) <= 4 * modes[k].a * p.T + 1e-7) exempt[i] = true;
+      continue;
+    }
     tracked[static_cast<std::size_t>(p.root[k])] = true;
     const int cj = conjugate_of(t, p.root[k]);
     if (cj >= 0) tracked[static_cast<std::size_t>(cj)] = true;

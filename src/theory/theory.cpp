@@ -545,7 +545,34 @@ constexpr double kUnambiguous = 4.0;
 // instead: each step predicts the tracked roots from their s values at the last two
 // frames, and a step is halved until the match is unambiguous. The principal root is
 // defined by continuity in the frame time, and nearness is only its small-frame limit.
-RootSet principal_set(const LoopSpec& spec, const TheoryOptions& opt, const FrameAnalysis& at_one) {
+// At a meeting (the climb's step down to 1e-10 of the frame and still no clear match) each
+// tracked root takes, among the roots about as near its prediction as the runner-up set
+// allows, the slowest (largest |z|): continuity cannot tell the roots of a double root
+// apart, and the nearest one would depend on rounding (the same loop at a = 1 and a = 1e5
+// picked different roots). Returns the chosen set; *choice set when there was a choice.
+RootSet slowest_at_meeting(const std::vector<ZRoot>& roots,
+                           const std::vector<std::complex<double>>& predicted, const Match& m, bool* choice) {
+  RootSet out = m.best;
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    const double reach = m.runner_up * (1 + 1e-9);
+    int pick = out[k];
+    for (int i = 0; i < static_cast<int>(roots.size()); ++i) {
+      bool used = false;
+      for (std::size_t j = 0; j < out.size(); ++j) used = used || (j != k && out[j] == i);
+      if (used || i == out[k] || std::abs(roots[static_cast<std::size_t>(i)].z - predicted[k]) > reach)
+        continue;
+      *choice = true;
+      const ZRoot& a = roots[static_cast<std::size_t>(i)];
+      const ZRoot& b = roots[static_cast<std::size_t>(pick)];
+      if (a.abs > b.abs || (a.abs == b.abs && a.z.imag() > b.z.imag())) pick = i;
+    }
+    out[k] = pick;
+  }
+  return out;
+}
+
+RootSet principal_set(const LoopSpec& spec, const TheoryOptions& opt, const FrameAnalysis& at_one,
+                      double* met_at) {
   const TheoryResult& R = at_one.R;
   if (R.roots.empty()) return {};
   const double T = spec.frame();
@@ -621,15 +648,19 @@ RootSet principal_set(const LoopSpec& spec, const TheoryOptions& opt, const Fram
       }
       const Match m = match_roots(roots, predicted);
       if (m.best.empty()) return set;
-      if (m.runner_up >= kUnambiguous * m.cost || step - lambda <= 1e-10 * step) {
+      const bool clear = m.runner_up >= kUnambiguous * m.cost;
+      if (clear || step - lambda <= 1e-10 * step) {
+        bool choice = false;
+        const RootSet chosen = clear ? m.best : slowest_at_meeting(roots, predicted, m, &choice);
+        if (choice) *met_at = step;
         z_prev = z_now;
         z_now.clear();
-        for (int i : m.best) z_now.push_back(roots[static_cast<std::size_t>(i)].z);
+        for (int i : chosen) z_now.push_back(roots[static_cast<std::size_t>(i)].z);
         delta = 2 * (step - lambda);
         lambda_prev = lambda;
         lambda = step;
         if (kept) levels.pop_back();
-        if (lambda >= 1.0) return m.best;  // indices into R.roots: the level kept at 1
+        if (lambda >= 1.0) return chosen;  // indices into R.roots: the level kept at 1
         break;
       }
       step = lambda + 0.5 * (step - lambda);
@@ -650,7 +681,8 @@ TheoryResult analyze(const LoopSpec& spec, const TheoryOptions& opt) {
                      " rad/s), below " + format_short(kMinAT) + ": " + kMinATWhy);
   TheoryResult& R = fa.R;
   const bool ideal_pair = fa.ideal_pair;
-  RootSet set = principal_set(spec, opt, fa);
+  double met_at = 0;  // the frame ratio of a meeting the principal root went through, if any
+  RootSet set = principal_set(spec, opt, fa, &met_at);
   std::sort(set.begin(), set.end());  // roots are sorted by decreasing |z|
   auto is_real = [&](int i) { return R.roots[static_cast<std::size_t>(i)].z.imag() == 0; };
   std::vector<int> in_set;
@@ -683,6 +715,15 @@ TheoryResult analyze(const LoopSpec& spec, const TheoryOptions& opt) {
       continue;
     R.extraneous.push_back(static_cast<int>(i));
   }
+  if (met_at > 0) {
+    const double Tm = met_at * spec.frame();
+    R.meeting_frame_s = Tm;
+    const std::string note =
+        "the principal root met another root at T = " + format_short(Tm) + " s" +
+        (std::isfinite(spec.a) ? " (aT = " + format_short(spec.a * Tm) + ")" : std::string()) +
+        ": continuity cannot tell the two apart there; the slower (larger |z|) is taken as principal";
+    R.message = R.message.empty() ? note : R.message + "; " + note;
+  }
   if (R.principal >= 0) {
     // The principal root(s) and the conjugate, refined where a short frame needs it.
     std::vector<std::size_t> mine(in_set.begin(), in_set.end());
@@ -712,7 +753,8 @@ TheoryResult analyze(const LoopSpec& spec, const TheoryOptions& opt) {
   return std::move(R);
 }
 
-void refine_roots(const LoopSpec& spec, const TheoryOptions& opt, TheoryResult& r, const std::vector<int>& which) {
+void refine_roots(const LoopSpec& spec, const TheoryOptions& opt, TheoryResult& r,
+                  const std::vector<int>& which) {
   std::vector<std::size_t> todo;
   for (int i : which)
     if (i >= 0 && static_cast<std::size_t>(i) < r.roots.size() &&

@@ -280,9 +280,20 @@ def principal(c, start=1e-3, max_steps=20000):
         else:
             step /= 2
             if step < 1e-14 * a:
-                # set shared with a colliding root: accept the nearest
+                # A meeting (a double root): continuity cannot tell its roots apart. Each
+                # track takes, of the roots about as near as the runner-up allows, the
+                # slowest (largest |z|): a convention that does not depend on rounding.
                 zprev, aprev = z, a
-                z = [rts[idx[0]], rts[idx[1]]]
+                pick = list(idx)
+                for k in range(2):
+                    for i in range(len(rts)):
+                        if i == pick[1 - k] or abs(rts[i] - p[k]) > second * (1 + 1e-9):
+                            continue
+                        if abs(rts[i]) > abs(rts[pick[k]]) or (
+                            abs(rts[i]) == abs(rts[pick[k]]) and rts[i].imag > rts[pick[k]].imag
+                        ):
+                            pick[k] = i
+                z = [rts[pick[0]], rts[pick[1]]]
                 a = nxt
         steps += 1
         if steps > max_steps:

@@ -265,6 +265,7 @@ def track(c, modes=None, start_aT=1e-4, ratio=1.1):
         if not d1 < 0.1 * d2:
             raise RuntimeError("reference: ambiguous start at T = %g" % T0)
     z = [roots[j] for j in got]
+    low = [abs(zi) for zi in z]  # each track's smallest |z| on the way
     s_prev, T_prev = None, None
     T = T0
     step = ratio
@@ -287,6 +288,7 @@ def track(c, modes=None, start_aT=1e-4, ratio=1.1):
         if clear or step - 1 < 1e-9:
             s_prev, T_prev, z_prev = s_now, T, z
             z = [roots[j] for j in got]
+            low = [min(lo, abs(zi)) for lo, zi in zip(low, z)]
             T = Tn
             step = min(ratio, 1 + 2 * (step - 1))
         else:
@@ -294,8 +296,9 @@ def track(c, modes=None, start_aT=1e-4, ratio=1.1):
     out = []
     k = 0
     for md in modes:
-        out.append(z[k : k + (2 if md.pair else 1)])
-        k += 2 if md.pair else 1
+        n = 2 if md.pair else 1
+        out.append((z[k : k + n], min(low[k : k + n])))
+        k += n
     return out
 
 
@@ -314,13 +317,18 @@ def mode_root(tracks):
     return a if a.imag > 0 else b
 
 
-def hybrid_roots(c, modes=None):
-    """Per mode: (s_hat as mpc at 50 digits, kind) with kind 'complex', 'real' or 'split'."""
+def hybrid_roots(c, modes=None, gone=1e-4):
+    """Per mode: (s_hat as mpc at 50 digits, kind) with kind 'complex', 'real', 'split', or
+    'gone' when its root fell under |z| = gone on the way (roots crowd near z = 0: the
+    continuation is not followed through there, by convention, here as in hybridsim)."""
     modes = modes if modes is not None else continuous_modes(c)
     tr = track(c, modes)
     mp_roots = map_roots(c, mpmode=True)
     out = []
-    for md, t in zip(modes, tr):
+    for md, (t, low) in zip(modes, tr):
+        if low < gone:
+            out.append((mp.mpc(0), "gone"))
+            continue
         zd = mode_root(t)
         zm = min(mp_roots, key=lambda r: abs(complex(r) - zd))
         if abs(mp.im(zm)) < mp.mpf(10) ** -40 * abs(zm):

@@ -45,8 +45,8 @@ struct TrackedPoint {
   double T = 0;
   TheoryResult theory;
   /// Per mode: the index in theory.roots of its hybrid root (Im z >= 0 for a pair), -1
-  /// when no root is left for it: its root has fallen under |z| = 1e-6 (the mode decays
-  /// a millionfold within one frame) or into the delays at z = 0.
+  /// when no root is left for it: its root has fallen under |z| = 1e-4 (the mode decays
+  /// ten-thousandfold within one frame) or into the delays at z = 0.
   std::vector<int> root;
 };
 

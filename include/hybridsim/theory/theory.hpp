@@ -88,7 +88,11 @@ struct TheoryResult {
   std::vector<int> real_roots;
   /// Index in roots of the principal root (Im z >= 0); when split, the slower real root.
   int principal = -1;
-  RootFigures figures;          ///< of the principal root (freq_ratio 0 when split)
+  RootFigures figures;  ///< of the principal root (freq_ratio 0 when split)
+  /// > 0: on its way from a short frame the principal root met another root at this frame
+  /// (a double root: continuity cannot tell the two apart; the slower is taken, and
+  /// `message` says so). 0: no meeting.
+  double meeting_frame_s = 0;
   std::vector<int> extraneous;  ///< indices in roots of the other roots
   std::string message;          ///< e.g. "unstable (max|z| = 1.03)", "zeta >= 1: ..."
 };
@@ -111,7 +115,8 @@ std::vector<double> characteristic_polynomial(const TheoryResult& r);
 /// where a short frame needs it (|ln|z|| or |arg z| under 1e-3): on the frame map rebuilt
 /// in long double, as analyze() refines its principal root, so that every mode's s is good
 /// to ~1e-10 and not only the dominant one's. The others are left as they are.
-void refine_roots(const LoopSpec& spec, const TheoryOptions& opt, TheoryResult& r, const std::vector<int>& which);
+void refine_roots(const LoopSpec& spec, const TheoryOptions& opt, TheoryResult& r,
+                  const std::vector<int>& which);
 
 /// The condition number of every root in r.roots (same order), from the balanced map.
 std::vector<double> root_conditions(const TheoryResult& r);
