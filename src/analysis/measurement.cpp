@@ -13,6 +13,9 @@
 namespace hybridsim {
 
 namespace {
+// Deviations this small against the operating point's value are its rounding (~450 ulps).
+constexpr double kRoundingRel = 1e-13;
+
 double amplitude_of(const LoopSpec& spec) {
   double scale = 0;
   auto take = [&](double v) {
@@ -176,6 +179,17 @@ Measurement measure(const ResponseRecorder& rec, double T, double a, double zeta
   m.stride = rec.stride();
   m.nonlinear_note = rec.nonlinear_note();
   m.nonlinear_rel = rec.nonlinear_rel();
+  double peak = 0;
+  for (double v : rec.samples()) peak = std::max(peak, std::abs(v));
+  if (rec.offset() != 0 && peak <= kRoundingRel * std::abs(rec.offset()) && rec.diverged_at() < 0) {
+    // The deviations are within the rounding of the operating point's value: no response.
+    std::ostringstream os;
+    os << "nothing to measure: the channel stays within " << peak << " of its operating point value "
+       << rec.offset() << " (rounding, not a response)";
+    m.ok = false;
+    m.divergent = false;
+    m.message = os.str();
+  }
   if (rec.diverged_at() >= 0) {
     m.ok = false;
     m.divergent = true;

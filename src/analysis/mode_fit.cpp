@@ -441,8 +441,12 @@ Analysis analyze(const Sampler& y, const Layout& lay, double dt, const ModeFitOp
   }
   // A split pair is reported by its slower root: the one that dominates the response.
   if (an.pick.partner >= 0 && an.p.w[static_cast<std::size_t>(an.pick.partner)].real() >
-                                  an.p.w[static_cast<std::size_t>(an.pick.idx)].real())
+                                  an.p.w[static_cast<std::size_t>(an.pick.idx)].real()) {
     std::swap(an.pick.idx, an.pick.partner);
+    // The partner named as the other candidate is now the reported root: the other
+    // candidate is the nearer one it was compared with.
+    if (an.pick.alt == an.pick.idx) an.pick.alt = an.pick.partner;
+  }
   an.w = an.p.w[static_cast<std::size_t>(an.pick.idx)];
   an.s = mode_s(an.p, static_cast<std::size_t>(an.pick.idx), kT);
   const int M = an.p.M;
@@ -509,6 +513,17 @@ Analysis analyze(const Sampler& y, const Layout& lay, double dt, const ModeFitOp
   }
   an.ok = true;
   return an;
+}
+
+/// The fitted root `s` is s_ideal's mode: its frame root lies nearer e^{s_ideal dt} than
+/// the root of every other mode of the loop (always true without other_modes).
+bool is_the_mode(cd s, double dt, const ModeFitOptions& opt) {
+  if (opt.s_ideal == 0.0 || opt.other_modes.empty()) return true;
+  const cd z = std::exp(cd(s.real(), std::abs(s.imag())) * dt);
+  const double d = std::abs(z - std::exp(opt.s_ideal * dt));
+  for (const cd& o : opt.other_modes)
+    if (std::abs(z - std::exp(cd(o.real(), std::abs(o.imag())) * dt)) < d) return false;
+  return true;
 }
 
 /// Stride from the relative RMS difference at doubling lags.
@@ -661,6 +676,47 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt, const
       }
     }
   }
+  if (an.ok && !is_the_mode(an.s, dt, opt)) {
+    // Not the mode asked for: a fast mode is gone before the slow modes' stride and skip
+    // see it. Refit the record's start frame by frame, over ~25 time constants of it.
+    const double per_frame = std::abs(opt.s_ideal) * dt;  // e-folds (radians) a sample
+    const std::size_t want = static_cast<std::size_t>(std::ceil(25.0 / std::max(per_frame, 1e-300)));
+    const std::size_t span = std::min(n1, std::max<std::size_t>(4 * kMinSamples, std::min(want, kMaxRows)));
+    Analysis near;
+    Layout lay_near;
+    if (span >= 2 * kMinSamples) {
+      lay_near = make_layout(0, span, 1);
+      double pk = 0;
+      for (std::size_t n = 0; n < span; ++n) pk = std::max(pk, std::abs(y[n]));
+      Sampler ys;
+      ys.y = y.data();
+      ys.scale = pk > 0 ? 1.0 / pk : 1.0;
+      near = analyze(ys, lay_near, dt, opt);
+    }
+    if (near.ok && is_the_mode(near.s, dt, opt)) {
+      an = std::move(near);
+      lay = lay_near;
+    } else {
+      std::ostringstream os;
+      os << "the mode asked for (s = " << opt.s_ideal.real();
+      if (opt.s_ideal.imag() != 0)
+        os << (opt.s_ideal.imag() > 0 ? " + " : " - ") << std::abs(opt.s_ideal.imag()) << "i";
+      os << " 1/s) is not seen in this record: ";
+      const double frames_to_1e9 = std::log(1e9) / std::max(-opt.s_ideal.real() * dt, 1e-300);
+      if (opt.s_ideal.real() < 0 && frames_to_1e9 < 2.0 * kMinSamples)
+        os << "it decays by 1e9 within " << std::ceil(frames_to_1e9) << " frames, too few to fit";
+      else
+        os << "no fitted mode lies nearer it than the loop's other modes (it is not excited enough on "
+              "this channel)";
+      os << "; the fit's nearest mode, sigma " << an.s.real() << " 1/s, omega " << std::abs(an.s.imag())
+         << " rad/s, belongs to another mode";
+      res.stride = lay.k;
+      res.skip = static_cast<long>(lay.n0);
+      res.samples_used = lay.n1 - lay.n0;
+      res.message = os.str();
+      return;
+    }
+  }
   res.stride = lay.k;
   res.skip = static_cast<long>(lay.n0);
   res.samples_used = lay.n1 - lay.n0;
@@ -733,7 +789,14 @@ void fit_range(const std::vector<double>& y, std::size_t n_lim, double dt, const
   if (grow >= 0) {
     // The samples must show the growth: the peak of the last tenth of the record above
     // the first tenth's. Otherwise the growing mode fits a glitch, not the loop.
-    const std::size_t w = std::max<std::size_t>(kMinSamples, (lay.n1 - lay.n0) / 10);
+    // Each window spans at least a period of the growing mode: a tenth of a short record
+    // can be a quarter period, whose peak depends on the phase (150 frames of a pair
+    // growing 1.45x with 63 frames a period were "taken for a glitch").
+    const cd sg = root_to_s(an.p.w[static_cast<std::size_t>(grow)], kT);
+    const double period = sg.imag() != 0 ? 2 * M_PI / std::abs(sg.imag()) / dt : 0.0;
+    std::size_t w = std::max<std::size_t>(kMinSamples, (lay.n1 - lay.n0) / 10);
+    if (period > static_cast<double>(w)) w = static_cast<std::size_t>(std::ceil(period));
+    w = std::min(w, (lay.n1 - lay.n0) / 2);
     double early = 0, late = 0;
     for (std::size_t n = lay.n0; n < std::min(lay.n1, lay.n0 + w); ++n)
       early = std::max(early, std::abs(y[n]));

@@ -161,6 +161,9 @@ int run_command(const RunOptions& o) {
   if (!o.quiet) {
     std::FILE* out = o.json == "-" || o.csv == "-" ? stderr : stdout;
     print_summary(out, em.spec(), r);
+    if (!prepared.start.empty()) std::fprintf(out, "  start: %s\n", prepared.start.c_str());
+    if (!prepared.tolerance_note.empty()) std::fprintf(out, "  note: %s\n", prepared.tolerance_note.c_str());
+    for (const auto& w : prepared.linearisation.warnings) std::fprintf(out, "  warning: %s\n", w.c_str());
     if (r.timing) std::fputs(timing_text(*r.timing).c_str(), out);
     if (chosen || channel != 0)
       std::fprintf(out, "  measured from channel %zu (%s), %s\n", channel,

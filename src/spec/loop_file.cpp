@@ -12,6 +12,7 @@
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/input_file.hpp"
 #include "hybridsim/spec/json_keys.hpp"
+#include "hybridsim/spec/strict_json.hpp"
 #include "hybridsim/spec/table_io.hpp"
 
 namespace hybridsim {
@@ -115,6 +116,30 @@ void trim_from_json(const Ctx& c, const json& t, const EquationModel& eq, TrimSp
     trim.perturb = named_numbers(c, t["perturb"], eq.states, "trim.perturb", "state");
 }
 
+// The loop's order and channels against their limits, before any matrix is built (a file
+// of 20,000 one-input functions made a frame map of 20,000^2 doubles and more).
+void check_size(const Ctx& c, const json& j, const json& states) {
+  const auto funcs = j.find("functions");
+  const std::size_t nf = funcs != j.end() && funcs->is_array() ? funcs->size() : 0;
+  if (states.size() + nf > kMaxLoopOrder)
+    c.fail(nf ? "functions" : "states", std::to_string(states.size()) + " states and " + std::to_string(nf) +
+                                            " functions: a loop has at most " +
+                                            std::to_string(kMaxLoopOrder) + " states and functions together");
+  const auto chans = j.find("channels");
+  if (chans != j.end() && chans->is_array() && chans->size() > kMaxChannels)
+    c.fail("channels",
+           std::to_string(chans->size()) + " channels: a loop has at most " + std::to_string(kMaxChannels));
+}
+
+// muparser refuses an expression of kMaxExpressionChars or more ("Expression too long. at
+// character 1", the whole text echoed): said here with the limit, without the text.
+void check_length(const Ctx& c, const std::string& expr, const std::string& where) {
+  if (expr.size() > kMaxExpressionChars)
+    c.fail(where, "the expression is " + std::to_string(expr.size()) +
+                      " characters long; an expression has at most " + std::to_string(kMaxExpressionChars) +
+                      " (muparser's limit)");
+}
+
 // A table file given by name: relative names are beside the loop file.
 std::string table_path(const std::string& base_dir, const std::string& name) {
   std::filesystem::path p(name);
@@ -152,6 +177,7 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
 
   const json& states = member(c, j, "states", "top level");
   if (!states.is_array() || states.empty()) c.fail("states", "expected a non-empty array");
+  check_size(c, j, states);
   std::map<std::string, long> index;
   out.patch.states.clear();
   for (std::size_t i = 0; i < states.size(); ++i) {
@@ -263,7 +289,12 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
     const json& tab = member(c, f, "table", w);
     FunctionTable table;
     if (tab.is_string()) {
-      table = load_table_file(table_path(base_dir, tab.get<std::string>()));
+      // The table's own message names the table file; the loop file's key says which one.
+      try {
+        table = load_table_file(table_path(base_dir, tab.get<std::string>()));
+      } catch (const InputError& e) {
+        c.fail(w + ".table", e.what());
+      }
     } else {
       table = table_from_json(tab, origin + ": " + w + ".table");
     }
@@ -311,9 +342,13 @@ void loop_from_json(const json& j, const std::string& origin, const std::string&
       eq->rhs.push_back(e.get<std::string>());
       eq->rhs_where.push_back(w);
     }
-    for (std::size_t i = 0; i < eq->rhs.size(); ++i) check_expression(*eq, eq->rhs[i], eq->rhs_where[i]);
+    for (std::size_t i = 0; i < eq->rhs.size(); ++i) {
+      check_length(c, eq->rhs[i], eq->rhs_where[i]);
+      check_expression(*eq, eq->rhs[i], eq->rhs_where[i]);
+    }
     for (const auto& [expr, w] : channel_exprs) {
       eq->channels.push_back(expr);
+      check_length(c, expr, w);
       if (!expr.empty()) check_expression(*eq, expr, w, /*channel=*/true);
     }
     if (const auto it = j.find("trim"); it != j.end()) trim_from_json(c, *it, *eq, out.trim);
@@ -361,7 +396,7 @@ void loop_from_text(const std::string& text, const std::string& path, const std:
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) throw InputError(path + ": empty loop file");
   json j;
   try {
-    j = json::parse(text);
+    j = parse_strict_json(text, path);
   } catch (const json::parse_error& e) {
     const std::size_t pos = std::min<std::size_t>(e.byte, text.size());
     const long line = 1 + std::count(text.begin(), text.begin() + static_cast<long>(pos ? pos - 1 : 0), '\n');

@@ -11,6 +11,7 @@
 #include "hybridsim/spec/errors.hpp"
 #include "hybridsim/spec/json_keys.hpp"
 #include "hybridsim/spec/loop_file.hpp"
+#include "hybridsim/spec/units.hpp"
 
 namespace hybridsim {
 
@@ -27,10 +28,16 @@ enum class Kind {
   Number,    // a finite number
 };
 
+// The values a number or duration may take on its own, whatever else is set: checked in
+// the file even when the command line overrides the key (a file with "frame": "0ms" is a
+// bad file, also under --frame 10ms). validate() checks the same bounds on the loop.
+enum class Domain { Any, Positive, NonNegative, OpenUnit, Bits };
+
 struct Key {
   const char* key;
   const char* flag;
   Kind kind;
+  Domain domain = Domain::Any;
   std::vector<std::string> choices = {};
 };
 
@@ -42,27 +49,29 @@ struct Section {
 const std::vector<Section>& sections() {
   static const std::vector<Section> s = {
       {"timing",
-       {{"frame", "--frame", Kind::Duration},
-        {"duration", "--duration", Kind::Duration},
-        {"dac_delay", "--dac-delay", Kind::Duration}}},
+       {{"frame", "--frame", Kind::Duration, Domain::Positive},
+        {"duration", "--duration", Kind::Duration, Domain::Positive},
+        {"dac_delay", "--dac-delay", Kind::Duration, Domain::Positive}}},
       {"update",
        {{"enabled", "--update", Kind::Flag},
-        {"derivative", "--derivative", Kind::Choice, names_of(derivative_names())},
-        {"tf", "--tf", Kind::Duration},
-        {"horizon", "--horizon", Kind::Duration}}},
+        {"derivative", "--derivative", Kind::Choice, Domain::Any, names_of(derivative_names())},
+        {"tf", "--tf", Kind::Duration, Domain::NonNegative},
+        {"horizon", "--horizon", Kind::Duration, Domain::NonNegative}}},
       {"adc",
        {{"sample_hold", "--no-sample-hold", Kind::NotFlag},
-        {"conversion_time", "--conversion-time", Kind::Duration},
-        {"bits", "--adc-bits", Kind::Count},
-        {"range", "--adc-range", Kind::Number},
-        {"noise", "--noise", Kind::Number},
+        {"conversion_time", "--conversion-time", Kind::Duration, Domain::NonNegative},
+        {"bits", "--adc-bits", Kind::Count, Domain::Bits},
+        {"range", "--adc-range", Kind::Number, Domain::Positive},
+        {"noise", "--noise", Kind::Number, Domain::NonNegative},
         {"seed", "--seed", Kind::Count}}},
-      {"dac", {{"bits", "--dac-bits", Kind::Count}, {"range", "--dac-range", Kind::Number}}},
+      {"dac",
+       {{"bits", "--dac-bits", Kind::Count, Domain::Bits},
+        {"range", "--dac-range", Kind::Number, Domain::Positive}}},
       {"solver",
-       {{"integrator", "--integrator", Kind::Choice, names_of(integrator_names())},
-        {"method", "--solver", Kind::Choice, names_of(method_names())},
-        {"rtol", "--rtol", Kind::Number},
-        {"atol", "--atol", Kind::Number}}},
+       {{"integrator", "--integrator", Kind::Choice, Domain::Any, names_of(integrator_names())},
+        {"method", "--solver", Kind::Choice, Domain::Any, names_of(method_names())},
+        {"rtol", "--rtol", Kind::Number, Domain::OpenUnit},
+        {"atol", "--atol", Kind::Number, Domain::Positive}}},
   };
   return s;
 }
@@ -123,6 +132,33 @@ std::string value_text(const Key& k, const json& v, const std::string& origin, c
   return fail("unknown setting");
 }
 
+/// Throws "ORIGIN: WHERE (FLAG): must be ..." when the value `text` (as value_text gave it)
+/// is outside the key's domain, in validate()'s words.
+void check_domain(const Key& k, const std::string& text, const std::string& where) {
+  if (k.domain == Domain::Any) return;
+  const std::string named = where + " (" + k.flag + ")";
+  if (k.domain == Domain::Bits) {
+    if (std::stoull(text) > 32) throw InputError(named + ": must be 1..32 (0 = off), got " + text);
+    return;
+  }
+  const bool duration = k.kind == Kind::Duration;
+  const double v = duration ? parse_duration(text, named) : parse_number(text, named);
+  const char* what = duration ? " duration" : "";
+  switch (k.domain) {
+    case Domain::Positive:
+      if (!(v > 0)) throw InputError(named + ": must be a positive" + what + ", got " + format_short(v));
+      break;
+    case Domain::NonNegative:
+      if (!(v >= 0)) throw InputError(named + ": must be >= 0, got " + format_short(v));
+      break;
+    case Domain::OpenUnit:
+      if (!(v > 0 && v < 1)) throw InputError(named + ": must be in (0, 1), got " + format_short(v));
+      break;
+    default:
+      break;
+  }
+}
+
 }  // namespace
 
 std::vector<LoopFileSetting> loop_file_settings(const json& j, const std::string& origin) {
@@ -152,6 +188,7 @@ std::vector<LoopFileSetting> loop_file_settings(const json& j, const std::string
         throw InputError(
             origin + ": " + where +
             ": an endless run is asked for on the command line (--duration inf --clock realtime)");
+      check_domain(*key, text, origin + ": " + where);
       out.push_back({key->flag, std::move(text), origin + ": " + where});
     }
   }

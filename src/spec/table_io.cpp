@@ -1,5 +1,6 @@
 // Loading function tables from CSV and JSON files (formats in docs/tables.md).
 #include "hybridsim/spec/table_io.hpp"
+#include "hybridsim/spec/strict_json.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -504,7 +505,7 @@ FunctionTable table_from_text(const std::string& text, const std::string& path) 
   if (trim(text).empty()) throw InputError(path + ":1: empty file");
   json j;
   try {
-    j = json::parse(text);
+    j = parse_strict_json(text, path);
   } catch (const json::out_of_range& e) {
     // A number too large for a double ("1e999") is reported so, not as a parse error.
     throw InputError(path + ": invalid JSON: " + json_reason(e.what()));

@@ -1,9 +1,13 @@
 #include "hybridsim/study/prepared_loop.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <sstream>
 #include <string>
 
 #include "hybridsim/analysis/loop_frame_rate.hpp"
 #include "hybridsim/spec/errors.hpp"
+#include "hybridsim/spec/units.hpp"
 
 namespace hybridsim {
 
@@ -37,7 +41,90 @@ TheoryResult analyse_naming(const LoopSpec& spec, const TheoryOptions& topt, con
 
 OperatingPoint operating_point(const LoopSpec& spec, const std::vector<std::pair<std::string, double>>& op,
                                const std::string& origin) {
-  return op.empty() ? default_operating_point(spec) : operating_point_at(spec, op, origin);
+  if (!op.empty()) return operating_point_at(spec, op, origin);
+  try {
+    return default_operating_point(spec);
+  } catch (const InputError& e) {
+    // The file's trim failed ("trim: the Jacobian of x' = 0 is singular ..."): say which file.
+    const std::string what = e.what();
+    const std::string& file = spec.patch.equations->origin;
+    if (what.rfind("trim", 0) == 0 && !file.empty()) throw InputError(file + ": " + what);
+    throw;
+  }
+}
+
+// A trim that lands outside a table's axes (-356 deg on a +-180 deg table) linearises the
+// table's extrapolation, not the table: a warning, with the value and the axis's range.
+void warn_outside_tables(const LoopSpec& spec, const OperatingPoint& op, LinearisationReport& rep) {
+  for (std::size_t j = 0; j < spec.functions.size(); ++j) {
+    const FunctionSpec& f = spec.functions[j];
+    for (std::size_t ax = 0; ax < f.inputs.size() && ax < f.table.axes().size(); ++ax) {
+      const auto& bp = f.table.axes()[ax].breakpoints;
+      if (bp.empty() || f.inputs[ax] >= op.channels.size()) continue;
+      const double v = op.channels[f.inputs[ax]];
+      if (v >= bp.front() && v <= bp.back()) continue;
+      rep.warnings.push_back("functions[" + std::to_string(j) + "] (table " + f.table.name() +
+                             "): the operating point's " + f.table.axes()[ax].name + " = " + format_short(v) +
+                             " is outside the table's range [" + format_short(bp.front()) + ", " +
+                             format_short(bp.back()) + "]: the loop is linearised on the table's " +
+                             to_string(f.table.extrapolation()) + " extrapolation there");
+    }
+  }
+}
+
+// CVODE weighs its error by rtol |x| + atol: around an operating point of size |x_op| that
+// is an error of rtol |x_op| in a deviation perhaps 1e-5 of it (zeta_hat 1e-2 off at the
+// default rtol). The run measures the deviation, so the tolerances shrink with the start's
+// deviation against the point's size, down to kMinRtol (below it CVODE works at rounding).
+constexpr double kMinRtol = 1e-14;
+
+void scale_tolerances(PreparedLoop& p) {
+  if (p.run.solver.integrator != SolverSpec::Integrator::Cvode) return;
+  double size = 0, dev = 0;
+  for (std::size_t i = 0; i < p.op->x.size(); ++i) {
+    size = std::max(size, std::abs(p.op->x[i]));
+    dev = std::max(dev, std::abs(p.linear.patch.states[i].initial));
+  }
+  if (!(dev > 0) || !(dev < size)) return;
+  SolverSpec& sv = p.run.solver;
+  const double rtol = sv.effective_rtol(), atol = sv.effective_atol();
+  const double f = std::max(dev / size, kMinRtol / rtol);
+  if (!(f < 1)) return;
+  sv.rtol = rtol * f;
+  sv.atol = atol * f;
+  std::ostringstream os;
+  os << "integrator tolerances scaled by " << format_short(f) << " (rtol " << format_short(rtol) << " -> "
+     << format_short(sv.rtol) << ", atol " << format_short(atol) << " -> " << format_short(sv.atol)
+     << "): the start's deviation from the operating point is " << format_short(dev) << " against its size "
+     << format_short(size);
+  if (f * size > dev * 1.0000001)
+    os << "; at the floor rtol " << format_short(kMinRtol) << " the integrator's error is about "
+       << format_short(kMinRtol * size / dev) << " of the deviation";
+  p.tolerance_note = os.str();
+}
+
+// Where a run of a loop with equations starts: at the trim plus trim.perturb when the file
+// asks for a perturbation, else at the states' own "initial" values (a pendulum written
+// with "initial": 0.9 starts there); the DACs hold the operating point's outputs until
+// the first frame's, and the linear loop starts at the same deviation from the point.
+void choose_start(const LoopSpec& spec, PreparedLoop& p) {
+  const OperatingPoint& op = *p.op;
+  const auto& st = spec.patch.states;
+  std::string values;
+  bool moved = false;
+  for (std::size_t i = 0; i < st.size(); ++i) {
+    if (spec.trim.perturb.empty()) {
+      p.run.patch.states[i].initial = st[i].initial;
+      p.linear.patch.states[i].initial = st[i].initial - op.x[i];
+    }
+    moved = moved || p.linear.patch.states[i].initial != 0;
+    values += (i ? ", " : "") + st[i].name + " = " + format_short(p.run.patch.states[i].initial);
+  }
+  p.start = (spec.trim.perturb.empty() ? "the states' initial values: "
+                                       : "the operating point plus trim.perturb: ") +
+            values;
+  p.at_rest = !moved && (spec.input.kind == InputSpec::Kind::Initial || spec.input.amplitude == 0);
+  scale_tolerances(p);
 }
 
 }  // namespace
@@ -72,6 +159,7 @@ LoopSpec linear_loop(const LoopSpec& spec, const std::vector<std::pair<std::stri
   const OperatingPoint point = operating_point(spec, op, op_origin);
   LinearisationReport report;
   LoopSpec lin = linearise(spec, point, &report);
+  warn_outside_tables(spec, point, report);
   if (op_report) *op_report = {point, std::move(report)};
   return lin;
 }
@@ -88,7 +176,9 @@ PreparedLoop prepare(const LoopSpec& spec, const PrepareOptions& opt) {
   if (spec.patch.equations) {
     p.op = operating_point(spec, opt.op, opt.op_origin);
     p.linear = linearise(spec, *p.op, &p.linearisation);
+    warn_outside_tables(spec, *p.op, p.linearisation);
     p.run = at_operating_point(spec, *p.op);
+    choose_start(spec, p);
   } else {
     // A linear loop runs as it is; its tables may be linearised elsewhere than the origin.
     if (!opt.op.empty()) topt.operating_point = channel_point(opt.op, spec, opt.op_origin);

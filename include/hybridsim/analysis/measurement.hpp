@@ -69,6 +69,7 @@ class ResponseRecorder final : public FrameSink {
   /// loop rests there, not at 0): samples are recorded as deviations from it, as the
   /// linearised theory describes them. Set before the run.
   void set_offset(double v) { offset_ = v; }
+  double offset() const { return offset_; }
   /// The measured channel's samples, one every stride() frames from frame 0 (call after the run:
   /// it completes a thinning still under way).
   const std::vector<double>& samples() const;

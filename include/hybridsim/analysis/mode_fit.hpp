@@ -33,6 +33,13 @@ struct ModeFitOptions {
   /// further from the ideal one than an extraneous pair's (omega_hint then fails).
   /// Takes precedence over omega_hint.
   std::complex<double> s_ideal = 0;
+  /// With s_ideal: the loop's other continuous roots (Im s >= 0), from its description.
+  /// The fitted mode is then reported as s_ideal's only when its frame root lies nearer
+  /// e^{s_ideal T} than every e^{s_j T}; else the record's start is refitted frame by frame
+  /// (a fast mode is gone before the stride the slow modes set), and when that does not
+  /// show the mode either, the fit is not ok and says why (gone within a few frames, or
+  /// not seen on this channel) instead of reporting another mode as this one.
+  std::vector<std::complex<double>> other_modes;
 };
 
 /// A fitted real mode: its frame root z and decay rate.

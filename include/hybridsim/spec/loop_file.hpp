@@ -2,6 +2,7 @@
 // Loop files: another analog patch with its ADC channels and function tables, as JSON
 // (format in docs/loop-file.md). Timing, converters, updating and solver may be given in
 // the file too, as defaults for the command line's flags (LoopFileSetting).
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,16 @@ struct LoopFileSetting {
   std::string value;  ///< as the flag would take it: "10ms", "true", "12", "filtered"
   std::string where;  ///< "PATH: timing.frame", to name it in messages
 };
+
+/// The longest expression (an equation, a channel's "reads") a loop file may hold:
+/// muparser refuses 20000 characters and more (docs/robustness.md).
+inline constexpr std::size_t kMaxExpressionChars = 19999;
+
+/// The largest loop a loop file may describe, checked before anything is built from it:
+/// the theory's frame map has one state per patch state and per DAC (function), and its
+/// cost grows as the cube (or worse) of that order (docs/robustness.md).
+inline constexpr std::size_t kMaxLoopOrder = 1000;  ///< states + functions
+inline constexpr std::size_t kMaxChannels = 1000;
 
 /// Reads a loop file into `spec` (patch, channels, functions, name), keeping the rest of
 /// `spec` (timing, converters, ...) as it is. Throws InputError "PATH: where: problem";

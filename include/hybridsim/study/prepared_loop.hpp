@@ -38,9 +38,20 @@ struct PrepareOptions {
 
 /// A loop ready to run and to compare with its theory.
 struct PreparedLoop {
-  /// The loop that runs: a loop with equations started at its operating point
-  /// (at_operating_point), any other as given.
+  /// The loop that runs: a loop with equations with its parameters and DACs at the
+  /// operating point (at_operating_point), started at the trim plus the file's
+  /// trim.perturb when it has one, else at the states' "initial" values; any other loop
+  /// as given.
   LoopSpec run;
+  /// For a loop with equations, where `run` starts, in words: "the states' initial values:
+  /// th = 0.9, w = 0" or "the operating point plus trim.perturb: ..."; else empty.
+  std::string start;
+  /// The run starts exactly at its operating point and has no input: nothing moves, and
+  /// there is nothing to measure (judge() says so rather than fit rounding noise).
+  bool at_rest = false;
+  /// When the start lies close to a large operating point, `run`'s CVODE tolerances are
+  /// scaled down to the deviation (the error a run measures); this says by how much.
+  std::string tolerance_note;
   /// The loop the theory analyses: the linearisation at the operating point, or `run`.
   LoopSpec linear;
   std::optional<OperatingPoint> op;   ///< for a loop with equations
