@@ -10,7 +10,9 @@
 #include <cmath>
 #include <limits>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -18,6 +20,7 @@
 #include "hybridsim/frame_batch_t.hpp"
 #include "hybridsim/frame_t.hpp"
 #include "hybridsim/run_t.hpp"
+#include "cli_runner.hpp"
 #include "hybridsim/telemetry/lcm_log.hpp"
 
 namespace {
@@ -286,8 +289,6 @@ TEST(LcmLogDamage, FramesPastTheEndMessagesCountAreLeftOut) {
                   "least 0, at most the frame index, below the 4 frames offered), skipped"));
 }
 
-}  // namespace
-
 // Issue 26, item 2: one problem per sync word made a 32 MB file of them 8M problems (1.61
 // GB, 14 s) and a valid log with 8 MB of them in the middle a 422 MB JSON of 2,094,621
 // problems. A run of damage between two whole events is one problem, naming its bytes.
@@ -453,3 +454,71 @@ TEST(LcmLogDamage, AStopRequestEndsTheReadingAndKeepsWhatWasRead) {
   const std::atomic<bool> go{false};
   EXPECT_EQ(parse_lcm_log(bytes, "whole.lcmlog", "HYBRIDSIM", &go).frames.size(), 20000u);
 }
+
+// The same damage through `hybridsim analyze`: named among the problems, exit 1 (each
+// exited 0 before: "unstable: the response diverged", "completed", silent duplicates).
+TEST(LcmLogDamage, AnalyzeExitsOneNamingEachKindOfDamagedContent) {
+  const std::string dir = "/tmp/hybridsim-damaged-content-" + std::to_string(::getpid());
+  std::system(("rm -rf " + dir + " && mkdir -p " + dir).c_str());
+  auto write = [&](const std::string& name, const std::string& bytes) {
+    std::FILE* f = std::fopen((dir + "/" + name).c_str(), "wb");
+    std::fwrite(bytes.data(), 1, bytes.size(), f);
+    std::fclose(f);
+    return dir + "/" + name;
+  };
+  auto whole_run = [](const std::function<void(int, frame_t&)>& damage, const run_t& end) {
+    std::string b = event(0, "HYBRIDSIM_RUN", encoded(run_message("start", 0)));
+    for (int i = 0; i < 100; ++i) {
+      frame_t f = frame(i);
+      damage(i, f);
+      b += event(i + 1, "HYBRIDSIM_FRAME", encoded(f));
+    }
+    return b + event(101, "HYBRIDSIM_RUN", encoded(end));
+  };
+  const run_t end = run_message("end", 100);
+  struct Case {
+    std::string file, bytes, named;
+  };
+  run_t min_end = end;
+  min_end.frames_done = INT64_MIN;
+  run_t zero_end = end;
+  zero_end.frame_s = 0;
+  const std::vector<Case> cases{
+      {"nan.lcmlog",
+       whole_run(
+           [](int i, frame_t& f) {
+             if (i == 40) f.raw = {std::nan("")};
+           },
+           end),
+       "1 frame with a value no run produces (the first: seq 40, frame 40, raw[0] = nan"},
+      {"huge.lcmlog",
+       whole_run(
+           [](int i, frame_t& f) {
+             if (i == 40) f.raw = {1e308};
+           },
+           end),
+       "raw[0] = 1e+308"},
+      {"min.lcmlog", whole_run([](int, frame_t&) {}, min_end), "frames_done -9223372036854775808"},
+      {"zero.lcmlog", whole_run([](int, frame_t&) {}, zero_end), "frame_s 0 (a frame time is > 0)"},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.file);
+    const auto r = run_cli("analyze " + write(c.file, c.bytes));
+    EXPECT_EQ(r.code, 1) << r.out << r.err;
+    EXPECT_NE(r.out.find(c.named), std::string::npos) << r.out;
+  }
+  // Two runs under one set of numbers.
+  std::string two = whole_run([](int, frame_t&) {}, end);
+  for (int i = 0; i < 100; ++i) {
+    frame_t f = frame(i);
+    f.raw = {0.25};
+    two += event(200 + i, "HYBRIDSIM_FRAME", encoded(f));
+  }
+  const auto r = run_cli("analyze " + write("two.lcmlog", two));
+  EXPECT_EQ(r.code, 1) << r.out << r.err;
+  EXPECT_NE(r.out.find("100 frames under a sequence number another frame of other values has"),
+            std::string::npos)
+      << r.out;
+}
+
+}  // namespace
