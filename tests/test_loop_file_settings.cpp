@@ -113,7 +113,7 @@ TEST(LoopFileSettings, BadSettingsAreNamedByFileAndKey) {
        "update.derivative: 'filterd' is not one of analog, filtered, digital (did you mean 'filtered'?)"},
       {{{"update", {{"tf", "1ms"}}}}, "", "update.tf (--tf): needs rate updating on"},
       {{{"update", {{"enabled", "yes"}}}}, "", "update.enabled: expected true or false"},
-      {{{"adc", {{"bits", 65}}}}, "", "adc.bits: must be 0-64 bits"},
+      {{{"adc", {{"bits", 65}}}}, "", "adc.bits (--adc-bits): must be 1..32 (0 = off), got 65"},
       {{{"adc", {{"bits", 1.5}}}}, "", "adc.bits: expected an integer >= 0"},
       {{{"adc", {{"seed", -1}}}}, "", "adc.seed: expected an integer >= 0"},
       {{{"adc", {{"range", "10"}}}}, "", "adc.range: expected a number"},

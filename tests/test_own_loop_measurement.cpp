@@ -217,12 +217,11 @@ TEST(MeasuredOwnLoops, ModeNOfAFastRealModeIsThatModeOrSaysWhyNot) {
   const auto& m2 = j2["measured"];
   if (m2["ok"].get<bool>()) {
     EXPECT_NEAR(m2["sigma"].get<double>() / fast_h.real(), 1.0, 1e-3) << m2.dump();
+    EXPECT_GT(std::abs(m2["sigma"].get<double>() - pair.real()), 1.0) << m2.dump();
   } else {
     EXPECT_NE(m2["message"].get<std::string>().find("is not seen in this record"), std::string::npos)
         << m2.dump();
   }
-  EXPECT_GT(std::abs(m2["sigma"].is_null() ? 0.0 : m2["sigma"].get<double>() - pair.real()), 1.0)
-      << m2.dump();
 }
 
 TEST(MeasuredOwnLoops, AShortRecordOfASlowlyGrowingPairIsDivergentNotAGlitch) {

@@ -193,7 +193,7 @@ TEST(LoopFileStrictness, ANaNStopIsNotCalledADivergence) {
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_EQ(r.out.find("diverged"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("not measured: the run stopped at frame"), std::string::npos) << r.out;
-  EXPECT_NE(r.err.find("equations.w = nan"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("equations.w = -nan at t = "), std::string::npos) << r.err;
 }
 
 }  // namespace strict_loop_files
