@@ -244,7 +244,10 @@ TEST(Readme, EveryConsoleExampleIsMarked) {
       bool has_command = lines[start] == "```sh";
       for (std::size_t k = start + 1; k < i; ++k)
         has_command |= lines[k].rfind("$ ", 0) == 0 || lines[k].rfind("hybridsim ", 0) == 0;
-      const bool is_marked = start > 0 && lines[start - 1].rfind("<!-- example: ", 0) == 0;
+      // docs/fmi.md's `<!-- fmi-example: -->` blocks share one scratch directory (an FMU built
+      // by one command, read by the next): FmuLoop.TheFmiDocExamplesRunAsWritten runs them.
+      const bool is_marked = start > 0 && (lines[start - 1].rfind("<!-- example: ", 0) == 0 ||
+                                           lines[start - 1].rfind("<!-- fmi-example: ", 0) == 0);
       EXPECT_TRUE(!has_command || is_marked)
           << doc << ":" << start + 1 << ": a command example with no <!-- example: NAME --> marker before it";
     }
@@ -272,11 +275,21 @@ TEST(Readme, ExampleNamesAreUnique) {
 struct HelpCase {
   std::string command;  // "" for `hybridsim --help`, the overview
   bool netns = false;
+  std::string setup;  // run first in the scratch directory (the files an example names)
 };
 void PrintTo(const HelpCase& c, std::ostream* os) { *os << (c.command.empty() ? "overview" : c.command); }
 
-const std::vector<HelpCase> kHelpCases = {{""},        {"run"},     {"theory"},      {"sweep"},
-                                          {"require"}, {"analyze"}, {"plant", true}, {"digital", true}};
+const std::vector<HelpCase> kHelpCases = {
+    {""},
+    {"run"},
+    {"theory"},
+    {"sweep"},
+    {"require"},
+    {"analyze"},
+    {"plant", true},
+    {"digital", true},
+    // fmu's examples name Plant.fmu: the paper's plant, built as docs/fmi.md builds it.
+    {"fmu", false, "sh docs/examples/fmu/build-paper-fmu.sh Plant.fmu"}};
 
 std::vector<std::string> help_examples(const std::string& help) {
   std::vector<std::string> out;
@@ -339,7 +352,7 @@ TEST_P(HelpExample, RunsAsShown) {
     if (e.find('&') != std::string::npos) script += "; wait";
     if (e.rfind("hybridsim plant", 0) == 0 && e.find('&') == std::string::npos)
       script = digital_side(e) + " & " + e + "; wait";
-    const CliResult r = run_script("set -e; " + script, c.netns);
+    const CliResult r = run_script("set -e; " + (c.setup.empty() ? "" : c.setup + "; ") + script, c.netns);
     EXPECT_EQ(r.code, 0) << "hybridsim " << c.command << " --help example failed (exit " << r.code
                          << "): " << e << "\n"
                          << r.out;

@@ -294,7 +294,8 @@ class Theory(Result):
         s complex rad/s, a = |s|, freq_hz, zeta): the numbers run(mode=...) and require(mode=...)
         take.
     hybrid_modes : list of Record or None
-        A loop with equations: each continuous mode beside the hybrid root nearest it
+        A loop with equations: each continuous mode beside its hybrid root, followed by
+        continuation in T from T -> 0 (no hybrid figures where it has decayed below |z| = 1e-4)
         (``theory --json``'s "modes").
     operating_point : Record or None
         A loop with equations: the point it was linearised at.

@@ -64,6 +64,9 @@ CLI::App* add_fmu_command(CLI::App& app, FmuCommandOptions& o) {
   c->footer(
       "The names it shows are the ones a loop file's \"fmu\" section uses (docs/fmi.md):\n"
       "channels[].variable, functions[].input, input, fmu.parameters, fmu.initial_states.\n"
+      "Examples:\n"
+      "  hybridsim fmu Plant.fmu                  its FMI version, states, inputs, outputs, parameters\n"
+      "  hybridsim fmu Plant.fmu --json -         the same as JSON, for scripts\n"
       "Exit codes: 0 ok, 2 not a readable FMU.");
   return c;
 }

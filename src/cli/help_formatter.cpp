@@ -27,7 +27,8 @@ std::string HelpFormatter::make_option_desc(const CLI::Option* opt) const {
     return out;
   };
   if (const auto needs = opt->get_needs(); !needs.empty()) desc += " (needs " + names(needs) + ")";
-  if (const auto excludes = opt->get_excludes(); !excludes.empty()) desc += " (not with " + names(excludes) + ")";
+  if (const auto excludes = opt->get_excludes(); !excludes.empty())
+    desc += " (not with " + names(excludes) + ")";
   return desc;
 }
 

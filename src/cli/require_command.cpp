@@ -12,19 +12,9 @@
 #include "json_output.hpp"
 #include "sweep_options.hpp"
 #include "value_types.hpp"
+#include "printf_number.hpp"
 
 namespace hybridsim::cli {
-
-namespace {
-
-std::string num(double v, const char* f) {
-  if (!std::isfinite(v)) return "-";
-  char b[48];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-
-}  // namespace
 
 CLI::App* add_require_command(CLI::App& app, RequireCommandOptions& o) {
   auto* r = app.add_subcommand(

@@ -13,19 +13,9 @@
 #include "loop_options.hpp"
 #include "output_file.hpp"
 #include "sweep_options.hpp"
+#include "printf_number.hpp"
 
 namespace hybridsim::cli {
-
-namespace {
-
-std::string num(double v, const char* f) {
-  if (!std::isfinite(v)) return "-";
-  char b[48];
-  std::snprintf(b, sizeof b, f, v);
-  return b;
-}
-
-}  // namespace
 
 void refuse_with_loop(const std::vector<std::pair<std::string, std::string>>& given,
                       const std::string& what) {
