@@ -99,10 +99,12 @@ def test_require_map_point_that_cannot_be_trimmed_is_a_row_that_says_why():
     m = hybridsim.require_map(str(F16), op={"V": [500, 150]}, mode=2, mechanisms="none")
     ok, bad = m.rows
     assert ok.error is None and ok.frames_per_s > 0
-    assert bad.V == 150 and bad.error.startswith("trim: Newton found no step")
+    # names the file, then what the trim found
+    assert bad.V == 150 and bad.error.startswith(str(F16)) and ": trim: Newton found no step" in bad.error
     with pytest.raises(hybridsim.InputError) as e:
         hybridsim.require(f16_at(V=150), mode=2, mechanisms="none")
-    assert bad.error == str(e.value)  # the same message as the loop edited by hand gives
+    # the same message as the loop edited by hand gives, each naming its own origin
+    assert bad.error.split(": trim: ", 1)[1] == str(e.value).split(": trim: ", 1)[1]
     assert [f.V for f in m.failures] == [150]
     assert math.isnan(m.to_pandas().loc[1, "max_frame_s"])
 

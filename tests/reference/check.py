@@ -9,6 +9,7 @@ line), 77 when mpmath/numpy/scipy are missing (ctest SKIP_RETURN_CODE).
 """
 
 import argparse
+import csv as _csv
 import json
 import math
 import os
@@ -290,11 +291,18 @@ class Checker:
             if p.returncode != 1 or "diverged" not in p.stderr:
                 self.fail("divergent run (max|z| %.6g): exit %d, %s" % (m_ref, p.returncode, p.stderr.strip()[-200:]))
                 return
+            # diverged_frame is the first frame whose channel feed left the ADC range: the
+            # first CSV row with a channel's raw value past it (the run itself stops later,
+            # where a channel passes the divergence bound).
             n = d["measured"]["diverged_frame"] if d else None
+            adc_range = d["config"]["adc_range"] if d else None
             with open(csv) as f:
-                rows = sum(1 for _ in f) - 1
-            if n is None or rows != n + 1:
-                self.fail("divergent run: diverged_frame %r but %d CSV rows" % (n, rows))
+                reader = _csv.DictReader(f)
+                raw = [k for k in reader.fieldnames if k.endswith("_raw")]
+                first = next((int(r["frame"]) for r in reader
+                              if any(not abs(float(r[k])) <= adc_range for k in raw)), None)
+            if n is None or first is None or n != first:
+                self.fail("divergent run: diverged_frame %r but the CSV first leaves the ADC range at frame %r" % (n, first))
 
 
 def main():
