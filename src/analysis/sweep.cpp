@@ -1,11 +1,13 @@
 #include "hybridsim/analysis/sweep.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <cmath>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <ostream>
 #include <sstream>
@@ -218,7 +220,9 @@ SweepPoint sweep_point(double zeta, double aT, Mechanism m, const SweepOptions& 
   return p;
 }
 
-std::vector<SweepPoint> run_sweep(const SweepOptions& o) {
+std::vector<SweepPoint> run_sweep(const SweepOptions& o) { return run_sweep_until(o, nullptr).points; }
+
+PartialSweep run_sweep_until(const SweepOptions& o, const std::atomic<bool>* stop) {
   validate(o);
   struct Task {
     double zeta, aT;
@@ -228,7 +232,7 @@ std::vector<SweepPoint> run_sweep(const SweepOptions& o) {
   for (double z : o.zetas)
     for (double aT : o.aTs)
       for (Mechanism m : o.mechanisms) tasks.push_back({z, aT, m});
-  std::vector<SweepPoint> out(tasks.size());
+  std::vector<std::optional<SweepPoint>> out(tasks.size());
 
   unsigned n = o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   n = static_cast<unsigned>(std::min<std::size_t>(n, tasks.size()));
@@ -236,8 +240,10 @@ std::vector<SweepPoint> run_sweep(const SweepOptions& o) {
   std::size_t done = 0;
   std::mutex mu;
   std::exception_ptr error;
+  auto stopped = [stop] { return stop && stop->load(std::memory_order_relaxed); };
   auto worker = [&] {
     for (;;) {
+      if (stopped()) return;
       const std::size_t i = next.fetch_add(1);
       if (i >= tasks.size()) return;
       try {
@@ -261,7 +267,12 @@ std::vector<SweepPoint> run_sweep(const SweepOptions& o) {
     for (auto& th : pool) th.join();
   }
   if (error) std::rethrow_exception(error);
-  return out;
+  PartialSweep r;
+  r.total = tasks.size();
+  for (auto& p : out)
+    if (p) r.points.push_back(std::move(*p));
+  r.stopped = r.points.size() < r.total;
+  return r;
 }
 
 const std::vector<std::string>& sweep_csv_columns() {

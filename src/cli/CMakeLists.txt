@@ -7,8 +7,7 @@ add_library(hybridsim_cli STATIC
   lcm_options.cpp loop_options.cpp output_file.cpp plant_command.cpp plotting.cpp progress_sink.cpp realtime_options.cpp
   require_command.cpp run_plot.cpp
   require_loop.cpp run_command.cpp run_outcome.cpp sweep_command.cpp sweep_loop.cpp theory_command.cpp
-  unknown_argument.cpp empty_value.cpp
-  sweep_until_stopped.cpp)
+  unknown_argument.cpp empty_value.cpp)
 target_compile_definitions(hybridsim_cli PRIVATE HYBRIDSIM_VERSION="${PROJECT_VERSION}")
 target_compile_options(hybridsim_cli PRIVATE -Wall -Wextra -Wpedantic)
 target_include_directories(hybridsim_cli INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -26,7 +26,6 @@
 #include "hybridsim/analysis/sweep.hpp"
 #include "hybridsim/spec/units.hpp"
 #include "sweep_options.hpp"
-#include "sweep_until_stopped.hpp"
 #include "value_types.hpp"
 
 namespace hybridsim::cli {

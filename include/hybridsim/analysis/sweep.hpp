@@ -3,6 +3,8 @@
 // its aT counterpart): exact theory, the paper's series where they apply, and points
 // measured from emulator runs. Points run in parallel, each with its own LoopSpec and
 // Emulator.
+#include <atomic>
+#include <cstddef>
 #include <functional>
 #include <iosfwd>
 #include <limits>
@@ -80,6 +82,18 @@ struct SweepPoint {
 
 /// Runs the sweep: points ordered by zeta, then aT, then mechanism (in the options' order).
 std::vector<SweepPoint> run_sweep(const SweepOptions& o);
+
+/// The points of a sweep that were computed (run_sweep_until).
+struct PartialSweep {
+  std::vector<SweepPoint> points;  ///< in run_sweep's order, those not computed left out
+  std::size_t total = 0;           ///< the points of the whole sweep
+  bool stopped = false;            ///< `stop` was set before every point was computed
+};
+
+/// run_sweep that a signal can stop (`hybridsim sweep` keeps what it computed): once
+/// `stop` (may be null) is set no point is started, the ones under way finish (one point
+/// is one sweep_point). An error of a point is rethrown.
+PartialSweep run_sweep_until(const SweepOptions& o, const std::atomic<bool>* stop);
 
 /// Computes one point (the unit of work of run_sweep).
 SweepPoint sweep_point(double zeta, double aT, Mechanism m, const SweepOptions& o);
