@@ -21,15 +21,7 @@ SOURCE = pathlib.Path(os.environ.get("HYBRIDSIM_SOURCE_DIR", pathlib.Path(__file
 F16 = SOURCE / "docs" / "examples" / "f16-pitch.json"
 TWO = SOURCE / "docs" / "examples" / "two-modes.json"
 
-# Wall-clock figures differ between any two runs.
-WALL_CLOCK = (("run", "wall_s"), ("run", "frames_per_s"))
-
-
-def doc(result):
-    d = json.loads(json.dumps(result.to_dict(), default=lambda a: a.tolist()))
-    for section, key in WALL_CLOCK:
-        d.get(section, {}).pop(key, None)
-    return d
+from study_results import doc  # noqa: E402  (tests/python is on sys.path under pytest)
 
 
 def f16_at(**parameters):

@@ -30,14 +30,7 @@ if _interfaces() != ["lo"]:
 
 distributed = pytest.importorskip("distributed", reason="needs Debian's python3-distributed")
 
-WALL_CLOCK = (("run", "wall_s"), ("run", "frames_per_s"))
-
-
-def doc(result):
-    d = json.loads(json.dumps(result.to_dict(), default=lambda a: a.tolist()))
-    for section, key in WALL_CLOCK:
-        d.get(section, {}).pop(key, None)
-    return d
+from study_results import doc  # noqa: E402  (tests/python is on sys.path under pytest)
 
 
 def plain(case):
