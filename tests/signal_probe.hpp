@@ -52,22 +52,19 @@ inline bool catches(pid_t pid, int sig, double within_s) {
   return false;
 }
 
-/// Runs hybridsim with `args` (an argument "DIR/x" becomes a file in the run's directory),
-/// sends `sig` once it handles it and `settle_s` passed, and waits for its exit.
-inline Outcome signal_run(const std::vector<std::string>& args, int sig, double settle_s,
-                          const std::string& name) {
-  Outcome o;
-  o.dir = "/tmp/hybridsim-sig-" + name + "-" + std::to_string(::getpid());
-  std::system(("rm -rf " + o.dir + " && mkdir -p " + o.dir).c_str());
+/// Starts hybridsim with `args` (an argument "DIR/x" becomes the file x of `dir`), its stdout
+/// and stderr in dir/out and dir/err, SIGINT/SIGTERM/SIGHUP/SIGPIPE at their defaults
+/// whatever the test runner ignores, LCM on memq://. -1 when it cannot be started.
+inline pid_t spawn(const std::vector<std::string>& args, const std::string& dir) {
   std::vector<std::string> a{HYBRIDSIM_CLI};
-  for (const auto& x : args) a.push_back(x.rfind("DIR/", 0) == 0 ? o.dir + x.substr(3) : x);
+  for (const auto& x : args) a.push_back(x.rfind("DIR/", 0) == 0 ? dir + x.substr(3) : x);
   std::vector<char*> argv;
   for (auto& x : a) argv.push_back(x.data());
   argv.push_back(nullptr);
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, (o.dir + "/out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, (o.dir + "/err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 1, (dir + "/out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, (dir + "/err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawnattr_t at;
   posix_spawnattr_init(&at);
   sigset_t def;
@@ -85,11 +82,12 @@ inline Outcome signal_run(const std::vector<std::string>& args, int sig, double 
   const int spawned = posix_spawn(&pid, argv[0], &fa, &at, argv.data(), envp.data());
   posix_spawn_file_actions_destroy(&fa);
   posix_spawnattr_destroy(&at);
-  if (spawned != 0) return o;
-  o.handlers_seen = catches(pid, sig, 60);
-  std::this_thread::sleep_for(std::chrono::duration<double>(settle_s));
-  const auto sent = std::chrono::steady_clock::now();
-  kill(pid, sig);
+  return spawned == 0 ? pid : -1;
+}
+
+/// Waits for `pid`'s exit, killing it 20 s after `sent`; its exit code (128 + N for a death
+/// by signal N) and, in `ms`, the time from `sent` to the exit.
+inline int wait_exit(pid_t pid, std::chrono::steady_clock::time_point sent, double& ms) {
   int st = 0;
   for (;;) {
     if (waitpid(pid, &st, WNOHANG) == pid) break;
@@ -100,9 +98,24 @@ inline Outcome signal_run(const std::vector<std::string>& args, int sig, double 
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
-  o.signal_to_exit_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count();
-  o.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count();
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+/// Runs hybridsim with `args` (an argument "DIR/x" becomes a file in the run's directory),
+/// sends `sig` once it handles it and `settle_s` passed, and waits for its exit.
+inline Outcome signal_run(const std::vector<std::string>& args, int sig, double settle_s,
+                          const std::string& name) {
+  Outcome o;
+  o.dir = "/tmp/hybridsim-sig-" + name + "-" + std::to_string(::getpid());
+  std::system(("rm -rf " + o.dir + " && mkdir -p " + o.dir).c_str());
+  const pid_t pid = spawn(args, o.dir);
+  if (pid < 0) return o;
+  o.handlers_seen = catches(pid, sig, 60);
+  std::this_thread::sleep_for(std::chrono::duration<double>(settle_s));
+  const auto sent = std::chrono::steady_clock::now();
+  kill(pid, sig);
+  o.code = wait_exit(pid, sent, o.signal_to_exit_ms);
   return o;
 }
 

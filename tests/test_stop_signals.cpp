@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.hpp"
+#include "signal_probe.hpp"
 
 namespace {
 
@@ -52,36 +53,8 @@ Stopped stop_run(const std::vector<std::string>& args, int sig, long ready_bytes
   Stopped s;
   s.dir = ::testing::TempDir() + "/stop-" + name + "-" + std::to_string(::getpid());
   std::system(("rm -rf " + s.dir + " && mkdir -p " + s.dir).c_str());
-  std::vector<std::string> a{HYBRIDSIM_CLI};
-  a.insert(a.end(), args.begin(), args.end());
-  for (auto& x : a)
-    if (x.find("DIR/") == 0) x = s.dir + x.substr(3);
-  std::vector<char*> argv;
-  for (auto& x : a) argv.push_back(x.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, (s.dir + "/out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, (s.dir + "/err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  // The signals the test sends must reach the default disposition's replacement, whatever
-  // the test runner ignores.
-  posix_spawnattr_t at;
-  posix_spawnattr_init(&at);
-  sigset_t def;
-  sigemptyset(&def);
-  for (int k : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&def, k);
-  posix_spawnattr_setsigdefault(&at, &def);
-  posix_spawnattr_setflags(&at, POSIX_SPAWN_SETSIGDEF);
-  std::vector<std::string> env_s{"LCM_DEFAULT_URL=memq://"};
-  for (char** e = environ; *e; ++e)
-    if (std::string(*e).rfind("LCM_DEFAULT_URL=", 0) != 0) env_s.push_back(*e);
-  std::vector<char*> envp;
-  for (auto& e : env_s) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, argv[0], &fa, &at, argv.data(), envp.data()) != 0) return s;
-  posix_spawn_file_actions_destroy(&fa);
-  posix_spawnattr_destroy(&at);
+  const pid_t pid = sigprobe::spawn(args, s.dir);
+  if (pid < 0) return s;
   const auto t0 = std::chrono::steady_clock::now();
   const std::string csv = s.dir + "/f.csv.partial";
   for (;;) {
@@ -92,11 +65,7 @@ Stopped stop_run(const std::vector<std::string>& args, int sig, long ready_bytes
   }
   const auto sent = std::chrono::steady_clock::now();
   kill(pid, sig);
-  int st = 0;
-  waitpid(pid, &st, 0);
-  s.signal_to_exit_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - sent).count();
-  s.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  s.code = sigprobe::wait_exit(pid, sent, s.signal_to_exit_ms);
   return s;
 }
 
